@@ -60,19 +60,23 @@ def _stderr(message: str) -> None:
 
 
 def plan_utterance(segments: Sequence[Segment], params: ParamSet, robot: "Robot", cal: "Calibration",
-                   shaping: bool = True, note: Callable[[str], None] | None = None) -> Utterance:
+                   shaping: bool = True, note: Callable[[str], None] | None = None,
+                   shaper: Callable[..., "ShapedMotion"] | None = None) -> Utterance:
     """Segments -> plan at the robot's rate -> shaped motion; each shaping warning is noted once."""
     from animatronic.engine.model import plan
     traj = plan(segments, params, rate=robot.rate_hz)
-    return shape_plan(traj, segments, params, robot, cal, shaping, note)
+    return shape_plan(traj, segments, params, robot, cal, shaping, note, shaper)
 
 
 def shape_plan(traj: "Trajectory", segments: Sequence[Segment], params: ParamSet | None, robot: "Robot",
                cal: "Calibration", shaping: bool = True,
-               note: Callable[[str], None] | None = None) -> Utterance:
-    """A plan (mm) already made -> shaped motion (a planned CSV has no segments: no closures)."""
-    from animatronic.shaping import shape
-    motion = shape(traj, segments, params, robot, cal, enabled=shaping)
+               note: Callable[[str], None] | None = None,
+               shaper: Callable[..., "ShapedMotion"] | None = None) -> Utterance:
+    """A plan (mm) already made -> shaped motion (a planned CSV has no segments: no closures).
+    `shaper`: `shaping.shape` or what runs it elsewhere (`shaping.worker.ShapingWorker.shape`)."""
+    if shaper is None:
+        from animatronic.shaping import shape as shaper
+    motion = shaper(traj, segments, params, robot, cal, enabled=shaping)
     for warning in motion.warnings:
         (note or _stderr)(f"warning: {warning}")
     return Utterance(segments=segments, plan=traj, motion=motion)

@@ -213,10 +213,16 @@ def test_shaping_off_has_no_warning_and_no_qp(tmp_path: Path) -> None:
     assert m.warnings == () and not m.shaped
 
 
-def test_rows_linearised_anew_update_the_solver_as_a_new_setup_would_solve() -> None:
+def test_rows_linearised_anew_update_the_solver_as_a_new_setup_would_solve(monkeypatch) -> None:
     """A re-linearisation updates the closure rows' coefficients and bounds in the solver instead
     of setting it up again: it must solve the problem a fresh setup with those rows solves. (The
-    Dynamixel head: its lips' curves bend, so rows around another motion have other slopes.)"""
+    Dynamixel head: its lips' curves bend, so rows around another motion have other slopes.) Both
+    are solved to a tolerance far below the stage's, so that the two ADMM runs from their different
+    starts end on the same solution, and are compared closely."""
+    from animatronic.shaping import qp as qp_module
+    monkeypatch.setitem(qp_module.SETTINGS, "eps_abs", 1e-4)
+    monkeypatch.setitem(qp_module.SETTINGS, "eps_rel", 1e-4)
+    monkeypatch.setitem(qp_module.SETTINGS, "max_iter", 100000)
     name = "dynamixel-head"
     from animatronic.shaping.problem import ShapingProblem
     from animatronic.shaping.qp import ShapingQP
@@ -228,12 +234,12 @@ def test_rows_linearised_anew_update_the_solver_as_a_new_setup_would_solve() -> 
     problem = ShapingProblem(planned_units(cal, traj.sample(times)), times, segs, PARAMS, cal,
                              plants(robot, cal, robot.rate_hz), robot.rate_hz)
     sel = problem.solve_for
-    qp = ShapingQP(problem.on_grid[:, sel], problem.weights[:, sel], problem.bounds.select(sel), problem.rows)
+    qp = ShapingQP(problem.on_grid[:, sel], problem.weights[:, sel], problem.bounds.select(sel), problem.closing.rows)
     first, _, _ = qp.solve()
     moved = problem.on_grid.copy()
     moved[:, sel] = first                              # rows around the first solution: new slopes
-    again = problem._rows(moved)
-    assert np.max(np.abs(again.A.toarray() - problem.rows.A.toarray())) > 1e-6   # they did change
+    again = problem.closure_rows.at(moved)
+    assert np.max(np.abs(again.A.toarray() - problem.closing.rows.A.toarray())) > 1e-6   # they did change
     assert qp.relinearise(again)
     updated, _, status = qp.solve()
     fresh, _, _ = ShapingQP(problem.on_grid[:, sel], problem.weights[:, sel], problem.bounds.select(sel),
@@ -250,9 +256,38 @@ def test_rows_linearised_anew_update_the_solver_as_a_new_setup_would_solve() -> 
 
     active = row_excess(fresh) > -0.1                  # the rows that bind (the others have slack)
     assert active.any()
-    assert np.max(np.abs(row_excess(updated) - row_excess(fresh))[active]) < 0.05
-    assert max(np.max(row_excess(updated)), np.max(row_excess(fresh))) < 0.05
-    assert cost(updated) == pytest.approx(cost(fresh), rel=0.02)
+    assert np.max(np.abs(row_excess(updated) - row_excess(fresh))[active]) < 0.01
+    assert max(np.max(row_excess(updated)), np.max(row_excess(fresh))) < 0.01
+    assert cost(updated) == pytest.approx(cost(fresh), rel=0.002)
     # Rows with another pattern are refused (the caller then sets up anew).
     fewer = type(again)(again.A[:-1], again.b[:-1], again.kinds[:-1])
     assert not qp.relinearise(fewer)
+
+
+def test_limits_left_out_of_the_qp_are_added_where_a_solution_passes_them(tmp_path: Path, monkeypatch) -> None:
+    """The QP gets limit rows only where the motion comes near a limit (problem.LIMIT_BAND); a
+    solution that passes a limit where it had none is solved again with rows there. The stiff
+    head's lower lip is pressed against its limit through every closure: with no band at all,
+    the first solution passes it, and the one `solve` returns does not."""
+    import animatronic.shaping.problem as problem_module
+    from animatronic.shaping.problem import ShapingProblem
+    from animatronic.shaping.qp import ShapingQP
+    from animatronic.shaping.stage import frame_times, planned_units
+    monkeypatch.setattr(problem_module, "LIMIT_BAND", 0.0)
+    robot_file, cal, _ = stiff_head(tmp_path)
+    robot = load_robot(robot_file, channels=PARAMS.channels)
+    segs = fast_papa(1.0)
+    traj = plan(segs, PARAMS, rate=robot.rate_hz)
+    times = frame_times(traj, robot.rate_hz)
+    problem = ShapingProblem(planned_units(cal, traj.sample(times)), times, segs, PARAMS, cal,
+                             plants(robot, cal, robot.rate_hz), robot.rate_hz)
+    sel = problem.solve_for
+    b = problem.bounds.select(sel)
+    first_limited = problem.closing.limited.copy()
+    unguarded, _, _ = ShapingQP(problem.on_grid[:, sel], problem.weights[:, sel], b, problem.closing.rows,
+                                limited=first_limited).solve()
+    assert np.any(unguarded < b.lo - 1.0)                 # the case the rows are added for
+    problem.solve()
+    solved = problem.last[:, sel]
+    assert problem.closing.limited.sum() > first_limited.sum()
+    assert np.all(solved >= b.lo - 1.0) and np.all(solved <= b.hi + 1.0)   # (within the solver's tolerance)

@@ -90,6 +90,11 @@ def test_a_slower_servo_in_the_robot_file_is_planned_for() -> None:
     segs = papa(1.5)
     m = shape(plan(segs, PARAMS, rate=robot.rate_hz), segs, PARAMS, robot, cal)
     i = cal.servo_names.index("lower_lip")
-    assert np.max(np.abs(np.diff(m.goals[:, i]))) <= slow.dynamics.speed / robot.rate_hz * 1.25 + 1
+    # The motion the QP plans moves at most the servo's speed per frame; the goals lead it by the
+    # braking distance v^2 / (2 accel), which changes by at most v * ACCEL_SHARE per second (the
+    # share of the acceleration the QP uses): at most 1 + ACCEL_SHARE times the speed step, plus a
+    # unit of rounding. (The datasheet speed, twice the declared one, would allow 60 units.)
+    from animatronic.shaping.problem import ACCEL_SHARE
+    assert np.max(np.abs(np.diff(m.goals[:, i]))) <= slow.dynamics.speed / robot.rate_hz * (1 + ACCEL_SHARE) + 1
     run = closing_run(robot, segs)
     assert run.report.count("achieved") == (5, 5), run.report.table()

@@ -1,8 +1,9 @@
 """`animatronic say TEXT`: the whole path, text -> speech -> plan -> calibration -> moving lips.
 
 Festival (or espeak-ng) synthesises the text while the bus is opened and the servos move gently to
-neutral, so the first frame follows the request by little more than the synthesis itself. Then the
-plan is computed, mapped through the robot's calibration and streamed in time with the audio.
+neutral, and a worker process imports the shaping stage's solver (shaping/worker.py), so the first
+frame follows the request by little more than the synthesis itself. Then the plan is computed,
+shaped for the robot's servos and streamed in time with the audio.
 """
 
 from __future__ import annotations
@@ -16,7 +17,10 @@ import tempfile
 import threading
 import time
 from collections.abc import Iterator
-from typing import IO
+from typing import IO, TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from animatronic.shaping.worker import ShapingWorker
 
 HELP = "text to speech to moving lips"
 
@@ -122,18 +126,26 @@ def run(args: argparse.Namespace) -> int:
         finally:
             synthesised.set()
 
-    threading.Thread(target=synth, name="tts", daemon=True).start()
+    # The shaping stage's solver takes longer to import than anything else before the first frame:
+    # a worker process forked now (before any thread starts) imports it on the other core.
+    from animatronic.shaping.worker import ShapingWorker
+    worker = ShapingWorker() if args.shaping == "on" else None
     try:
-        return _speak(args, started, synthesised, outcome, wav_path)
-    finally:
+        threading.Thread(target=synth, name="tts", daemon=True).start()
         try:
-            synthesised.wait()  # never leave the synthesiser running behind us
-        finally:                # (even when a second Ctrl-C cuts that wait short)
-            shutil.rmtree(tmp, ignore_errors=True)
+            return _speak(args, started, synthesised, outcome, wav_path, worker)
+        finally:
+            try:
+                synthesised.wait()  # never leave the synthesiser running behind us
+            finally:                # (even when a second Ctrl-C cuts that wait short)
+                shutil.rmtree(tmp, ignore_errors=True)
+    finally:
+        if worker is not None:
+            worker.close()
 
 
 def _speak(args: argparse.Namespace, started: float, synthesised: threading.Event,
-           outcome: dict[str, object], wav_path: str) -> int:
+           outcome: dict[str, object], wav_path: str, worker: "ShapingWorker | None") -> int:
     from animatronic.pipeline import plan_utterance
     from animatronic.stream.audio import AudioPlayer
     from animatronic.stream.report import report, write_plot
@@ -146,19 +158,15 @@ def _speak(args: argparse.Namespace, started: float, synthesised: threading.Even
     with RobotSession(robot, cal, opener=open_robot_bus, port=args.port, trace_path=args.trace,
                       sim_faults=args.sim_faults) as session:
         sim = session.sim      # on --port sim: its trace shows what the servos achieved (--plot)
-        # Connected, servos at neutral: now wait for the speech. Meanwhile the QP solver and
-        # scipy.sparse (a few hundred ms to import) are imported in the time the wait leaves free.
-        if args.shaping == "on" and not synthesised.is_set():
-            from animatronic.shaping.qp import preload
-            threading.Thread(target=preload, name="preload", daemon=True).start()
-        synthesised.wait()
+        synthesised.wait()     # connected, servos at neutral: now the speech
         if "error" in outcome:
             raise outcome["error"]  # type: ignore[misc]
         segments = outcome["segments"]
         # The player (aplay) starts opening the sound device while the plan is computed.
         player = AudioPlayer(wav_path, enabled=not args.no_audio)
         try:
-            utterance = plan_utterance(segments, params, robot, cal, shaping=args.shaping == "on")
+            utterance = plan_utterance(segments, params, robot, cal, shaping=args.shaping == "on",
+                                       shaper=None if worker is None else worker.shape)
             write_outputs(args, utterance, params, robot, segments, wav_path)   # before anything moves
             result = session.stream(utterance.motion, player=player)
         finally:

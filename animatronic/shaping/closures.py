@@ -139,76 +139,143 @@ def row_layout(spans: Sequence[Span], times: np.ndarray, cal: "Calibration", m: 
     aperture = channel_rows(cal, ("ULO", "LLO"))
     lower = channel_rows(cal, ("LLO",))
     dt = times[1] - times[0] if n > 1 else 1.0
-    # One entry per (row, sample time): the channel's coefficients, sign and bound.
-    t_rows, coefs, signs, bounds, kinds = [], [], [], [], []
-    for span in spans:
-        inside = times[(times >= span.start) & (times <= span.end)]
-        samples = np.unique(np.append(inside, 0.5 * (span.start + span.end)))
-        samples = samples[(samples >= times[0]) & (samples <= times[-1])]
+    # Each span samples the frames inside its middle and its centre (once), all within the grid:
+    # built for every span at once (a loop of small numpy calls per span took most of the set-up).
+    starts = np.array([s.start for s in spans])
+    ends = np.array([s.end for s in spans])
+    centres = 0.5 * (starts + ends)
+    first = np.searchsorted(times, starts, side="left")
+    stop = np.searchsorted(times, ends, side="right")
+    at = np.searchsorted(times, centres, side="left")
+    on_frame = (at < stop) & (times[np.minimum(at, n - 1)] == centres)
+    extra = ~on_frame & (centres >= times[0]) & (centres <= times[-1])
+    inside = np.maximum(stop - first, 0)
+    span_of = np.concatenate([np.repeat(np.arange(len(spans)), inside), np.flatnonzero(extra)])
+    frame = np.repeat(first - np.cumsum(inside) + inside, inside) + np.arange(inside.sum())
+    t_all = np.concatenate([times[frame], centres[extra]])
+    order = np.lexsort((t_all, span_of))
+    samples = t_all[order]
+    count = inside + extra
+    offset = np.cumsum(count) - count
+    # The rows, span by span and side by side: (span, coefficients, sign, bound) per side.
+    sides: list[tuple[int, np.ndarray, float, float]] = []
+    for j, span in enumerate(spans):
         if span.kind == "bilabial":
             limit = -margin_mm if floor_mm is None else max(-margin_mm, floor_mm + 0.1)
-            sides = [(aperture, 1.0, limit)]
+            mine = [(aperture, 1.0, limit)]
         elif np.isfinite(span.llo_target):
-            sides = [(lower, 1.0, span.llo_target + LABIODENTAL_TOL_MM),
-                     (lower, -1.0, -(span.llo_target - LABIODENTAL_TOL_MM))]
+            mine = [(lower, 1.0, span.llo_target + LABIODENTAL_TOL_MM),
+                    (lower, -1.0, -(span.llo_target - LABIODENTAL_TOL_MM))]
         else:
             continue
-        for coef, sign, bound in sides:
-            if not np.any(coef):
-                continue
-            t_rows.append(samples)
-            coefs.append(np.tile(coef, (len(samples), 1)))
-            signs.append(np.full(len(samples), sign))
-            bounds.append(np.full(len(samples), bound))
-            kinds += [span.kind] * len(samples)
-    if not t_rows:
+        sides += [(j, coef, sign, bound) for coef, sign, bound in mine if count[j] and np.any(coef)]
+    if not sides:
         return empty
-    t = np.concatenate(t_rows)
-    coef = np.concatenate(coefs) * np.concatenate(signs)[:, np.newaxis]     # (rows, servos)
+    side_span = np.array([j for j, _, _, _ in sides])
+    per_side = count[side_span]
+    side_of = np.repeat(np.arange(len(sides)), per_side)
+    t = samples[np.repeat(offset[side_span] - np.cumsum(per_side) + per_side, per_side) + np.arange(per_side.sum())]
+    coef = np.array([c * sign for _, c, sign, _ in sides])[side_of]                 # (rows, servos)
+    bound = np.array([b for _, _, _, b in sides])[side_of]
+    kinds = [spans[j].kind for j, c in zip(side_span.tolist(), per_side.tolist()) for _ in range(c)]
     k0 = np.minimum(np.floor((t - times[0]) / dt + 1e-9).astype(int), n - 1)
     k1 = np.minimum(k0 + 1, n - 1)
     f = np.where(k1 == k0, 0.0, (t - times[k0]) / dt)
-    return RowLayout(n, m, coef, np.concatenate(bounds), kinds, k0, k1, f)
+    return RowLayout(n, m, coef, bound, kinds, k0, k1, f)
+
+
+def no_rows(frames: int, servos: int) -> Rows:
+    """No rows, on `servos` servos' positions at `frames` frames."""
+    import scipy.sparse as sp
+    return Rows(sp.csr_matrix((0, frames * servos)), np.zeros(0), [])
+
+
+class ClosureRows:
+    """A layout's rows on the solved servos: linearised where a motion is (`at`, for the QP), and
+    their exact values for a motion (`values`: what the rows linearised there would give it, with
+    no matrix built: the shaping stage checks every solve and prediction so, and only rarely needs
+    the rows anew). `deadband` (units per servo): a horn may stop anywhere within it of its goal,
+    so each row keeps that much more margin. `servos`: the rows on these servos' variables only
+    (the servos solved together, in order; every servo a row involves must be among them)."""
+
+    def __init__(self, layout: RowLayout, cal: "Calibration", deadband: np.ndarray | None = None,
+                 servos: Sequence[int] | np.ndarray | None = None) -> None:
+        self.layout, self.deadband = layout, deadband
+        self.servos = np.arange(layout.m) if servos is None else np.asarray(servos, int)
+        left_out = np.setdiff1d(np.arange(layout.m), self.servos)
+        if np.any(layout.coef[:, left_out]):
+            raise ValueError(f"closure rows involve servos {left_out.tolist()} that are not solved")
+        r = len(layout.bound)
+        # The curves are read only at the frames the rows lie between (a few per closure).
+        self.frames, where = np.unique(np.concatenate([layout.k0, layout.k1]), return_inverse=True)
+        self.k0, self.k1 = where[:r], where[r:]
+        self.curves = []
+        for i in range(layout.m):
+            mm, u = cal.curve(i)
+            order = np.argsort(u)
+            self.curves.append((u[order], mm[order]))
+
+    def _curves_at(self, units: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(displacement mm, d mm / d unit of the segment the point is on) of each servo at
+        `units` (frames, servos); beyond the curve's ends the displacement clamps."""
+        disp = np.empty(units.shape)
+        slope = np.empty(units.shape)
+        for i, (us, ms) in enumerate(self.curves):
+            seg = np.clip(np.searchsorted(us, units[:, i], side="right") - 1, 0, len(us) - 2)
+            disp[:, i] = np.interp(units[:, i], us, ms)
+            slope[:, i] = (ms[seg + 1] - ms[seg]) / (us[seg + 1] - us[seg])
+        return disp, slope
+
+    def _margin(self, slope: np.ndarray) -> np.ndarray:
+        """Per row, the deadband's share (mm): the channel may stop that far from where it is sent."""
+        if self.deadband is None:
+            return np.zeros(len(self.layout.bound))
+        near = np.where(self.layout.f < 0.5, self.k0, self.k1)
+        return (np.abs(self.layout.coef * slope[near]) * self.deadband).sum(axis=1)
+
+    def values(self, positions: np.ndarray) -> np.ndarray:
+        """Per row, how far the motion `positions` (frames, servos) is past its bound (mm; <= 0:
+        the row holds): the channel linear between the frames the row lies between."""
+        layout = self.layout
+        if len(layout.bound) == 0:
+            return np.zeros(0)
+        disp, slope = self._curves_at(positions[self.frames])
+        f = layout.f[:, np.newaxis]
+        channel = (layout.coef * ((1.0 - f) * disp[self.k0] + f * disp[self.k1])).sum(axis=1)
+        return channel + self._margin(slope) - layout.bound
+
+    def at(self, around: np.ndarray) -> Rows:
+        """The rows linearised at positions `around` (frames, servos)."""
+        import scipy.sparse as sp
+        layout, servos = self.layout, self.servos
+        n, r = layout.n, len(layout.bound)
+        if r == 0:
+            return no_rows(n, len(servos))
+        near_frames = around[self.frames]
+        disp, slope = self._curves_at(near_frames)
+        k0, k1 = self.k0, self.k1
+        coef, f = layout.coef, layout.f
+        # channel(t) ~ sum_i coef_i * (disp_i + slope_i * (p_i - around_i)), linear between frames
+        g0 = (1.0 - f)[:, np.newaxis] * coef * slope[k0]
+        g1 = f[:, np.newaxis] * coef * slope[k1]
+        const = ((1.0 - f)[:, np.newaxis] * coef * (disp[k0] - slope[k0] * near_frames[k0])).sum(axis=1) \
+            + (f[:, np.newaxis] * coef * (disp[k1] - slope[k1] * near_frames[k1])).sum(axis=1) \
+            + self._margin(slope)
+        block = np.arange(len(servos))
+        rows_i = np.repeat(np.arange(r), 2 * len(servos))
+        cols = np.stack([block[np.newaxis, :] * n + layout.k0[:, np.newaxis],
+                         block[np.newaxis, :] * n + layout.k1[:, np.newaxis]], axis=1)
+        vals = np.stack([g0[:, servos], g1[:, servos]], axis=1)
+        # Zeros are kept (a servo whose coefficient is 0 in a row, or a flat stretch of its curve): the
+        # pattern then depends on the layout alone, and the QP takes re-linearised rows as an update.
+        A = sp.csr_matrix((vals.reshape(-1), (rows_i, cols.reshape(-1))), shape=(r, n * len(servos)))
+        return Rows(A, layout.bound - const, layout.kinds)
 
 
 def rows_around(layout: RowLayout, around: np.ndarray, cal: "Calibration",
                 deadband: np.ndarray | None = None, servos: Sequence[int] | np.ndarray | None = None) -> Rows:
-    """The layout's rows linearised at positions `around` (frames, servos). `deadband` (units per
-    servo): a horn may stop anywhere within it of its goal, so each row keeps that much more
-    margin. `servos`: the rows on these servos' variables only (the servos solved together, in
-    order; every servo a row involves must be among them)."""
-    import scipy.sparse as sp
-    n, m = layout.n, layout.m
-    servos = np.arange(m) if servos is None else np.asarray(servos, int)
-    left_out = np.setdiff1d(np.arange(m), servos)
-    if np.any(layout.coef[:, left_out]):
-        raise ValueError(f"closure rows involve servos {left_out.tolist()} that are not solved")
-    r = len(layout.bound)
-    if r == 0:
-        return Rows(sp.csr_matrix((0, n * len(servos))), np.zeros(0), [])
-    # The curve read only at the frames the rows lie between (a few per closure, not every frame).
-    frames, at = np.unique(np.concatenate([layout.k0, layout.k1]), return_inverse=True)
-    k0, k1 = at[:r], at[r:]
-    near_frames = around[frames]
-    disp, slope = displacement_and_slope(cal, near_frames)
-    coef, f = layout.coef, layout.f
-    # channel(t) ~ sum_i coef_i * (disp_i + slope_i * (p_i - around_i)), linear between frames
-    g0 = (1.0 - f)[:, np.newaxis] * coef * slope[k0]
-    g1 = f[:, np.newaxis] * coef * slope[k1]
-    const = ((1.0 - f)[:, np.newaxis] * coef * (disp[k0] - slope[k0] * near_frames[k0])).sum(axis=1) \
-        + (f[:, np.newaxis] * coef * (disp[k1] - slope[k1] * near_frames[k1])).sum(axis=1)
-    if deadband is not None:
-        near = np.where(f < 0.5, k0, k1)
-        const += (np.abs(coef * slope[near]) * deadband).sum(axis=1)
-    block = np.arange(len(servos))
-    rows_i = np.repeat(np.arange(r), 2 * len(servos))
-    cols = np.stack([block[np.newaxis, :] * n + layout.k0[:, np.newaxis],
-                     block[np.newaxis, :] * n + layout.k1[:, np.newaxis]], axis=1)
-    vals = np.stack([g0[:, servos], g1[:, servos]], axis=1)
-    # Zeros are kept (a servo whose coefficient is 0 in a row, or a flat stretch of its curve): the
-    # pattern then depends on the layout alone, and the QP takes re-linearised rows as an update.
-    A = sp.csr_matrix((vals.reshape(-1), (rows_i, cols.reshape(-1))), shape=(r, n * len(servos)))
-    return Rows(A, layout.bound - const, layout.kinds)
+    """The layout's rows linearised at positions `around` (frames, servos), once (`ClosureRows`)."""
+    return ClosureRows(layout, cal, deadband, servos).at(around)
 
 
 def reachable_aperture(cal: "Calibration") -> tuple[float, list[tuple[str, float]]]:

@@ -19,6 +19,7 @@ goal changes inside its `deadband` do not move it. The numbers are the robot fil
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -32,9 +33,11 @@ if TYPE_CHECKING:
 #: The controller's share of the delay, in frames (see the module docstring).
 HOLD_FRAMES = {"dynamixel": 0.5, "maestro": 0.5, "ssc32": 1.0}
 #: The prediction integrates each horn's motion in steps of at most this (s), and at least this many
-#: per frame.
-SUBSTEP_S = 0.004
-MIN_SUBSTEPS = 4
+#: per frame: 5 ms at 100 Hz, 6.7 ms at 50 Hz. With the braking speed exact for the step (below),
+#: that is as close to the continuous motion (0.06-0.14 mm RMS on the shipped heads' shaped
+#: paragraph) as steps of 2.5 and 4 ms were with sqrt(2 a d), in half the steps.
+SUBSTEP_S = 0.007
+MIN_SUBSTEPS = 2
 #: Hobby servo pulses repeat every 20 ms (the Maestro's default period; analog servos expect 50 Hz).
 PULSE_PERIOD_S = 0.020
 #: ... and the share of that period a new target waits for its pulse, on average, per controller.
@@ -137,10 +140,11 @@ def predict(goals: np.ndarray, times: np.ndarray, servo_plants: list[Plant], rat
 def _chase(desired: list[float], pos: float, v_max: float, a_max: float, band: float) -> list[float]:
     """One horn chasing `desired` (one value per step), from rest at `pos`: positions per step.
 
-    Each step: the speed wanted is what still lets the horn brake to a stop on the goal
-    (sqrt(2 a distance), at most v_max; none inside the deadband), reached by changing the speed
-    by at most a_max; a step as long as the distance left or longer (whichever its direction)
-    puts the horn on the goal, at rest.
+    Each step: the speed wanted is the fastest from which the horn can still brake to a stop on
+    the goal in steps of this size (v + the braking distance from v - a_max at most the distance:
+    sqrt(a^2 / 4 + 2 a distance) - a / 2, at most v_max; none inside the deadband), reached by
+    changing the speed by at most a_max; a step as long as the distance left or longer (whichever
+    its direction) puts the horn on the goal, at rest.
     Plain floats and branches rather than numpy (a few thousand steps on one scalar each) or
     min/abs/copysign calls: this loop is most of the shaping stage's time."""
     out = [pos]
@@ -148,17 +152,19 @@ def _chase(desired: list[float], pos: float, v_max: float, a_max: float, band: f
     sqrt = math.sqrt
     vel = 0.0
     two_a = 2.0 * a_max
+    half_a = 0.5 * a_max
+    quarter_a2 = half_a * half_a
     below = -band
     for goal in desired[1:]:
         error = goal - pos
         if error > band:
             dist = error
-            wanted = sqrt(two_a * error)
+            wanted = sqrt(quarter_a2 + two_a * error) - half_a
             if wanted > v_max:
                 wanted = v_max
         elif error < below:
             dist = -error
-            wanted = -sqrt(-two_a * error)
+            wanted = half_a - sqrt(quarter_a2 - two_a * error)
             if wanted < -v_max:
                 wanted = -v_max
         else:
@@ -199,9 +205,25 @@ def limit_goals(goals: np.ndarray, servo_plants: list[Plant], start: np.ndarray 
 
 
 def _step_limited(goals: list[float], prev: float, step: float, lo: float, hi: float) -> list[float]:
-    """One servo's goals, each at most `step` from the one before (from `prev`), within [lo, hi]."""
-    out = []
-    for goal in goals:
-        prev = min(max(prev + min(max(goal - prev, -step), step), lo), hi)
-        out.append(prev)
-    return out
+    """One servo's goals, each at most `step` from the one before (from `prev`), within [lo, hi].
+
+    Only the stretches that need it are stepped through: from a change larger than `step` until
+    the limited goal has caught up with the goals again (from there it is the goals themselves,
+    up to the next such change)."""
+    g = np.asarray(goals, float)
+    jumps = np.flatnonzero(np.abs(np.diff(np.concatenate([[prev], g]))) > step).tolist()
+    out = list(goals)
+    k = 0
+    while True:
+        j = bisect.bisect_left(jumps, k)
+        if j == len(jumps):
+            return out
+        k = jumps[j]
+        if k > 0:
+            prev = out[k - 1]
+        while k < len(out):
+            prev = min(max(prev + min(max(goals[k] - prev, -step), step), lo), hi)
+            out[k] = prev
+            k += 1
+            if prev == goals[k - 1]:
+                break

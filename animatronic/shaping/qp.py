@@ -7,7 +7,7 @@ d = p - plan (small numbers: better conditioned than ~2000 units), plus one slac
     minimise   sum_ik w_ik d_ik^2  +  SMOOTH * sum_ik w_ik (second difference of d)^2
                + sum_r (RHO * s_r + RHO2 * s_r^2)
     subject to p[i, 0] = start_i                  (the servo is at neutral when the stream starts)
-               lo_i <= p[i, k] <= hi_i            (limits)
+               lo_i <= p[i, k] <= hi_i            (limits, at the frames asked for)
                |p[i, k+1] - p[i, k]| <= step_i     (the servo's speed and the robot's max_speed)
                |second difference| <= acc_i        (the servo's acceleration)
                A p - s <= b,  s >= 0              (closure rows, soft: where the dynamics cannot
@@ -16,7 +16,7 @@ d = p - plan (small numbers: better conditioned than ~2000 units), plus one slac
 `w_ik` is (mm per unit)^2 of the servo's curve at the plan, so the cost is least squares in mm.
 Set up once per utterance: rows linearised anew (another segment of a servo's curve) have the
 same pattern, so `relinearise` only updates their values and bounds in the solver.
-The solver's tolerance is a fraction of a device unit; `shape` then rounds and enforces limits
+The solver's tolerance is a small fraction of a millimetre; `shape` then rounds and enforces limits
 and `max_speed` exactly on the integer goals (plant.limit_goals), whatever the solver returned.
 """
 
@@ -41,13 +41,16 @@ SMOOTH = 0.5
 #: 1e2, which made the goals of a slowed lip step faster than the servo), and 3e2 with
 #: check_termination 10 (below) 2 640; all closed the same 567 of 567 closures predicted.
 RHO, RHO2 = 3e2, 3e2
-#: OSQP's tolerances, in device units (fractions of one).
-EPS = 3e-2
+#: OSQP's tolerances, on the QP's variables (millimetres, see `scale`). 5e-2 rather than 3e-2: 7 %
+#: fewer iterations over the 18 cases, the same closures predicted and tracking error.
+EPS = 5e-2
 MAX_ITER = 8000
-#: check_termination 10: the solves after the first (warm, 20-50 iterations) stop near where they
-#: converge, not at the next multiple of 25.
+#: check_termination 10: the solves after the first (warm, 10-30 iterations) stop near where they
+#: converge, not at the next multiple of 25. scaling 4: OSQP's own equilibration needs few passes
+#: on variables already in millimetres (10, its default, took a third of the set-up, for as many
+#: iterations).
 SETTINGS = dict(rho=0.01, eps_abs=EPS, eps_rel=EPS, max_iter=MAX_ITER, polishing=False, verbose=False, adaptive_rho=True,
-                check_termination=10)
+                check_termination=10, scaling=4)
 
 
 @dataclass
@@ -69,19 +72,25 @@ def preload() -> None:
     import scipy.sparse  # noqa: F401
 
 
-def _difference(n: int, order: int) -> "sp.csr_matrix":
-    """(n - order, n) forward difference matrix of the given order (1 or 2)."""
-    import scipy.sparse as sp
-    if order == 1:
-        return sp.diags([-np.ones(n - 1), np.ones(n - 1)], [0, 1], shape=(n - 1, n), format="csr")
-    return sp.diags([np.ones(n - 2), -2 * np.ones(n - 2), np.ones(n - 2)], [0, 1, 2], shape=(n - 2, n), format="csr")
+def _band(n: int, m: int, offsets: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """Row and column of every entry of m stacked (n - len(offsets) + 1, n) difference blocks
+    whose row j has its entries at columns j + offsets (block-diagonal, servo-major)."""
+    rows_per = max(n - offsets[-1], 0)
+    j = np.arange(rows_per)
+    block = np.arange(m)[:, np.newaxis, np.newaxis]
+    row = np.broadcast_to(block * rows_per + j[np.newaxis, :, np.newaxis], (m, rows_per, len(offsets)))
+    col = block * n + j[np.newaxis, :, np.newaxis] + np.array(offsets)[np.newaxis, np.newaxis, :]
+    return row.reshape(-1), col.reshape(-1)
 
 
 class ShapingQP:
     """The QP set up once (OSQP factorises it then); `solve(tighten=...)` moves the closure rows'
-    bounds and solves again from the last solution, without setting up anew."""
+    bounds and solves again from the last solution, without setting up anew. `limited` (frames,
+    servos; bool): the frames whose limits are rows (all by default; the first frame's start
+    always): the caller checks the others (problem.ShapingProblem)."""
 
-    def __init__(self, planned: np.ndarray, weights: np.ndarray, bounds: Bounds, rows: "Rows") -> None:
+    def __init__(self, planned: np.ndarray, weights: np.ndarray, bounds: Bounds, rows: "Rows",
+                 limited: np.ndarray | None = None) -> None:
         import osqp
         import scipy.sparse as sp
         n, m = planned.shape
@@ -91,45 +100,71 @@ class ShapingQP:
         self.plan = plan = planned.T.reshape(-1)                      # servo-major: i * n + k
         w = np.maximum(weights.T.reshape(-1), 1e-12)
 
-        # ---- cost
-        d2 = _difference(n, 2) if n >= 3 else sp.csr_matrix((0, n))
-        d1 = _difference(n, 1) if n >= 2 else sp.csr_matrix((0, n))
-        d1all = sp.block_diag([d1] * m, format="csr")
-        d2all = sp.block_diag([d2] * m, format="csr")
-        inner = w.reshape(m, n)[:, 1:-1].reshape(-1) if n >= 3 else np.zeros(0)
-        track = sp.diags(w) + (d2all.T @ sp.diags(SMOOTH * inner) @ d2all if n >= 3 else sp.csr_matrix((nv, nv)))
-        P = sp.block_diag([track, sp.diags(np.full(nr, RHO2))] if nr else [track], format="coo")
+        # ---- cost: the deviation's weights on the diagonal, plus SMOOTH times the squared second
+        # difference d[k] - 2 d[k+1] + d[k+2], weighted by the middle frame's w: within each servo's
+        # block a band of five diagonals (its upper triangle: offsets 0, 1, 2). The matrices are
+        # assembled from index arrays in one conversion each (scipy's block operations cost ~100
+        # us a call, and they were most of the set-up).
+        c = np.zeros((m, n))
+        if n >= 3:
+            c[:, :n - 2] = SMOOTH * w.reshape(m, n)[:, 1:-1]
+        c = c.reshape(-1)
+        c1 = np.concatenate([[0.0], c[:-1]])            # c[a - 1]
+        c2 = np.concatenate([[0.0, 0.0], c[:-2]])[:nv]  # c[a - 2]
+        at = np.arange(nv)
+        k = at % n
+        diag0 = w + c + 4.0 * c1 + c2
+        one, two = at[k <= n - 2], at[k <= n - 3]        # (a, a + 1) and (a, a + 2) inside a block
+        p_row = np.concatenate([at, one, two, nv + np.arange(nr)])
+        p_col = np.concatenate([at, one + 1, two + 2, nv + np.arange(nr)])
+        p_val = np.concatenate([diag0, -2.0 * (c[one] + c1[one]), c[two], np.full(nr, RHO2)])
         q = np.concatenate([np.zeros(nv), np.full(nr, RHO)])
 
-        # ---- constraints on d (p = plan + d) and s
+        # ---- constraints on d (p = plan + d) and s, in this order of rows: limits, first
+        # differences (speed), second differences (acceleration), closure rows, slacks >= 0
         lo = np.repeat(bounds.lo.astype(float), n) - plan
         hi = np.repeat(bounds.hi.astype(float), n) - plan
         first = np.arange(m) * n
         lo[first] = hi[first] = bounds.start - plan[first]
+        keep = np.ones(nv, bool) if limited is None else limited.T.reshape(-1).copy()
+        keep[first] = True
+        box = np.flatnonzero(keep)
+        lo, hi = lo[box], hi[box]
+        n1, n2 = m * max(n - 1, 0), m * max(n - 2, 0)
         step = np.repeat(bounds.step, n - 1) if n >= 2 else np.zeros(0)
         acc = np.repeat(bounds.acc, n - 2) if n >= 3 else np.zeros(0)
-        dp1, dp2 = d1all @ plan, d2all @ plan
+        dp1 = np.diff(planned.T, 1, axis=1).reshape(-1)
+        dp2 = np.diff(planned.T, 2, axis=1).reshape(-1) if n >= 3 else np.zeros(0)
         lows = [lo, -step - dp1, -acc - dp2]
         highs = [hi, step - dp1, acc - dp2]
-        hard = nv + d1all.shape[0] + d2all.shape[0]
-        blocks = [[sp.identity(nv, format="csr"), None], [d1all, None], [d2all, None]]
+        nb = len(box)
+        hard = nb + n1 + n2
+        r1, k1 = _band(n, m, (0, 1))
+        r2, k2 = _band(n, m, (0, 1, 2))
+        a_row = [np.arange(nb), nb + r1, nb + n1 + r2]
+        a_col = [box, k1, k2]
+        a_val = [np.ones(nb), np.tile([-1.0, 1.0], n1), np.tile([1.0, -2.0, 1.0], n2)]
         if nr:
-            blocks += [[rows.A, -sp.identity(nr)], [None, sp.identity(nr)]]
+            closure = rows.A.tocoo()
+            slack = nv + np.arange(nr)
+            a_row += [hard + closure.row, hard + np.arange(nr), hard + nr + np.arange(nr)]
+            a_col += [closure.col, slack, slack]
+            a_val += [closure.data, -np.ones(nr), np.ones(nr)]
             lows += [np.full(nr, -np.inf), np.zeros(nr)]
             highs += [rows.b - rows.A @ plan, np.full(nr, np.inf)]
-        A = sp.bmat(blocks, format="coo") if nr else sp.vstack([b for b, _ in blocks], format="coo")
+        a_row, a_col, a_val = np.concatenate(a_row), np.concatenate(a_col), np.concatenate(a_val)
+        shape_a = (hard + 2 * nr, nv + nr)
         self.rows_at = slice(hard, hard + nr)
         self.u = np.concatenate(highs)
         # Variables in millimetres (each servo's units times its median mm per unit): costs and
         # closure rows then live on one scale, which OSQP converges on in far fewer iterations.
         self.scale = np.concatenate([np.repeat(np.sqrt(np.median(w[i * n:(i + 1) * n])), n) for i in range(m)]
                                     + [np.ones(nr)])
-        # Scaled as diag(1/scale) P diag(1/scale) and A diag(1/scale), entry by entry (cheaper
-        # than two sparse products); OSQP reads P's upper triangle.
-        upper = P.row <= P.col
-        P_scaled = sp.csc_matrix((P.data[upper] / (self.scale[P.row[upper]] * self.scale[P.col[upper]]),
-                                  (P.row[upper], P.col[upper])), shape=P.shape)
-        A_scaled = sp.csc_matrix((A.data / self.scale[A.col], (A.row, A.col)), shape=A.shape)
+        # Scaled as diag(1/scale) P diag(1/scale) and A diag(1/scale), entry by entry; OSQP reads
+        # P's upper triangle.
+        P_scaled = sp.csc_matrix((p_val / (self.scale[p_row] * self.scale[p_col]), (p_row, p_col)),
+                                 shape=(nv + nr, nv + nr))
+        A_scaled = sp.csc_matrix((a_val / self.scale[a_col], (a_row, a_col)), shape=shape_a)
         A_scaled.sort_indices()
         # Where the closure rows' entries sit in A's data (column-major, rows sorted: the order
         # of rows.A.tocsc()'s), so that rows linearised anew with the same pattern are an update.
@@ -146,7 +181,8 @@ class ShapingQP:
                                            np.diff(indptr)))
             if not embedded:         # (a sparse library that stores them otherwise: set up anew)
                 self._rows_pattern = None
-        self.solver = osqp.OSQP()
+        self.solver = osqp.OSQP(algebra="builtin")   # (not the default: it tries to import the CUDA and MKL
+                                                     # builds first, each time, and fails)
         self.l = np.concatenate(lows)
         self.solver.setup(P=P_scaled, q=q / self.scale, A=A_scaled, l=self.l, u=self.u, **SETTINGS)
 
