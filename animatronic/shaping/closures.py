@@ -209,18 +209,21 @@ class ClosureRows:
         # The curves are read only at the frames the rows lie between (a few per closure).
         self.frames, where = np.unique(np.concatenate([layout.k0, layout.k1]), return_inverse=True)
         self.k0, self.k1 = where[:r], where[r:]
-        self.curves = []
-        for i in range(layout.m):
+        # Only the servos some row involves are read (the others' coefficients are 0).
+        self.used = np.flatnonzero(np.any(layout.coef != 0, axis=0)).tolist()
+        self.curves = {}
+        for i in self.used:
             mm, u = cal.curve(i)
             order = np.argsort(u)
-            self.curves.append((u[order], mm[order]))
+            self.curves[i] = (u[order], mm[order])
 
     def _curves_at(self, units: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(displacement mm, d mm / d unit of the segment the point is on) of each servo at
-        `units` (frames, servos); beyond the curve's ends the displacement clamps."""
-        disp = np.empty(units.shape)
-        slope = np.empty(units.shape)
-        for i, (us, ms) in enumerate(self.curves):
+        """(displacement mm, d mm / d unit of the segment the point is on) of each servo the rows
+        involve at `units` (frames, servos; 0 for the others); beyond the curve's ends the
+        displacement clamps."""
+        disp = np.zeros(units.shape)
+        slope = np.zeros(units.shape)
+        for i, (us, ms) in self.curves.items():
             seg = np.clip(np.searchsorted(us, units[:, i], side="right") - 1, 0, len(us) - 2)
             disp[:, i] = np.interp(units[:, i], us, ms)
             slope[:, i] = (ms[seg + 1] - ms[seg]) / (us[seg + 1] - us[seg])

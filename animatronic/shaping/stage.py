@@ -30,6 +30,8 @@ if TYPE_CHECKING:
 
 #: Solves again, at most this many times, where the prediction misses a closure the QP made.
 CORRECTIONS = 2
+#: ... where the prediction misses some closure row by at least this much (mm) more than the QP's motion.
+ENOUGH_MM = 0.02
 
 
 def frame_times(traj: Trajectory, rate_hz: float) -> np.ndarray:
@@ -91,7 +93,7 @@ def shape(traj: Trajectory, segments: Sequence["Segment"], params: "ParamSet | N
             # own braking and acceleration) misses a closure the QP's motion made, ask for that
             # much more there, and solve again.
             shortfall = problem.shortfall(predicted, wanted)
-            if attempt == CORRECTIONS or shortfall is None or np.max(shortfall, initial=0.0) < 0.02:
+            if attempt == CORRECTIONS or shortfall is None or np.max(shortfall, initial=0.0) < ENOUGH_MM:
                 break
             tighten = shortfall if tighten is None else tighten + shortfall
     return ShapedMotion(rate, times, goals, predicted, planned, cal.servo_names, tuple(warnings),

@@ -92,6 +92,7 @@ def _serve(conn: "Connection", commands_end: "Connection") -> None:
         from animatronic.shaping import shape
         from animatronic.shaping.qp import preload
         preload()
+        import calib.robot, calib.transmission  # noqa: F401,E401 (the job's robot and calibration unpickle at once)
         args, kwargs = conn.recv()
     except (EOFError, OSError, ImportError):   # closed before it was asked; or no solver: the
         return                                 # command shapes itself, and says why
