@@ -16,7 +16,8 @@ same timings, with this interpreter: run it once per tree to compare two version
 How a call is counted without instrumenting the interpreter: callgrind zeroes its counters on entry to
 a C function and dumps them on entry to another (`--zero-before`, `--dump-before`); the child calls
 `os.getppid()` just before the measured call and `os.getpgrp()` just after it, two functions nothing
-else in the process calls. Needs valgrind (Debian's package).
+else in the process calls (their symbols must be in the interpreter: a stripped build has none). Needs
+valgrind (Debian's package).
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 CHILD = r"""
-import os, pickle, sys
+import gc, os, pickle, sys
 from pathlib import Path
 cases = pickle.load(open(sys.argv[1], "rb"))
 root = Path(sys.argv[2])
@@ -44,6 +45,9 @@ from animatronic.engine.params import load_default_params
 from animatronic.shaping import shape
 from calib.robot import load_robot
 from calib.transmission import Calibration
+os.getppid()              # a first interval, not counted: callgrind's first one carries costs from
+os.getpgrp()              # before its first zeroing
+print("- warm-up 0", flush=True)
 for name, lang, head, segs in cases:
     params = load_default_params(lang)
     robot = load_robot(root / "config" / "robots" / f"{head}-head.yaml", channels=params.channels)
@@ -52,6 +56,7 @@ for name, lang, head, segs in cases:
     shape(traj, segs, params, robot, cal)                      # warm: imports, first calls
     for what, call in (("plan", lambda: plan(list(segs), params, rate=robot.rate_hz)),
                        ("shape", lambda: shape(traj, segs, params, robot, cal))):
+        gc.collect()      # (a collection the calls before made due is not the measured call's)
         os.getppid()
         call()
         os.getpgrp()
@@ -86,8 +91,8 @@ def main(argv: list[str] | None = None) -> int:
             f.write(CHILD)
         print(f"callgrind: {len(cases)} cases, code of {root} (a few minutes)", file=sys.stderr, flush=True)
         env = dict(os.environ, PYTHONPATH=str(root), PYTHONHASHSEED="0")
-        run = subprocess.run(["valgrind", "--tool=callgrind", "--zero-before=os_getppid*",
-                              "--dump-before=os_getpgrp*", f"--callgrind-out-file={tmp}/cg.out", sys.executable,
+        run = subprocess.run(["valgrind", "--tool=callgrind", "--zero-before=os_getppid",
+                              "--dump-before=os_getpgrp", f"--callgrind-out-file={tmp}/cg.out", sys.executable,
                               os.path.join(tmp, "child.py"), os.path.join(tmp, "cases.pkl"), str(root)],
                              capture_output=True, text=True, env=env, cwd=tmp)
         if run.returncode != 0:
@@ -103,10 +108,14 @@ def main(argv: list[str] | None = None) -> int:
             if "os_getpgrp" in trigger and total:        # the dumps at the end of a measured call
                 counts.append(int(total.split()[1]))
     if len(counts) != len(labels):
-        print(f"error: {len(counts)} dumps for {len(labels)} measured calls", file=sys.stderr)
+        print(f"error: {len(counts)} dumps for {len(labels)} measured calls (callgrind needs the interpreter's "
+              "symbols os_getppid and os_getpgrp: a stripped python3 has none; pyenv's and python.org's do)",
+              file=sys.stderr)
         return 1
     table: dict[str, dict[str, float]] = {}
     for (name, what, seconds), n in zip(labels, counts):
+        if name == "-":
+            continue
         table.setdefault(name, {"seconds": float(seconds)})[what] = n / 1e6
     print(f"Instructions per call (millions; callgrind), code of {root.name}\n")
     print("| case | speech (s) | plan() (baseline) | shape() | shape() per 10 s of speech | shape / plan |")

@@ -77,8 +77,9 @@ def test_the_lips_close_on_the_simulated_dynamixel_head_at_2x() -> None:
 
 
 def test_a_slower_servo_in_the_robot_file_is_planned_for() -> None:
-    """`dynamics:` is what the planner uses: a lower lip declared half as fast gets goals that
-    never ask more of it, and the simulated (faster) servo still closes."""
+    """`dynamics:` is what the planner uses: a lower lip declared half as fast gets goals planned
+    for that speed (the motion within it, the goals ahead of it by its braking distance: well under
+    the datasheet speed's steps), and the simulated (faster) servo still closes."""
     base = load_robot(shipped("robots", "dynamixel-head.yaml"), channels=PARAMS.channels)
     lip = base.servos["lower_lip"]
     slow = dataclasses.replace(lip, dynamics=dataclasses.replace(lip.dynamics, speed=lip.dynamics.speed / 2))

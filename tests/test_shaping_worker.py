@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -44,23 +45,41 @@ def same_motion(a, b) -> None:
     assert a.warnings == b.warnings and a.servo_names == b.servo_names and a.shaped == b.shaped
 
 
-def test_the_worker_shapes_as_shape_does(utterance):
-    here = shape(*utterance)
-    with ShapingWorker() as worker:
-        assert worker._proc is not None and worker._proc.is_alive()      # a process of its own
-        pid = worker._proc.pid
+def shaping_here_fails(monkeypatch) -> None:
+    """From now on `shape` in this process raises: what a worker forked before returns is its own."""
+    import animatronic.shaping.stage as stage
+
+    def not_here(*args, **kwargs):
+        raise RuntimeError("shaped in the command's process, not the worker's")
+    monkeypatch.setattr(stage, "shape", not_here)
+
+
+def test_the_worker_shapes_as_shape_does(utterance, monkeypatch):
+    here, off_here = shape(*utterance), shape(*utterance, enabled=False)
+    with ShapingWorker() as worker, ShapingWorker() as second:
+        shaping_here_fails(monkeypatch)
         there = worker.shape(*utterance)
-        assert pid != os.getpid()
+        off = second.shape(*utterance, enabled=False)
     same_motion(there, here)
-    off = ShapingWorker().shape(*utterance, enabled=False)
-    same_motion(off, shape(*utterance, enabled=False))
+    same_motion(off, off_here)
 
 
-def test_an_error_in_the_worker_is_raised_here(utterance):
+def test_an_error_in_the_worker_is_raised_here(utterance, monkeypatch):
     traj, segments, params, robot, cal = utterance
     broken = Trajectory(np.array([0.0, np.nan]), np.zeros((2, len(traj.channels))), traj.channels)
-    with ShapingWorker() as worker, pytest.raises(ValueError, match="trajectory times must be finite"):
-        worker.shape(broken, segments, params, robot, cal)
+    with ShapingWorker() as worker:
+        shaping_here_fails(monkeypatch)
+        with pytest.raises(ValueError, match="trajectory times must be finite"):
+            worker.shape(broken, segments, params, robot, cal)
+
+
+def test_a_job_that_does_not_pickle_is_shaped_here(utterance):
+    traj, segments, params, robot, cal = utterance
+
+    class Phones(list):                 # a class local to the test: pickle cannot name it
+        pass
+    with ShapingWorker() as worker:
+        same_motion(worker.shape(traj, Phones(segments), params, robot, cal), shape(*utterance))
 
 
 def test_a_dead_worker_is_replaced_by_shaping_here(utterance):
@@ -78,6 +97,35 @@ def test_closing_ends_the_worker_at_once():
     worker.close()
     assert not proc.is_alive() and time.monotonic() - started < 1.5
     worker.close()                                 # idempotent
+
+
+def test_the_worker_runs_none_of_the_commands_signal_handlers():
+    """With the CLI's handlers installed (SIGTERM raises in the command), a worker stopped at once,
+    before or after it has its own, ends without a word; and one whose fork fails leaves shaping
+    here, closed cleanly."""
+    from animatronic import signals
+    previous = signals.install()
+    try:
+        for delay in (0.0, 0.0, 0.002, 0.02, 0.2):
+            worker = ShapingWorker()
+            proc = worker._proc
+            time.sleep(delay)
+            started = time.monotonic()
+            worker.close()
+            assert proc.exitcode == -signal.SIGKILL or proc.exitcode == 0
+            assert time.monotonic() - started < 1.5
+    finally:
+        signals.restore(previous)
+
+
+def test_a_fork_that_fails_leaves_shaping_here(utterance, monkeypatch):
+    def no_more_processes():
+        raise OSError(11, "Resource temporarily unavailable")
+    monkeypatch.setattr(os, "fork", no_more_processes)
+    worker = ShapingWorker()
+    assert worker._proc is None and worker._conn is None
+    same_motion(worker.shape(*utterance), shape(*utterance))
+    worker.close()
 
 
 def orphans() -> set[int]:
@@ -120,6 +168,7 @@ def subreaper():
     libc.prctl(PR_SET_CHILD_SUBREAPER, 0, 0, 0, 0)
 
 
+@pytest.mark.skipif(shutil.which("festival") is None, reason="festival not installed")
 @pytest.mark.parametrize("how", ["done", "SIGINT", "SIGTERM"])
 def test_say_leaves_no_worker_behind(subreaper, how):
     before = orphans()

@@ -209,7 +209,7 @@ def _step_limited(goals: list[float], prev: float, step: float, lo: float, hi: f
 
     Only the stretches that need it are stepped through: from a change larger than `step` until
     the limited goal has caught up with the goals again (from there it is the goals themselves,
-    up to the next such change)."""
+    up to the next such change: exact because `limit_goals` has put them within [lo, hi] first)."""
     g = np.asarray(goals, float)
     jumps = np.flatnonzero(np.abs(np.diff(np.concatenate([[prev], g]))) > step).tolist()
     out = list(goals)

@@ -15,6 +15,7 @@ checked against the limits it was not given, and solved again with those rows wh
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -44,6 +45,8 @@ RELINEARISE = 2
 #: speech keeps the servos well inside their limits, and a third fewer rows is less work in every
 #: iteration, and fewer iterations (over `bench_closure.py`'s 18 cases: 2 330 instead of 2 760).
 LIMIT_BAND = 0.1
+#: ... and after this many solutions that passed a limit, every limit is a row.
+LIMIT_ROUNDS = 2
 
 
 @dataclass
@@ -135,20 +138,25 @@ class ShapingProblem:
 
     def _solve_within_limits(self, group: Group, warm: np.ndarray, tighten: np.ndarray | None = None) -> np.ndarray:
         """The group's QP solution (knots, its servos), set up anew with more limit rows for as long
-        as it passes a limit where it has none (a few knots more each time, so it ends)."""
+        as it passes a limit where it has none: the knots near where it did, then, after
+        LIMIT_ROUNDS, every knot (so at most that many set-ups more)."""
         sel = group.servos
         b = self.bounds.select(sel)
-        while True:
+        for again in itertools.count():
             if group.qp is None:
                 group.qp = ShapingQP(self.on_grid[:, sel], self.weights[:, sel], b, group.rows, limited=group.limited)
             solved, _, _status = group.qp.solve(warm=warm, tighten=tighten)
             outside = ((solved < b.lo) | (solved > b.hi)) & ~group.limited
             if not outside.any():
                 return solved
-            whole = self.last.copy()
-            whole[:, sel] = solved
-            group.limited |= outside | self._near_limits(whole, sel)
+            if again + 1 >= LIMIT_ROUNDS:
+                group.limited[:] = True          # (then every limit is a row: no more rounds)
+            else:
+                whole = self.last.copy()
+                whole[:, sel] = solved
+                group.limited |= outside | self._near_limits(whole, sel)
             group.qp, warm = None, solved
+        raise AssertionError("unreachable")
 
     def shortfall(self, predicted: np.ndarray, wanted: np.ndarray) -> np.ndarray | None:
         """Per closure row (mm): how much further from closed the prediction is than the QP's
