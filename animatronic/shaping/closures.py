@@ -89,17 +89,27 @@ def channel_rows(cal: "Calibration", channels: Sequence[str]) -> np.ndarray:
     return coef
 
 
+def ascending_curve(cal: "Calibration", i: int) -> tuple[np.ndarray, np.ndarray]:
+    """Servo i's calibration points as (units ascending, mm): what np.interp reads."""
+    mm, u = cal.curve(i)
+    order = np.argsort(u)
+    return u[order], mm[order]
+
+
+def segment_slope(us: np.ndarray, ms: np.ndarray, units: np.ndarray) -> np.ndarray:
+    """d mm / d unit of the curve segment each of `units` is on (the end segment's beyond the
+    curve's ends, where the displacement clamps)."""
+    seg = np.clip(np.searchsorted(us, units, side="right") - 1, 0, len(us) - 2)
+    return (ms[seg + 1] - ms[seg]) / (us[seg + 1] - us[seg])
+
+
 def displacement_and_slope(cal: "Calibration", units: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Per frame and servo: displacement (mm) at `units` and d mm / d unit of the curve there
-    (the slope of the segment the point is on; 0 beyond the curve's ends, where it clamps)."""
+    (`segment_slope`)."""
     disp = cal.to_mm(units)
     slope = np.empty_like(disp)
     for i in range(cal.n_servos):
-        mm, u = cal.curve(i)
-        order = np.argsort(u)
-        us, ms = u[order], mm[order]
-        seg = np.clip(np.searchsorted(us, units[:, i], side="right") - 1, 0, len(us) - 2)
-        slope[:, i] = (ms[seg + 1] - ms[seg]) / (us[seg + 1] - us[seg])
+        slope[:, i] = segment_slope(*ascending_curve(cal, i), units[:, i])
     return disp, slope
 
 
@@ -211,11 +221,7 @@ class ClosureRows:
         self.k0, self.k1 = where[:r], where[r:]
         # Only the servos some row involves are read (the others' coefficients are 0).
         self.used = np.flatnonzero(np.any(layout.coef != 0, axis=0)).tolist()
-        self.curves = {}
-        for i in self.used:
-            mm, u = cal.curve(i)
-            order = np.argsort(u)
-            self.curves[i] = (u[order], mm[order])
+        self.curves = {i: ascending_curve(cal, i) for i in self.used}
 
     def _curves_at(self, units: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(displacement mm, d mm / d unit of the segment the point is on) of each servo the rows
@@ -224,9 +230,8 @@ class ClosureRows:
         disp = np.zeros(units.shape)
         slope = np.zeros(units.shape)
         for i, (us, ms) in self.curves.items():
-            seg = np.clip(np.searchsorted(us, units[:, i], side="right") - 1, 0, len(us) - 2)
             disp[:, i] = np.interp(units[:, i], us, ms)
-            slope[:, i] = (ms[seg + 1] - ms[seg]) / (us[seg + 1] - us[seg])
+            slope[:, i] = segment_slope(us, ms, units[:, i])
         return disp, slope
 
     def _margin(self, slope: np.ndarray) -> np.ndarray:

@@ -9,13 +9,13 @@ them): a servo's acceleration shapes its motion over tens of milliseconds anyway
 variables is half the solve. Servos the closures involve are solved together (the rows couple
 them); a servo whose plan asks for more than it can do and that no closure involves is solved once,
 in a QP of its own (nothing couples it to the others, and the corrections then leave it as it is);
-any other servo follows its plan. A servo's limits are rows of the QP only at the knots near them (`LIMIT_BAND`): every solution is
-checked against the limits it was not given, and solved again with those rows where it passed one.
+any other servo follows its plan. A servo's limits are rows of the QP only at the knots near them
+(`LIMIT_BAND`): every solution is checked against the limits it was not given, and solved again
+with those rows where it passed one.
 """
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -90,9 +90,10 @@ class ShapingProblem:
         self.last = self.on_grid.copy()
         self.layout = row_layout(self.spans, self.grid, cal, cal.n_servos, floor_mm=self.floor)
         self.closure_rows = ClosureRows(self.layout, cal, deadband=self.band, servos=self.solve_for)
-        self.closing = (Group(self.solve_for, self.closure_rows.at(self.on_grid), self._near_limits(self.on_grid, self.solve_for))
+        self.closing = (Group(self.solve_for, self.closure_rows.at(self.on_grid),
+                              self._near_limits(self.on_grid[:, self.solve_for], self.solve_for))
                         if self.solve_for else None)
-        self.alone = (Group(alone, no_rows(len(self.grid), len(alone)), self._near_limits(self.on_grid, alone))
+        self.alone = (Group(alone, no_rows(len(self.grid), len(alone)), self._near_limits(self.on_grid[:, alone], alone))
                       if alone else None)
         self._alone_solved = False
 
@@ -131,10 +132,10 @@ class ShapingProblem:
         return out
 
     def _near_limits(self, units: np.ndarray, servos: list[int]) -> np.ndarray:
-        """(knots, `servos`): where `units` (knots, every servo) come within LIMIT_BAND of a limit."""
+        """(knots, `servos`): where `units` (knots, those servos) come within LIMIT_BAND of a limit."""
         b = self.bounds.select(servos)
         band = LIMIT_BAND * (b.hi - b.lo)
-        return (units[:, servos] <= b.lo + band) | (units[:, servos] >= b.hi - band)
+        return (units <= b.lo + band) | (units >= b.hi - band)
 
     def _solve_within_limits(self, group: Group, warm: np.ndarray, tighten: np.ndarray | None = None) -> np.ndarray:
         """The group's QP solution (knots, its servos), set up anew with more limit rows for as long
@@ -142,21 +143,20 @@ class ShapingProblem:
         LIMIT_ROUNDS, every knot (so at most that many set-ups more)."""
         sel = group.servos
         b = self.bounds.select(sel)
-        for again in itertools.count():
+        rounds = 0
+        while True:
             if group.qp is None:
                 group.qp = ShapingQP(self.on_grid[:, sel], self.weights[:, sel], b, group.rows, limited=group.limited)
             solved, _, _status = group.qp.solve(warm=warm, tighten=tighten)
             outside = ((solved < b.lo) | (solved > b.hi)) & ~group.limited
             if not outside.any():
                 return solved
-            if again + 1 >= LIMIT_ROUNDS:
+            rounds += 1
+            if rounds >= LIMIT_ROUNDS:
                 group.limited[:] = True          # (then every limit is a row: no more rounds)
             else:
-                whole = self.last.copy()
-                whole[:, sel] = solved
-                group.limited |= outside | self._near_limits(whole, sel)
+                group.limited |= outside | self._near_limits(solved, sel)
             group.qp, warm = None, solved
-        raise AssertionError("unreachable")
 
     def shortfall(self, predicted: np.ndarray, wanted: np.ndarray) -> np.ndarray | None:
         """Per closure row (mm): how much further from closed the prediction is than the QP's
