@@ -1,7 +1,7 @@
-"""`animatronic import mocha|xrmb SRC -o CORPUS_DIR`: articulography recordings -> a fitting corpus.
+"""`animatronic import mocha|xrmb|haskins SRC -o CORPUS_DIR`: articulography recordings -> a fitting corpus.
 
-SRC is one recording (`.ema` for MOCHA-TIMIT, `.txy` for the X-ray microbeam database) with its
-`.lab` beside it, or a folder of them. Each recording becomes one token (`NAME.csv` + `NAME.lab`),
+SRC is one recording (`.ema` for MOCHA-TIMIT, `.txy` for the X-ray microbeam database, each with its
+`.lab` beside it; `.mat` for the Haskins IEEE rate-comparison database, labels inside), or a folder of them. Each recording becomes one token (`NAME.csv` + `NAME.lab`),
 or one token per repetition with `--split-at LABEL`: a new token starts at every segment with
 that (original) label, e.g. `--split-at s` for a /sa sa sa/ series. Channels ULO LLO ULP LLP JO in
 mm; labels mapped to the shipped English phone set (see animatronic/importers/common.py).
@@ -14,14 +14,14 @@ import sys
 from pathlib import Path
 
 HELP = "turn articulography recordings into a fitting corpus"
-EXTENSIONS = {"mocha": ".ema", "xrmb": ".txy"}
+EXTENSIONS = {"mocha": ".ema", "xrmb": ".txy", "haskins": ".mat"}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("kind", choices=sorted(EXTENSIONS), help="mocha (EMA .ema) or xrmb (X-ray microbeam .txy)")
+    parser.add_argument("kind", choices=sorted(EXTENSIONS), help="mocha (EMA .ema), xrmb (X-ray microbeam .txy) or haskins (MVIEW .mat)")
     parser.add_argument("src", metavar="SRC", help="a recording file, or a folder of them")
     parser.add_argument("-o", "--output", metavar="CORPUS_DIR", required=True, help="corpus folder to write")
-    parser.add_argument("--labels", metavar="LAB", help="label file (default: SRC with .lab)")
+    parser.add_argument("--labels", metavar="LAB", help="label file (default: SRC with .lab; haskins: the phones inside the .mat)")
     parser.add_argument("--split-at", metavar="LABEL",
                         help="start a new token at every segment with this original label")
     parser.add_argument("--rate", type=float, default=100.0, help="frames per second (default 100)")
@@ -34,10 +34,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from animatronic.errors import ConfigError
     from animatronic.importers.common import write_tokens
+    from animatronic.importers.haskins import load_haskins
     from animatronic.importers.mocha import load_mocha
     from animatronic.importers.xrmb import load_xrmb
 
-    load = load_mocha if args.kind == "mocha" else load_xrmb
+    load = {"mocha": load_mocha, "xrmb": load_xrmb, "haskins": load_haskins}[args.kind]
     src = Path(args.src)
     if src.is_dir():
         files = sorted(src.glob(f"*{EXTENSIONS[args.kind]}"))

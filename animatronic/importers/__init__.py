@@ -1,1 +1,2 @@
-"""Importers: articulography recordings (MOCHA-TIMIT EMA, Wisconsin X-ray microbeam) -> fitting corpora."""
+"""Importers: articulography recordings (MOCHA-TIMIT EMA, Wisconsin X-ray microbeam, Haskins IEEE
+rate-comparison MVIEW .mat) -> fitting corpora."""

@@ -1,7 +1,8 @@
 """Corpus phone labels -> the shipped English parameter set's phonemes (Festival's radio phone set).
 
-MOCHA-TIMIT labels go through the shared phone-set map `config/phonesets/mocha.yaml`
-(`animatronic.timings.phonesets.map_labels`), so an unmapped label is an error naming it. The
+MOCHA-TIMIT labels go through the shared phone-set map `config/phonesets/mocha.yaml`, the Haskins
+database's ARPAbet through `config/phonesets/arpabet.yaml` (`animatronic.timings.phonesets.map_labels`),
+so an unmapped label is an error naming it. The
 X-ray microbeam task labels have no shared map; the few they use are mapped here.
 """
 
@@ -15,7 +16,7 @@ from animatronic.segments import Segment
 
 #: X-ray microbeam task labels (lower-case ARPAbet-like, plus `a` for the /sa/ tasks).
 XRMB_TO_RADIO: dict[str, str] = {"sil": "pau", "sp": "pau", "a": "aa", "i": "iy", "u": "uw"}
-SHARED = {"mocha": "mocha"}
+SHARED = {"mocha": "mocha", "haskins": "arpabet"}
 
 
 def map_labels(segments: Sequence[Segment], corpus: str) -> list[Segment]:

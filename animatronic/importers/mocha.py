@@ -43,14 +43,20 @@ def _xy(coords: np.ndarray, cols: tuple[int, int]) -> np.ndarray:
     return np.column_stack([-coords[:, cols[0]], coords[:, cols[1]]])
 
 
+def read_mocha(path: Path, labels: str | os.PathLike[str] | None = None):
+    """(times, frames x 6: upper lip, lower lip, lower incisor as forward x, up y in mm, segments)."""
+    segments = htk.read(label_file(path, labels))
+    times, coords = read_ema(path)
+    parts = np.column_stack([_xy(coords, UPPER_LIP), _xy(coords, LOWER_LIP), _xy(coords, LOWER_INCISOR)])
+    return times, parts, segments
+
+
 def load_mocha(ema: str | os.PathLike[str], *, rate: float = 100.0, lowpass_hz: float | None = 15.0,
                closure_mm: float | None = None, split_at: str | None = None,
                labels: str | os.PathLike[str] | None = None) -> list[CorpusToken]:
     """The tokens of one `.ema` recording (labels from `labels` or the `.lab` beside it), not yet written."""
     path = Path(ema)
-    segments = htk.read(label_file(path, labels))
-    times, coords = read_ema(path)
-    parts = np.column_stack([_xy(coords, UPPER_LIP), _xy(coords, LOWER_LIP), _xy(coords, LOWER_INCISOR)])
+    times, parts, segments = read_mocha(path, labels)
     return recording_tokens(path.stem, times, parts, segments, "mocha", rate=rate, lowpass_hz=lowpass_hz,
                             closure_mm=closure_mm, split_at=split_at)
 

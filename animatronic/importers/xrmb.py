@@ -55,14 +55,19 @@ def read_txy(path: Path, max_gap_s: float = 0.1) -> tuple[np.ndarray, np.ndarray
     return times, np.column_stack([times, coords * 1e-3])
 
 
+def read_xrmb(path: Path, labels: str | os.PathLike[str] | None = None):
+    """(times, frames x 6: upper lip, lower lip, mandible incisor as forward x, up y in mm, segments)."""
+    segments = htk.read(label_file(path, labels))
+    times, coords = read_txy(path)
+    return times, coords[:, [*UPPER_LIP, *LOWER_LIP, *MANDIBLE_INCISOR]], segments
+
+
 def load_xrmb(txy: str | os.PathLike[str], *, rate: float = 100.0, lowpass_hz: float | None = 15.0,
                closure_mm: float | None = None, split_at: str | None = None,
                labels: str | os.PathLike[str] | None = None) -> list[CorpusToken]:
     """The tokens of one `.txy` recording (labels from `labels` or the `.lab` beside it), not yet written."""
     path = Path(txy)
-    segments = htk.read(label_file(path, labels))
-    times, coords = read_txy(path)
-    parts = coords[:, [*UPPER_LIP, *LOWER_LIP, *MANDIBLE_INCISOR]]
+    times, parts, segments = read_xrmb(path, labels)
     return recording_tokens(path.stem, times, parts, segments, "xrmb", rate=rate, lowpass_hz=lowpass_hz,
                             closure_mm=closure_mm, split_at=split_at)
 

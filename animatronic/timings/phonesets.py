@@ -35,7 +35,7 @@ from animatronic.errors import ConfigError, TimingError
 from animatronic.segments import Segment
 from animatronic.timings.base import shown
 
-PHONESETS = ("festival-it", "festival-en", "espeak-it", "espeak-en", "mocha", "timit",
+PHONESETS = ("festival-it", "festival-en", "espeak-it", "espeak-en", "mocha", "timit", "arpabet",
              "polly-it", "polly-en", "rhubarb-it", "rhubarb-en")
 
 
