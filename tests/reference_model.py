@@ -34,8 +34,9 @@ def fill_and_split(segs, silence=None, silence_max=None):
     return out
 
 
-def trajectory(segs, coef, channel, rate, model="cosi", shape="look-ahead", times=None):
-    """F(t_n) for one channel at t_n = n / rate (or at the given times)."""
+def trajectory(segs, coef, channel, rate, model="cosi", shape="look-ahead", times=None, lead=0.0):
+    """F(t_n) for one channel at t_n = n / rate (or at the given times); `lead` (s) shifts every
+    segment that much earlier before the model, the frames staying where they are."""
     N = len(segs)
     get = lambda name, i: coef[name][segs[i][0]][channel]  # noqa: E731
     t = [segs[i][1] + get("anchor", i) * (segs[i][2] - segs[i][1]) for i in range(N)]
@@ -71,7 +72,7 @@ def trajectory(segs, coef, channel, rate, model="cosi", shape="look-ahead", time
         logw = []
         shp = []
         for i in range(N):
-            tau = tn - t[i]
+            tau = tn - (t[i] - lead)
             alpha = get("alpha", i)
             if tau <= 0:
                 logd = math.log(alpha) - get("theta_bw", i) * abs(tau) ** get("c_bw", i)

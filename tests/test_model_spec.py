@@ -194,15 +194,18 @@ def segment_lists(draw):
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(coefficient_sets(), segment_lists(), st.sampled_from(["cosi", "cohen-massaro"]),
-       st.sampled_from(["look-ahead", "time-locked"]), st.booleans(), st.sampled_from([50.0, 100.0, 173.0]))
-def test_agrees_with_reference_implementation(phon, seg_list, model, shape, use_silence, rate):
+       st.sampled_from(["look-ahead", "time-locked"]), st.booleans(), st.sampled_from([50.0, 100.0, 173.0]),
+       st.sampled_from([0.0, 0.0, 0.02]) | st.floats(-0.1, 0.2))
+def test_agrees_with_reference_implementation(phon, seg_list, model, shape, use_silence, rate, lead):
     top = {"silence": "sil", "silence_max": 0.25} if use_silence else {}
+    if lead:
+        top["lead"] = lead
     ps = params(phon, model=model, shape=shape, channels=("Y", "Z"), **top)
     tr = plan([Segment(*s) for s in seg_list], ps, rate=rate)
     filled = ref.fill_and_split(seg_list, *(("sil", 0.25) if use_silence else (None, None)))
     coef = ref.coefficients_of(ps)
     for c, ch in enumerate(ps.channels):
-        expect = ref.trajectory(filled, coef, ch, rate, model=model, shape=shape)
+        expect = ref.trajectory(filled, coef, ch, rate, model=model, shape=shape, lead=lead)
         assert len(expect) == len(tr.times)
         assert np.all(np.isfinite(tr.values[:, c]))
         np.testing.assert_allclose(tr.values[:, c], expect, atol=1e-6, rtol=0)
@@ -226,6 +229,29 @@ def test_skip_rule_equals_all_segments_on_long_inputs(phon, seed, model):
     # last digits: there only float64's relative precision can hold, hence the rtol.)
     np.testing.assert_allclose(evaluate(tl, ps, times), evaluate_all_segments(tl, ps, times),
                                atol=1e-6, rtol=1e-12)
+
+
+def test_lead_moves_the_movement_earlier_and_keeps_the_frames():
+    """docs/model.md, "Lead": a file's lead L plans at t what the same file without it plans at
+    t + L; the frames stay those of the timings (the audio's clock)."""
+    phon = {"a": {"X": 10.0}, "p": {"resistance": 1.0, "X": -2.0}, "sil": {"X": 0.0}}
+    items = segs(("a", 0.0, 0.2), ("p", 0.2, 0.3), ("a", 0.3, 0.5))
+    base = params(phon, silence="sil")
+    led = params(phon, silence="sil", lead=0.04)
+    with_lead = plan(items, led)
+    assert len(with_lead.times) == len(plan(items, base).times) == 51
+    tl = resolve(items, base)
+    np.testing.assert_allclose(with_lead.values, evaluate(tl, base, with_lead.times + 0.04), atol=1e-12)
+    # The /p/ closure is reached 40 ms before its acoustic middle.
+    la = with_lead.channel("X")
+    assert abs(with_lead.times[int(np.argmin(la))] - 0.21) < 0.011
+
+
+def test_lead_must_be_a_small_number_of_seconds():
+    from animatronic.errors import ConfigError
+    for bad in (0.8, -0.6, "soon"):
+        with pytest.raises(ConfigError, match="lead"):
+            params({"a": {"X": 1.0}}, lead=bad)
 
 
 # ------------------------------------------------------------------ MODEL.md's properties

@@ -130,8 +130,10 @@ def channel_terms(timeline: Timeline, params: ParamSet, channel: int) -> Channel
         g_bw, g_fw = lookahead_extents(t, start, end)
     else:
         g_bw = g_fw = np.ones(n)
+    # The lead shifts the timings earlier before the model: every target instant, and with it every
+    # extent's ends; the extents (differences) are the same, so only the instants move.
     return ChannelTerms(
-        t=t, target=coef[IDX["target"]].copy(), log_alpha=np.log(coef[IDX["alpha"]]),
+        t=t - params.lead if params.lead else t, target=coef[IDX["target"]].copy(), log_alpha=np.log(coef[IDX["alpha"]]),
         theta=_sides(coef[IDX["theta_fw"]], coef[IDX["theta_bw"]]),
         c=_sides(coef[IDX["c_fw"]], coef[IDX["c_bw"]]),
         rho=_sides(rho_fw, rho_bw), beta=_sides(beta_fw, beta_bw),

@@ -35,12 +35,14 @@ DEFAULTS: dict[str, float] = {
 MODELS = ("cosi", "cohen-massaro")
 SHAPES = ("look-ahead", "time-locked")
 DEFAULT_CHANNELS = ("ULO", "LLO", "ULP", "LLP", "LW", "JO")
-TOP_KEYS = ("model", "shape", "silence", "silence_max", "channels", "defaults", "aliases", "closures",
+TOP_KEYS = ("model", "shape", "silence", "silence_max", "lead", "channels", "defaults", "aliases", "closures",
             "phonemes", "fapu")
 #: The kinds of lip closure a parameter file may declare (`closures:`): which phones the shaping
 #: stage must close on the robot (bilabial: the lips meet) or bring the lower lip to its target
 #: (labiodental: the lower lip at the upper teeth).
 CLOSURE_KINDS = ("bilabial", "labiodental")
+#: The largest |lead| (s) a file may give: real lips lead the acoustic boundaries by tens of ms.
+MAX_LEAD_S = 0.5
 IDX = {name: i for i, name in enumerate(COEFFICIENTS)}
 
 
@@ -59,6 +61,7 @@ class ParamSet:
     silence_max: float | None = None
     closures: dict[str, str] = field(default_factory=dict)  # phoneme key -> closure kind
     fapu: dict[str, float] | None = None   # optional face units for FAP export (animatronic.fap.fapu)
+    lead: float = 0.0      # s: the movement runs this far ahead of the timings (docs/model.md, "Lead")
 
     def coefficient(self, name: str) -> np.ndarray:
         """The (phonemes x channels) array of one coefficient."""
@@ -206,6 +209,11 @@ def parse_params(doc: Any, name: str = "<params>") -> ParamSet:
             raise ConfigError(f"{name}: silence_max: must be positive seconds, got {silence_max}")
         if silence is None:
             raise ConfigError(f"{name}: silence_max: needs `silence` to name the silence phoneme")
+    lead = 0.0
+    if doc.get("lead") is not None:
+        lead = _number(doc["lead"], name, "lead", "lead")
+        if not -MAX_LEAD_S <= lead <= MAX_LEAD_S:
+            raise ConfigError(f"{name}: lead: must be seconds between -{MAX_LEAD_S:g} and {MAX_LEAD_S:g}, got {lead}")
     fapu = None
     if doc.get("fapu") is not None:
         from animatronic.fap.fapu import FAPUValueError, fapu_from_mapping
@@ -215,7 +223,7 @@ def parse_params(doc: Any, name: str = "<params>") -> ParamSet:
             raise ConfigError(f"{name}: fapu: {e}") from None
     return ParamSet(path=name, model=model, shape=shape, channels=channels, phonemes=tuple(phonemes),
                     table=table, aliases=aliases, silence=silence, silence_max=silence_max,
-                    closures=closures, fapu=fapu)
+                    closures=closures, fapu=fapu, lead=lead)
 
 
 def _channels(value: Any, name: str) -> tuple[str, ...]:
@@ -390,6 +398,8 @@ def to_document(ps: ParamSet) -> dict[str, Any]:
         doc["silence"] = ps.silence
     if ps.silence_max is not None:
         doc["silence_max"] = ps.silence_max
+    if ps.lead:
+        doc["lead"] = ps.lead
     doc["channels"] = list(ps.channels)
     if ps.fapu:
         doc["fapu"] = dict(ps.fapu)
