@@ -39,6 +39,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sharpness", type=float, default=3.0, metavar="K",
                         help="no dominance falls below e^-K of its peak within 50 ms of its target "
                              "(keeps fits free of spikes; 0 = no limit; default 3)")
+    parser.add_argument("--normalise", action="store_true",
+                        help="fit an offset and a gain per speaker and channel with the model "
+                             "(speaker: a token's name before its first _)")
+    parser.add_argument("--prior", type=float, default=0.0, metavar="W",
+                        help="with --normalise: pull every free coefficient towards its initial value "
+                             "with weight W (mm^2 of mean squared error per unit of prior scale; default 0)")
+    parser.add_argument("--tie-classes", action="store_true",
+                        help="phonemes the initial file gives identical coefficients are fitted as one")
+    parser.add_argument("--keep-closures", action="store_true",
+                        help="the file's closure phones keep their dominance and resistance; their lip "
+                             "targets may only close further")
+    parser.add_argument("--speech-only", action="store_true",
+                        help="fit and score the frames inside speech only (not pauses)")
+    parser.add_argument("--lead", type=float, metavar="S",
+                        help="the fitted file's lead: the movement runs S seconds ahead of the phone timings "
+                             "(docs/model.md; default: INIT's)")
+    parser.add_argument("--leave-out", action="store_true",
+                        help="also fit once per recording, on all the others, and score r on the one left out")
     parser.add_argument("--report", metavar="REPORT.md", help="write a Markdown report with plots")
     parser.add_argument("--plots", type=int, default=6, metavar="N",
                         help="with --report: plot at most N tokens, held-out ones first (default 6)")
@@ -66,16 +84,27 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--ftol: must be between 0 and 1, got {args.ftol}")
     if not (math.isfinite(args.sharpness) and args.sharpness >= 0):
         raise ConfigError(f"--sharpness: must be 0 (no limit) or a positive number, got {args.sharpness}")
+    if not (math.isfinite(args.prior) and args.prior >= 0):
+        raise ConfigError(f"--prior: must be 0 or a positive number, got {args.prior}")
+    if args.prior and not args.normalise:
+        raise ConfigError("--prior: only with --normalise")
     if args.plots < 0:
         raise ConfigError(f"--plots: must be 0 or more, got {args.plots}")
     _check_outputs(args)
     init = load_params(args.params) if args.params else load_default_params(args.lang)
     options = Options(free=args.free, phonemes=args.phonemes, channels=args.channels, ties=args.tie,
                       bounds=args.bound, holdout=args.holdout, max_evaluations=args.max_evaluations,
-                      ftol=args.ftol, sharpness=args.sharpness or None)
+                      ftol=args.ftol, sharpness=args.sharpness or None, normalise=args.normalise,
+                      prior=args.prior, tie_classes=args.tie_classes, keep_closures=args.keep_closures,
+                      speech_only=args.speech_only, leave_out=args.leave_out, lead=args.lead)
     outcome = fit_corpus(args.corpus, init, options, progress=None if args.quiet else stderr_progress)
     for note in outcome.notes:
         sys.stderr.write(f"note: {note}\n")
+    if outcome.left_out:
+        from animatronic.fit.pipeline import correlations
+        for fold in outcome.left_out:
+            r = correlations(fold.tokens, fold.outcome.solution.params)
+            sys.stderr.write(f"left out {fold.recording}: r " + ", ".join(f"{k} {v:.3f}" for k, v in r.items()) + "\n")
     _write_outputs(args, outcome)
     line = f"RMSE {outcome.after.rmse:.4f} mm on {len(outcome.fit_tokens)} fitted tokens"
     if outcome.held_after is not None:

@@ -34,6 +34,13 @@ class Options:
     max_evaluations: int = 100
     ftol: float = 1e-4
     sharpness: float | None = DEFAULT_SHARPNESS   # see problem.SHARPNESS_SCALE_S; None = no limit
+    normalise: bool = False                 # an offset and a gain per speaker and channel (speakers.py)
+    prior: float = 0.0                      # weight of the pull towards the initial values (speakers.py)
+    tie_classes: bool = False               # phonemes with identical initial coefficients fit as one
+    keep_closures: bool = False             # closure phones keep their dominance (problem.keep_closures)
+    speech_only: bool = False               # score and fit the frames inside speech segments only
+    leave_out: bool = False                 # also fit once per recording left out, and score on it
+    lead: float | None = None               # s: the fitted file's lead (docs/model.md); None: INIT's
 
 
 @dataclass
@@ -60,19 +67,35 @@ class FitOutcome:
     held_before: Scores | None
     held_after: Scores | None
     notes: list[str] = field(default_factory=list)
+    left_out: list = field(default_factory=list)        # LeftOut folds, with Options.leave_out
 
 
 def _names(spec: str | None) -> list[str] | None:
     return None if spec is None else [n.strip() for n in spec.split(",") if n.strip()]
 
 
-def prepare(tokens: Sequence[Token], init: ParamSet, channels: list[str]) -> list[FitToken]:
+def prepare(tokens: Sequence[Token], init: ParamSet, channels: list[str],
+            speech_only: bool = False) -> list[FitToken]:
+    """The tokens' recorded frames of `channels` (with `speech_only`, those inside a segment that is
+    not the silence phoneme: a pause's posture is the speaker's own, and need not be the model's rest)."""
     ps = init.select_channels(channels)
     out = []
     for t in tokens:
         y = np.column_stack([t.recording.channel(ch) for ch in channels])
-        out.append(FitToken(t.name, t.recording.times, y, resolve(list(t.segments), ps)))
+        timeline = resolve(list(t.segments), ps)
+        keep = speech_mask(timeline, ps, t.recording.times) if speech_only else np.ones(len(y), bool)
+        if keep.sum() < 2:
+            raise ConfigError(f"{t.name}: fewer than two recorded frames inside its speech")
+        out.append(FitToken(t.name, t.recording.times[keep], y[keep], timeline))
     return out
+
+
+def speech_mask(timeline, ps: ParamSet, times: np.ndarray) -> np.ndarray:
+    """Frames inside a segment whose phoneme is not the parameter file's silence."""
+    seg = np.searchsorted(timeline.start, times, side="right") - 1
+    inside = (seg >= 0) & (times <= timeline.end[np.clip(seg, 0, None)])
+    silence = ps.phoneme_index(ps.silence) if ps.silence is not None else -1
+    return inside & (timeline.phoneme[np.clip(seg, 0, None)] != silence)
 
 
 def choose_channels(tokens: Sequence[Token], init: ParamSet, spec: str | None, notes: list[str]) -> list[str]:
@@ -121,13 +144,14 @@ def choose_phonemes(fit_tokens: Sequence[FitToken], ps: ParamSet, spec: str | No
     return list(dict.fromkeys(out))
 
 
-def score(tokens: Sequence[FitToken], ps: ParamSet) -> Scores:
-    """Engine predictions against the recordings."""
+def score(tokens: Sequence[FitToken], ps: ParamSet, normalisation=None) -> Scores:
+    """Engine predictions against the recordings (through each speaker's normalisation, if given;
+    a speaker it does not know is scored through the best offset and gain for its own frames)."""
     sq_ch = np.zeros(len(ps.channels))
     sq_ph: dict[str, list[float]] = {}
     frames = 0
     for t in tokens:
-        err = evaluate(t.timeline, ps, t.times) - t.y
+        err = predict(t, ps, normalisation) - t.y
         sq_ch += (err ** 2).sum(axis=0)
         frames += len(t.times)
         seg = np.clip(np.searchsorted(t.timeline.start, t.times, side="right") - 1, 0, len(t.timeline) - 1)
@@ -146,6 +170,39 @@ def score(tokens: Sequence[FitToken], ps: ParamSet) -> Scores:
     )
 
 
+def predict(token: FitToken, ps: ParamSet, normalisation=None) -> np.ndarray:
+    """The engine's prediction of a token's recording, normalised to its speaker when asked."""
+    f = evaluate(token.timeline, ps, token.times)
+    if normalisation is None:
+        return f
+    from animatronic.fit.speakers import best_affine, speaker_of
+
+    speaker = speaker_of(token.name)
+    if speaker in normalisation.speakers:
+        return normalisation.apply(speaker, f)
+    return best_affine(f, token.y)
+
+
+def correlations(tokens: Sequence[FitToken], ps: ParamSet) -> dict[str, float]:
+    """Pearson r, pooled over the tokens' frames, of the canonical model against each recorded
+    channel, and of the lip aperture LA = ULO + LLO when both are fitted: what a speaker's size and
+    zero cannot change, so it judges recordings of speakers the fit never saw."""
+    f = np.concatenate([evaluate(t.timeline, ps, t.times) for t in tokens])
+    y = np.concatenate([t.y for t in tokens])
+    pairs = {ch: (f[:, c], y[:, c]) for c, ch in enumerate(ps.channels)}
+    if "ULO" in ps.channels and "LLO" in ps.channels:
+        u, l_ = ps.channels.index("ULO"), ps.channels.index("LLO")
+        pairs = {"LA": (f[:, u] + f[:, l_], y[:, u] + y[:, l_]), **pairs}
+    return {name: pearson(a, b) for name, (a, b) in pairs.items()}
+
+
+def pearson(a: np.ndarray, b: np.ndarray) -> float:
+    """r of two series; 0 where either does not vary (a flat prediction follows nothing)."""
+    a, b = a - a.mean(), b - b.mean()
+    den = float(np.sqrt((a * a).sum() * (b * b).sum()))
+    return float((a * b).sum() / den) if den > 1e-12 else 0.0
+
+
 def merge(init: ParamSet, fitted_channels: ParamSet) -> ParamSet:
     """The whole initial set with the fitted channels' coefficients replaced."""
     table = init.table.copy()
@@ -158,15 +215,47 @@ def fit_corpus(corpus_dir: str | os.PathLike[str], init: ParamSet, options: Opti
                progress: Progress | None = None) -> FitOutcome:
     tokens = load_corpus(corpus_dir)
     notes: list[str] = []
+    init = with_lead(init, options.lead)
     channels = choose_channels(tokens, init, options.channels, notes)
     fit_idx, held_idx = holdout_split(tokens, options.holdout)
-    prepared = prepare(tokens, init, channels)
+    prepared = prepare(tokens, init, channels, options.speech_only)
     fit_tokens = [prepared[i] for i in fit_idx]
     held_tokens = [prepared[i] for i in held_idx]
+    outcome = fit_prepared(init, channels, fit_tokens, held_tokens, options, notes, progress)
+    outcome.tokens = list(tokens)
+    if options.leave_out:
+        outcome.left_out = leave_one_out(init, channels, fit_tokens, options, progress)
+    return outcome
+
+
+def with_lead(init: ParamSet, lead: float | None) -> ParamSet:
+    """INIT with the lead the fit is to use (docs/model.md, "Lead"), checked as the file's would be."""
+    if lead is None:
+        return init
+    from dataclasses import replace
+
+    from animatronic.engine.params import MAX_LEAD_S
+    if not (np.isfinite(lead) and abs(lead) <= MAX_LEAD_S):
+        raise ConfigError(f"--lead: must be seconds between -{MAX_LEAD_S:g} and {MAX_LEAD_S:g}, got {lead}")
+    return replace(init, lead=float(lead))
+
+
+def fit_prepared(init: ParamSet, channels: list[str], fit_tokens: list[FitToken], held_tokens: list[FitToken],
+                 options: Options, notes: list[str] | None = None,
+                 progress: Progress | None = None) -> FitOutcome:
+    """The fit of prepared tokens (fit_corpus without the corpus folder): also each leave-one-out fold."""
+    notes = [] if notes is None else notes
     ps = init.select_channels(channels)
     free = parse_free(options.free)
     phonemes = choose_phonemes(fit_tokens, ps, options.phonemes)
     ties = parse_ties(options.ties, free, ps)
+    if options.tie_classes:
+        from animatronic.fit.problem import identical_classes
+        # Every free coefficient a user's --tie does not already share among these phonemes.
+        for members in identical_classes(ps, phonemes):
+            coefs = {c for c in free if not any(c in uc and set(members) & set(up) for uc, up in ties)}
+            if coefs:
+                ties.append((coefs, members))
     fitted_names = {ps.phonemes[p] for p in phonemes}
     for coefs, tied in ties:
         absent = [ph for ph in tied if ph not in fitted_names]
@@ -177,17 +266,73 @@ def fit_corpus(corpus_dir: str | os.PathLike[str], init: ParamSet, options: Opti
     ys = np.concatenate([t.y for t in fit_tokens])
     ranges = np.column_stack([ys.min(axis=0), ys.max(axis=0)])
     problem = build_problem(ps, phonemes, free, ties, ranges, bounds, options.sharpness)
-    solution = solve(problem, fit_tokens, max_evaluations=options.max_evaluations,
-                     ftol=options.ftol, progress=progress)
+    if options.keep_closures:
+        from animatronic.fit.problem import keep_closures
+        problem = keep_closures(problem)
+    if options.normalise:
+        from animatronic.fit.speakers import solve_normalised
+        solution = solve_normalised(problem, fit_tokens, prior_weight=options.prior,
+                                    max_evaluations=options.max_evaluations, ftol=options.ftol,
+                                    progress=progress)
+        norm = solution.normalisation
+        # Before the fit, each speaker is seen through its best offset and gain for the initial set.
+        before = score(fit_tokens, ps, _EMPTY)
+    else:
+        if options.prior:
+            raise ConfigError("--prior: only with --normalise")
+        solution = solve(problem, fit_tokens, max_evaluations=options.max_evaluations,
+                         ftol=options.ftol, progress=progress)
+        norm = None
+        before = score(fit_tokens, ps)
     fitted = merge(init, solution.params)
+    held_norm = _EMPTY if options.normalise else None
     return FitOutcome(
-        initial=init, fitted=fitted, problem=problem, solution=solution, tokens=list(tokens),
+        initial=init, fitted=fitted, problem=problem, solution=solution, tokens=[],
         fit_tokens=fit_tokens, held_tokens=held_tokens,
-        before=score(fit_tokens, ps), after=score(fit_tokens, solution.params),
-        held_before=score(held_tokens, ps) if held_tokens else None,
-        held_after=score(held_tokens, solution.params) if held_tokens else None,
+        before=before, after=score(fit_tokens, solution.params, norm),
+        held_before=score(held_tokens, ps, held_norm) if held_tokens else None,
+        held_after=score(held_tokens, solution.params, held_norm) if held_tokens else None,
         notes=notes,
     )
+
+
+class _Empty:
+    """A normalisation that knows no speaker: every token through its own best offset and gain."""
+    speakers: tuple[str, ...] = ()
+
+
+_EMPTY = _Empty()
+
+
+def recording_of(name: str) -> str:
+    """The recording a token was cut from: its name without a trailing repetition number."""
+    from animatronic.fit.corpus import item_of
+    return item_of(name)
+
+
+@dataclass
+class LeftOut:
+    """One leave-one-out fold: the recording held back, and the fit of all the others."""
+
+    recording: str
+    outcome: FitOutcome
+    tokens: list[FitToken]        # the recording's tokens
+
+
+def leave_one_out(init: ParamSet, channels: list[str], tokens: Sequence[FitToken], options: Options,
+                  progress: Progress | None = None) -> list[LeftOut]:
+    """Fit once per recording, on all the others, keeping that recording's tokens for scoring."""
+    recordings = list(dict.fromkeys(recording_of(t.name) for t in tokens))
+    if len(recordings) < 2:
+        raise ConfigError("--leave-out: the corpus has a single recording; nothing to fit the others on")
+    folds = []
+    for k, rec in enumerate(recordings, start=1):
+        held = [t for t in tokens if recording_of(t.name) == rec]
+        rest = [t for t in tokens if recording_of(t.name) != rec]
+        if progress is not None:
+            sys.stderr.write(f"leave-one-out {k}/{len(recordings)}: fitting without {rec}\n")
+        folds.append(LeftOut(rec, fit_prepared(init, channels, rest, held, options, [], progress), held))
+    return folds
 
 
 def summary(outcome: FitOutcome, corpus_dir: str | os.PathLike[str]) -> str:
@@ -203,6 +348,15 @@ def summary(outcome: FitOutcome, corpus_dir: str | os.PathLike[str]) -> str:
     if o.held_after is not None:
         lines.append(f"RMSE on held-out tokens: {o.held_after.rmse:.4f} mm")
         lines.append("  per channel: " + ", ".join(f"{ch} {v:.4f}" for ch, v in o.held_after.per_channel.items()))
+    if hasattr(o.solution, "normalisation"):
+        n = o.solution.normalisation
+        lines.append("per-speaker normalisation (offset mm, gain): " + "; ".join(
+            f"{sp} " + ", ".join(f"{ch} {n.offset[s, c]:+.2f} x{n.gain[s, c]:.2f}" for c, ch in enumerate(n.channels))
+            for s, sp in enumerate(n.speakers)))
+    for fold in o.left_out:
+        r = correlations(fold.tokens, fold.outcome.solution.params)
+        lines.append(f"left out {fold.recording} (fitted on the others): r " +
+                     ", ".join(f"{k} {v:.3f}" for k, v in r.items()))
     lines.append(f"trust-region iterations: {o.solution.iterations}, evaluations: {o.solution.evaluations}, "
                  f"{o.solution.seconds:.2f} s")
     return "\n".join(lines)

@@ -220,3 +220,40 @@ def _sharpness_cells(ps: ParamSet, phonemes: Sequence[int], free: Sequence[FreeP
                     cells.append(SharpnessCell(tj, cj, float(ps.table[IDX[f"theta_{side}"], p, c]),
                                                float(ps.table[IDX[f"c_{side}"], p, c])))
     return tuple(cells)
+
+
+def identical_classes(ps: ParamSet, phonemes: Sequence[int]) -> list[tuple[str, ...]]:
+    """Groups (of two or more) of `phonemes` to which `ps` gives identical coefficients on every channel.
+
+    A parameter file built by mapping each phone onto the nearest measured one (the shipped English
+    set takes the Italian measurement of the nearest articulation) holds its classes this way; fitting
+    them as one (`--tie-classes`) lets a phone the corpus covers carry its class-mates, and spends one
+    free parameter per class instead of one per phone on a corpus of a few sentences.
+    """
+    groups: dict[bytes, list[int]] = {}
+    for p in phonemes:
+        groups.setdefault(np.ascontiguousarray(ps.table[:, p, :]).tobytes(), []).append(p)
+    return [tuple(ps.phonemes[p] for p in members) for members in groups.values() if len(members) > 1]
+
+
+def keep_closures(problem: Problem, lip_channels: Sequence[str] = ("ULO", "LLO")) -> Problem:
+    """The problem without the dominance of the file's closure phones, and with their lip targets
+    allowed only to close further (`--keep-closures`).
+
+    The closure phones' resistance and dominance (Table 2 for /p b m/ in the shipped sets) are what
+    makes the lips close at any speech rate (docs/model.md, property 3); a corpus of sentences pins
+    them poorly, and the articulography cannot see the lips press beyond contact. So only their
+    targets move, and on the lip channels never above the initial value.
+    """
+    ps = problem.params
+    closing = {p for p in range(len(ps.phonemes)) if ps.closure_kind(ps.phonemes[p]) is not None}
+    keep = [j for j, fp in enumerate(problem.free) if fp.coef == "target" or not closing & set(fp.phonemes)]
+    free = tuple(problem.free[j] for j in keep)
+    lower, upper, x0 = problem.lower[keep].copy(), problem.upper[keep].copy(), problem.x0[keep].copy()
+    for j, fp in enumerate(free):
+        if fp.coef == "target" and closing & set(fp.phonemes) and ps.channels[fp.channel] in lip_channels:
+            upper[j] = max(x0[j], lower[j] + 1e-6)
+    used = sorted({p for fp in free for p in fp.phonemes})
+    cells = _sharpness_cells(ps, used, free) if problem.sharpness else ()
+    from dataclasses import replace
+    return replace(problem, free=free, x0=x0, lower=lower, upper=upper, cells=cells)

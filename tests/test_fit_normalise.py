@@ -1,0 +1,142 @@
+"""The per-speaker normalisation of `fit --normalise` (animatronic/fit/speakers.py): recovery of known
+offsets, gains and targets on synthetic speakers made with the engine, the prior, and the CLI."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from animatronic.cli import main
+from animatronic.engine.model import plan, resolve
+from animatronic.engine.params import IDX, dump_params, load_params
+from animatronic.fit.pipeline import Options, correlations, fit_prepared
+from animatronic.fit.solve import FitToken
+from animatronic.fit.speakers import best_affine, speaker_of
+from animatronic.fit.synthetic import CONSONANTS, VOWELS, truth_params, vcv_segments
+
+#: (offset mm, gain) per channel (LLO, ULP) of each synthetic speaker.
+SPEAKERS = {"big": ((3.0, -1.0), (1.5, 0.7)), "small": ((-2.0, 0.5), (0.6, 1.3))}
+FITTED = "a,i,u,t,l"        # /p b m/ stay as the truth has them: they pin the frame (see below)
+
+
+def speaker_tokens(truth, rng, noise_mm=0.05, repetitions=2) -> list[FitToken]:
+    tokens = []
+    for speaker, (offset, gain) in SPEAKERS.items():
+        for v in VOWELS:
+            for c in CONSONANTS:
+                for rep in range(1, repetitions + 1):
+                    segments = vcv_segments(v, c, rng)
+                    clean = plan(segments, truth)
+                    y = np.asarray(offset) + np.asarray(gain) * clean.values
+                    y = y + rng.normal(0.0, noise_mm, y.shape)
+                    tokens.append(FitToken(f"{speaker}_{v}{c}{v}_{rep}", clean.times, y, resolve(segments, truth)))
+    return tokens
+
+
+def off_start(truth):
+    """The truth with the FITTED phonemes' targets off by up to 1.5 mm (the rest exact)."""
+    table = truth.table.copy()
+    rng = np.random.default_rng(3)
+    for ph in FITTED.split(","):
+        table[IDX["target"], truth.phoneme_index(ph)] += rng.uniform(-1.5, 1.5, len(truth.channels))
+    return truth.with_table(table)
+
+
+@pytest.fixture(scope="module")
+def recovered():
+    truth = truth_params()
+    start = off_start(truth)
+    tokens = speaker_tokens(truth, np.random.default_rng(7))
+    o = fit_prepared(start, list(truth.channels), tokens, [],
+                     Options(free="target", phonemes=FITTED, normalise=True, max_evaluations=200))
+    return truth, start, tokens, o
+
+
+def test_offsets_and_gains_recovered(recovered):
+    """The fixed /p b m/ targets pin the model's frame (all targets shifted or scaled together would
+    otherwise fit as well), so each speaker's offset and gain come back themselves."""
+    _, _, _, o = recovered
+    n = o.solution.normalisation
+    assert set(n.speakers) == set(SPEAKERS)
+    for speaker, (offset, gain) in SPEAKERS.items():
+        s = n.speakers.index(speaker)
+        np.testing.assert_allclose(n.gain[s], gain, rtol=0.03)
+        np.testing.assert_allclose(n.offset[s], offset, atol=0.1)
+
+
+def test_targets_recovered_and_residual_at_the_noise(recovered):
+    truth, start, _, o = recovered
+    fitted = o.solution.params
+    for ph in FITTED.split(","):
+        p = truth.phoneme_index(ph)
+        np.testing.assert_allclose(fitted.table[IDX["target"], p], truth.table[IDX["target"], p], atol=0.1)
+    assert np.abs(start.table[IDX["target"]] - truth.table[IDX["target"]]).max() > 0.5   # it did move
+    assert o.after.rmse < 0.06
+
+
+def test_without_normalisation_the_speakers_do_not_fit(recovered):
+    truth, start, tokens, o = recovered
+    plain = fit_prepared(start, list(truth.channels), tokens, [],
+                         Options(free="target", phonemes=FITTED, max_evaluations=200))
+    assert plain.after.rmse > 10 * o.after.rmse
+
+
+def test_r_does_not_see_a_speakers_size(recovered):
+    truth, _, tokens, _ = recovered
+    for speaker in SPEAKERS:          # per speaker: one offset and gain over all its frames
+        r = correlations([t for t in tokens if speaker_of(t.name) == speaker], truth)
+        assert r["LLO"] > 0.99 and r["ULP"] > 0.99
+    # And a speaker the fit never saw is scored through its own best offset and gain.
+    tok = tokens[0]
+    f = plan(list(_segments(tok)), truth).values
+    np.testing.assert_allclose(best_affine(f, tok.y), tok.y, atol=0.25)
+
+
+def _segments(tok: FitToken):
+    from animatronic.segments import Segment
+    tl = tok.timeline
+    return [Segment(lab, float(a), float(b)) for lab, a, b in zip(tl.labels, tl.start, tl.end)]
+
+
+def test_prior_keeps_what_the_data_barely_see(recovered):
+    truth, start, tokens, _ = recovered
+    strong = fit_prepared(start, list(truth.channels), tokens, [],
+                          Options(free="target", phonemes=FITTED, normalise=True, prior=100.0,
+                                  max_evaluations=200))
+    moved = np.abs(strong.solution.params.table[IDX["target"]] - start.table[IDX["target"]]).max()
+    free_moved = np.abs(truth.table[IDX["target"]] - start.table[IDX["target"]]).max()
+    assert moved < 0.1 * free_moved
+
+
+def test_speaker_of_names():
+    assert speaker_of("F01_B01_S01_R01_N") == "F01"
+    assert speaker_of("jw11_tp005_03") == "jw11"
+    assert speaker_of("apa") == "apa"
+
+
+def test_cli_normalise_and_leave_out(tmp_path, capsys):
+    truth = truth_params()
+    corpus = tmp_path / "corpus"
+    corpus.mkdir()
+    from animatronic.fileio import atomic_write
+    from animatronic.timings import htk
+    from animatronic.trajectory import Trajectory, write_csv
+    rng = np.random.default_rng(1)
+    for tok in speaker_tokens(truth, rng, repetitions=1):
+        write_csv(Trajectory(tok.times, tok.y, truth.channels), corpus / f"{tok.name}.csv")
+        with atomic_write(corpus / f"{tok.name}.lab") as f:
+            htk.write(_segments(tok), f)
+    init = tmp_path / "init.yaml"
+    dump_params(off_start(truth), init)
+    out = tmp_path / "fitted.yaml"
+    assert main(["fit", str(corpus), "--params", str(init), "-o", str(out), "--free", "target",
+                 "--phonemes", FITTED, "--normalise", "--prior", "0.0001", "--leave-out", "--lead", "0.01"]) == 0
+    err = capsys.readouterr().err
+    assert "iteration" in err and "left out big_" in err   # progress, and one fold per recording
+    text = out.read_text()
+    assert "per-speaker normalisation" in text and "left out" in text
+    assert load_params(out).lead == 0.01
+    assert main(["fit", str(corpus), "--params", str(init), "-o", str(tmp_path / "x.yaml"), "--prior", "1"]) == 2
+    assert capsys.readouterr().err.startswith("error: --prior: only with --normalise")
