@@ -1,0 +1,187 @@
+"""Write config/params/en.yaml: the English set fitted on real English articulography.
+
+    python docs/fit/make_params_en.py [--data FOLDER] [-o config/params/en.yaml]
+
+Fits the sentence fit (animatronic/fit/english.py, SENTENCE_FIT) of the three shared recordings
+(Haskins F01 "The birch canoe slid on the smooth planks.", MOCHA-TIMIT fsew0_001 "This was easy
+for us.", the X-ray microbeam jw11 /sa/ series) from docs/fit/en-mapped.yaml (the Italian-mapped
+set it replaces), and writes the result in the shipped file's compact form, each phoneme's line
+saying where its values come from: fitted (and on which recordings' frames), or, for a phone the
+recordings do not have, kept from the mapped set with its Italian source. FOLDER as for
+benchmarks/bench_lips.py. Progress on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import sys
+import time
+from pathlib import Path
+
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[1]
+sys.path.insert(0, str(ROOT))
+
+import numpy as np  # noqa: E402
+
+from animatronic.engine.params import COEFFICIENTS, IDX, load_params  # noqa: E402
+from animatronic.fit.english import SENTENCE_FIT, fit, load_recording  # noqa: E402
+from animatronic.fit.pipeline import stderr_progress  # noqa: E402
+
+SEED = HERE / "en-mapped.yaml"
+SHARED = ("haskins/F01_B01_S01_R01_N.mat", "mocha/fsew0_001.ema", "xrmb/jw11_tp005.txy")
+SHORT = {"F01_B01_S01_R01_N": "Haskins F01", "fsew0_001": "MOCHA fsew0", "jw11_tp005": "XRMB jw11"}
+DEFAULT_COEF = {"alpha": 1.0, "theta_bw": 15.0, "theta_fw": 15.0, "c_bw": 1.0, "c_fw": 1.0,
+                "resistance": 0.97, "beta_bw": 0.0, "beta_fw": 0.0, "p_bw": 1.0, "p_fw": 1.0, "anchor": 0.5}
+
+
+def seed_notes() -> dict[str, str]:
+    """The mapped set's comment for each phoneme (its Italian source), from its own lines."""
+    notes, section = {}, ""
+    for line in SEED.read_text(encoding="utf-8").splitlines():
+        head = re.match(r"^  # ---- (.*)$", line)
+        if head:
+            section = head.group(1).strip()
+        m = re.match(r"^  ([a-z#]+):(.*)$", line)
+        if m:
+            c = re.search(r"#\s*(.*)$", m.group(2))
+            notes[m.group(1)] = c.group(1).strip() if c else section
+    return notes
+
+
+def fmt(v: float) -> str:
+    return f"{v:.4g}" if abs(v) >= 100 else f"{round(v, 3):g}"
+
+
+def phoneme_line(ps, p: int) -> str:
+    """`{coef: v, ..., ULO: t, ...}`: phoneme-level coefficients (same on every channel, not the
+    defaults), then each channel's target (2 decimals: the recordings' precision)."""
+    items = []
+    for coef in COEFFICIENTS:
+        if coef == "target":
+            continue
+        values = ps.table[IDX[coef], p, :]
+        if np.all(values == values[0]) and values[0] != DEFAULT_COEF[coef]:
+            items.append(f"{coef}: {fmt(float(values[0]))}")
+        elif not np.all(values == values[0]):
+            raise SystemExit(f"{ps.phonemes[p]}: {coef} differs between channels; the compact form cannot hold it")
+    items += [f"{ch}: {ps.table[IDX['target'], p, c]:.2f}" for c, ch in enumerate(ps.channels)]
+    return "{" + ", ".join(items) + "}"
+
+
+def coverage(outcome) -> dict[str, dict[str, int]]:
+    """Phoneme -> recording -> fitted frames inside its segments."""
+    out: dict[str, dict[str, int]] = {}
+    ps = outcome.problem.params
+    for t in outcome.fit_tokens:
+        seg = np.clip(np.searchsorted(t.timeline.start, t.times, side="right") - 1, 0, len(t.timeline) - 1)
+        for p, n in zip(*np.unique(t.timeline.phoneme[seg], return_counts=True)):
+            out.setdefault(ps.phonemes[p], {})[t.name] = int(n)
+    return out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--data", type=Path)
+    ap.add_argument("-o", "--output", type=Path, default=ROOT / "config" / "params" / "en.yaml")
+    args = ap.parse_args()
+    sys.path.insert(0, str(ROOT / "tests"))
+    import articulatory
+    root = args.data or articulatory.root()
+    paths = [root / r for r in SHARED]
+    missing = [str(p) for p in paths if not p.is_file()]
+    if missing:
+        print(f"error: recordings not found: {', '.join(missing)}", file=sys.stderr)
+        return 2
+    seed = load_params(SEED)
+    started = time.perf_counter()
+    outcome = fit([load_recording(p) for p in paths], seed, SENTENCE_FIT, progress=stderr_progress)
+    sys.stderr.write(f"fitted in {time.perf_counter() - started:.1f} s\n")
+    fitted = outcome.fitted
+    notes = seed_notes()
+    cover = coverage(outcome)
+    fitted_names = {fitted.phonemes[p] for fp in outcome.problem.free for p in fp.phonemes}
+    norm = outcome.solution.normalisation
+    o = SENTENCE_FIT
+    lines = [
+        "# English parameter set for the Cosi et al. (2003) coarticulation model: Festival's English",
+        "# \"radio\" phone set (voice kal_diphone), including the silence `pau`.",
+        "#",
+        "# Fitted on real English articulography (written by docs/fit/make_params_en.py; how it is judged:",
+        "# docs/performance.md, \"Lips against real speakers\"): the Haskins IEEE rate-comparison speaker F01",
+        "# (\"The birch canoe slid on the smooth planks.\"), MOCHA-TIMIT fsew0_001 (\"This was easy for us.\")",
+        "# and the X-ray microbeam jw11 /sa/ series, planned from their reference phone timings. Start:",
+        "# docs/fit/en-mapped.yaml, whose targets are the Italian measurements of config/params/it.yaml",
+        "# mapped to the nearest English phone (the set this one replaces). The fit:",
+        f"#   animatronic fit CORPUS --params docs/fit/en-mapped.yaml --free {o.free} --normalise",
+        f"#     --prior {o.prior:g} --lead {o.lead:g} --keep-closures --speech-only --max-evaluations {o.max_evaluations}",
+        "# i.e. least squares of every phone's target on ULO LLO ULP LLP JO, with an offset and a gain per",
+        "# speaker and channel (speakers differ in size; each recording measures from its own zero),",
+        "# every target pulled towards its start by the prior, whose weight was chosen by the",
+        "# leave-one-recording-out score, as was the lead. Speakers' normalisation (offset mm, gain):",
+    ]
+    for s, sp in enumerate(norm.speakers):
+        lines.append(f"#   {sp}: " + ", ".join(f"{ch} {norm.offset[s, c]:+.2f} x{norm.gain[s, c]:.2f}"
+                                               for c, ch in enumerate(norm.channels)))
+    lines += [
+        "# Fitted: the targets of the phones the recordings speak (each line names the recordings and",
+        "# their frames inside the phone). Not fitted, kept from the mapped set: LW (no recording measures",
+        "# the mouth corners in the fitted sets), every dominance coefficient (theta, c: freeing them scored",
+        "# lower held out), and every phone the recordings do not have (said on its line).",
+        "# Bilabials: Table 2 dominance and resistance 1 kept (what closes the lips at any rate); their",
+        "# lip targets could only close further. /hh hv/ keep alpha 0.3 (no lip gesture of their own).",
+        "model: cosi",
+        "shape: look-ahead",
+        "silence: pau",
+        "silence_max: 0.3",
+        f"# The movement runs {o.lead * 1000:.0f} ms ahead of the phone timings (docs/model.md, \"Lead\"): real lips",
+        "# lead the acoustic boundaries; the fitted targets and dominance carry most of it, and this lead",
+        "# raised the mean held-out r of the lips by 0.01 (docs/performance.md; 40 ms lowered it).",
+        f"lead: {o.lead:g}",
+        "channels: [ULO, LLO, ULP, LLP, LW, JO]",
+        "defaults:",
+        "  alpha: 1.0",
+        "  theta_bw: 15.0",
+        "  theta_fw: 15.0",
+        "  c_bw: 1.0",
+        "  c_fw: 1.0",
+        "  resistance: 0.97",
+        "aliases:",
+        "  pau: [\"h#\", \"brth\", \"#\", \"sil\", \"_\", \"sp\", \"SIL\"]",
+        "# Closures: the phones the shaping stage closes on the robot (the lips meet: bilabial) or",
+        "# brings the lower lip to its target for (labiodental: lower lip at the upper teeth).",
+        "closures:",
+        "  bilabial: [p, b, m, em]",
+        "  labiodental: [f, v]",
+        "phonemes:",
+    ]
+    for p, ph in enumerate(fitted.phonemes):
+        if ph == "pau":
+            why = "rest: 0 mm (not fitted; pauses are the speaker's own posture)"
+        elif ph in fitted_names:
+            frames = ", ".join(f"{SHORT.get(k, k)} {n}" for k, n in cover.get(ph, {}).items())
+            why = f"fitted ({frames} frames)"
+        else:
+            why = f"not in the recordings: the mapped value ({notes.get(ph, 'see en-mapped.yaml')})"
+        lines.append(f"  {ph}: {phoneme_line(fitted, p)}   # {why}")
+    text = "\n".join(lines) + "\n"
+    from animatronic.engine.params import parse_params
+    import yaml
+    check = parse_params(yaml.safe_load(text), str(args.output))
+    worst = float(np.max(np.abs(check.table - fitted.table[:, [fitted.phonemes.index(x) for x in check.phonemes]])))
+    if worst > 0.0051:
+        raise SystemExit(f"the compact form differs from the fit by {worst} (more than the rounding)")
+    from animatronic.fileio import atomic_write
+    with atomic_write(args.output) as f:
+        f.write(text)
+    sys.stderr.write(f"wrote {args.output}\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
