@@ -1,8 +1,9 @@
-"""Where tests find the real-speech recordings (MOCHA-TIMIT, X-ray microbeam), which never live here.
+"""Where tests find the real-speech recordings (MOCHA-TIMIT, X-ray microbeam, Haskins), which never live here.
 
 Their licences do not allow copying them into this repository, so they are looked up outside it:
 `$ANIMATRONIC_ARTICULATORY` when set, else `../shared/data/articulatory` beside the repository
-(the developers' checkout; for a `git worktree`, beside its main checkout), laid out as `mocha/fsew0_001.{ema,lab}` and `xrmb/jw11_tp005.{txy,lab}`.
+(the developers' checkout; for a `git worktree`, beside its main checkout), laid out as `mocha/fsew0_001.{ema,lab}`,
+`xrmb/jw11_tp005.{txy,lab}` and `haskins/F01_B01_S01_R01_N.mat`.
 Every test that reads them is decorated `@needs(...)` and finds them with `sample(...)`, and skips with a message that says where
 to get them when they are absent; `test_standalone.py` fails any test that names such a path itself.
 """
@@ -24,7 +25,8 @@ WHERE_TO_GET = (
     "MOCHA-TIMIT (speaker fsew0) from the Centre for Speech Technology Research, Edinburgh "
     "(https://www.cstr.ed.ac.uk/research/projects/artic/mocha.html); the X-ray microbeam database "
     "(speaker jw11, task tp005) from the University of Wisconsin X-ray Microbeam project "
-    "(https://ubeam.engr.wisc.edu/ubeam.html); see docs/cli.md, 'Getting the recordings'")
+    "(https://ubeam.engr.wisc.edu/ubeam.html); the Haskins IEEE rate-comparison database (speaker F01, "
+    "Haskins Laboratories); see docs/cli.md, 'Getting the recordings'")
 
 
 def _main_checkout() -> Path:

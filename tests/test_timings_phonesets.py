@@ -194,3 +194,83 @@ def test_guess_reads_a_mocha_lab_as_mocha():
 
     labels = {s.label for s in read_timings(articulatory.sample(MOCHA_LAB))}
     assert guess_phoneset(labels, "en") == "mocha"
+
+
+MFA_TEXTGRID = '''File type = "ooTextFile"
+Object class = "TextGrid"
+
+xmin = 0
+xmax = 0.9
+tiers? <exists>
+size = 2
+item []:
+    item [1]:
+        class = "IntervalTier"
+        name = "words"
+        xmin = 0
+        xmax = 0.9
+        intervals: size = 2
+        intervals [1]:
+            xmin = 0
+            xmax = 0.1
+            text = ""
+        intervals [2]:
+            xmin = 0.1
+            xmax = 0.9
+            text = "upper"
+    item [2]:
+        class = "IntervalTier"
+        name = "phones"
+        xmin = 0
+        xmax = 0.9
+        intervals: size = 6
+        intervals [1]:
+            xmin = 0
+            xmax = 0.1
+            text = "sil"
+        intervals [2]:
+            xmin = 0.1
+            xmax = 0.3
+            text = "AH1"
+        intervals [3]:
+            xmin = 0.3
+            xmax = 0.4
+            text = "P"
+        intervals [4]:
+            xmin = 0.4
+            xmax = 0.6
+            text = "ER0"
+        intervals [5]:
+            xmin = 0.6
+            xmax = 0.8
+            text = "AH0"
+        intervals [6]:
+            xmin = 0.8
+            xmax = 0.9
+            text = "sp"
+'''
+
+
+def test_arpabet_stress_digits_map_onto_the_english_set():
+    out = map_labels([seg("sp", 0, .1), seg("AH0", .1, .2), seg("AH1", .2, .3), seg("ER0", .3, .4),
+                      seg("ER1", .4, .5), seg("IY2", .5, .6), seg("B", .6, .7), seg("spn", .7, .8)],
+                     phoneset="arpabet")
+    assert [s.label for s in out] == ["pau", "ax", "ah", "axr", "er", "iy", "b", "pau"]
+
+
+def test_aligner_textgrid_plans_directly(tmp_path):
+    """An ARPAbet TextGrid as the Montreal Forced Aligner writes it plans with the English set:
+    read as the arpabet phone set unasked (no other shipped set maps AH1, ER0)."""
+    from animatronic.cli import main
+    from animatronic.timings.phonesets import guess_phoneset
+    from animatronic.trajectory import read_csv
+
+    assert guess_phoneset({"sil", "AH1", "P", "ER0", "AH0", "sp"}, "en") == "arpabet"
+    path = tmp_path / "upper.TextGrid"
+    path.write_text(MFA_TEXTGRID, encoding="utf-8")
+    out = tmp_path / "plan.csv"
+    assert main(["plan", str(path), "--lang", "en", "-o", str(out)]) == 0
+    traj = read_csv(out)
+    la = traj.channel("ULO") + traj.channel("LLO")
+    t = traj.times
+    assert la[(t >= 0.3) & (t <= 0.4)].min() <= 0.0 < la[(t > 0.15) & (t < 0.25)].max()

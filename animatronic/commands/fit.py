@@ -44,12 +44,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(speaker: a token's name before its first _)")
     parser.add_argument("--prior", type=float, default=0.0, metavar="W",
                         help="with --normalise: pull every free coefficient towards its initial value "
-                             "with weight W (mm^2 of mean squared error per unit of prior scale; default 0)")
+                             "with weight W (mm^2 of mean squared error per frame and channel, per unit "
+                             "of prior scale; default 0)")
     parser.add_argument("--tie-classes", action="store_true",
                         help="phonemes the initial file gives identical coefficients are fitted as one")
     parser.add_argument("--keep-closures", action="store_true",
-                        help="the file's closure phones keep their dominance and resistance; their lip "
-                             "targets may only close further")
+                        help="the file's closure phones keep their dominance, resistance and lip targets "
+                             "(only their other channels' targets move)")
     parser.add_argument("--speech-only", action="store_true",
                         help="fit and score the frames inside speech only (not pauses)")
     parser.add_argument("--lead", type=float, metavar="S",

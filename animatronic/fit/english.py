@@ -29,17 +29,22 @@ from animatronic.fit.pipeline import Options, pearson
 from animatronic.fit.solve import FitToken
 from animatronic.engine.params import ParamSet
 
-#: The options of the shipped English fit (`animatronic fit --normalise --prior 0.003 --lead 0.01
-#: --keep-closures --speech-only --free target --max-evaluations 300`): per-phone targets of every
-#: channel the recordings measure, each speaker's offset and gain, the bilabials' dominance kept
-#: (Table 2), pauses out of the fit, the movement 10 ms ahead of the phone timings. The prior's
-#: weight (of 1e-4, 3e-4, 1e-3, 3e-3) and the lead (of 0, 10, 20, 30, 40 ms) are those with the
-#: best mean leave-one-recording-out r of lips and jaw (docs/performance.md). Freeing the dominance
-#: (theta) or the anchor instead of a lead, or tying the phones of one initial class, scored lower
-#: held out.
+#: The options of the shipped English fit (`animatronic fit --channels ULO,LLO,JO --normalise
+#: --prior 0.003 --lead 0.01 --keep-closures --speech-only --free target --bound target=0:
+#: --max-evaluations 300`): per-phone targets of the lips' heights and the jaw, none below
+#: contact and rest (a phone that is not a closure does not press the lips together, and with each
+#: speaker's offset free nothing else tells a recording without a bilabial where contact is),
+#: each speaker's offset and gain, the closure phones' dominance and lip targets kept (Table 2),
+#: pauses out of the fit, the movement 10 ms ahead of the phone timings. The prior's weight (of
+#: 3e-4 to 3e-2) and the lead (of 0 to 40 ms) are those with the best mean of the
+#: leave-one-recording-out r of lips and jaw (docs/performance.md). Freeing the dominance (theta)
+#: or the anchor instead of a lead, or tying the phones of one initial class, scored lower held out.
 SENTENCE_FIT = Options(free="target", normalise=True, prior=3e-3, keep_closures=True, speech_only=True,
-                       max_evaluations=300, lead=0.01)
-CHANNELS = ["ULO", "LLO", "ULP", "LLP", "JO"]
+                       max_evaluations=300, lead=0.01, bounds=("target=0:",))
+#: The channels fitted: the lips' heights and the jaw. The lips' protrusion (ULP, LLP) is recorded
+#: too, but its real range is many times the mapped set's (the speakers' gains ran to their bounds,
+#: x0.02 to x50): a scale the normalisation cannot tell from the targets, so it stays as mapped.
+CHANNELS = ["ULO", "LLO", "JO"]
 
 KINDS = {".mat": "haskins", ".ema": "mocha", ".txy": "xrmb"}
 

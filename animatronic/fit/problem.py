@@ -237,22 +237,26 @@ def identical_classes(ps: ParamSet, phonemes: Sequence[int]) -> list[tuple[str, 
 
 
 def keep_closures(problem: Problem, lip_channels: Sequence[str] = ("ULO", "LLO")) -> Problem:
-    """The problem without the dominance of the file's closure phones, and with their lip targets
-    allowed only to close further (`--keep-closures`).
+    """The problem without the file's closure phones' dominance, resistance and lip targets
+    (`--keep-closures`): of those phones only the targets of the other channels (the jaw) move.
 
     The closure phones' resistance and dominance (Table 2 for /p b m/ in the shipped sets) are what
-    makes the lips close at any speech rate (docs/model.md, property 3); a corpus of sentences pins
-    them poorly, and the articulography cannot see the lips press beyond contact. So only their
-    targets move, and on the lip channels never above the initial value.
+    makes the lips close at any speech rate (docs/model.md, property 3), and their lip targets say
+    how far they press: a corpus of sentences pins the first poorly, and articulography cannot see
+    the second (the lips stop at contact). Kept, they also pin the model's frame on the lip
+    channels, which a per-speaker offset and gain (--normalise) would otherwise leave free: every
+    other phone's lip target is fitted relative to the closure.
     """
     ps = problem.params
     closing = {p for p in range(len(ps.phonemes)) if ps.closure_kind(ps.phonemes[p]) is not None}
-    keep = [j for j, fp in enumerate(problem.free) if fp.coef == "target" or not closing & set(fp.phonemes)]
+    def kept(fp: FreeParameter) -> bool:
+        return bool(closing & set(fp.phonemes)) and (fp.coef != "target" or ps.channels[fp.channel] in lip_channels)
+
+    keep = [j for j, fp in enumerate(problem.free) if not kept(fp)]
+    if not keep:
+        raise ConfigError("--keep-closures: nothing left to fit (every free coefficient is a closure phone's)")
     free = tuple(problem.free[j] for j in keep)
-    lower, upper, x0 = problem.lower[keep].copy(), problem.upper[keep].copy(), problem.x0[keep].copy()
-    for j, fp in enumerate(free):
-        if fp.coef == "target" and closing & set(fp.phonemes) and ps.channels[fp.channel] in lip_channels:
-            upper[j] = max(x0[j], lower[j] + 1e-6)
+    lower, upper, x0 = problem.lower[keep], problem.upper[keep], problem.x0[keep]
     used = sorted({p for fp in free for p in fp.phonemes})
     cells = _sharpness_cells(ps, used, free) if problem.sharpness else ()
     from dataclasses import replace

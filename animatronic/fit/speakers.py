@@ -18,8 +18,9 @@ file stays in the initial file's millimetres (the robots' calibrations are made 
 phones the data do not cover keep their values consistently. The prior's weight is also the guard
 against overfitting a few sentences: `fit` chooses it by held-out score (pipeline.py).
 
-Prior rows, per free coefficient j: sqrt(weight * n_data) * (x_j - x0_j) / sigma_j, where n_data is
-the number of data residuals (so the weight is a ratio to the mean squared error per frame, mm^2)
+Prior rows, per free coefficient j: sqrt(weight * n_frames) * (x_j - x0_j) / sigma_j, where n_frames
+is the number of data residuals per channel (so the weight is a ratio to the mean squared error
+per frame and channel, mm^2)
 and sigma_j the coefficient's natural scale (PRIOR_SCALE: for a target, the spread (standard
 deviation) of the initial file's targets on its channel, which puts the jaw's 20 mm and the
 protrusion's 2 mm on one footing; half the initial value for a theta, ...).
@@ -123,7 +124,8 @@ class NormalisedResiduals:
         self.y = np.concatenate(ys)
         self.n_data = len(self.y)
         self.scale = prior_scale(problem)
-        self.prior = float(np.sqrt(max(prior_weight, 0.0) * self.n_data)) / self.scale
+        # n_data / channels: the weight is per channel, so fitting fewer channels does not change it.
+        self.prior = float(np.sqrt(max(prior_weight, 0.0) * self.n_data / max(self.n_ch, 1))) / self.scale
 
     def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         n = len(self.speakers) * self.n_ch

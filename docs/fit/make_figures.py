@@ -27,7 +27,7 @@ import numpy as np
 from animatronic.cli import main as cli
 from animatronic.fit.pipeline import FitOutcome, Options, fit_corpus
 from animatronic.fit.report import plot_token
-from animatronic.engine.params import load_default_params
+from animatronic.engine.params import load_params
 
 HERE = Path(__file__).resolve().parent
 DATA = Path(os.environ.get("ANIMATRONIC_ARTICULATORY") or HERE.parents[1].parent / "shared" / "data" / "articulatory")
@@ -95,7 +95,9 @@ def main() -> None:
     if problem:                       # before any work: no traceback, no half-made figures
         print(f"error: {problem}", file=sys.stderr)
         raise SystemExit(2)
-    en = load_default_params("en")
+    # The start these figures and the README's numbers were made from: the Italian-mapped English
+    # set (config/params/en.yaml is now fitted on real English, partly on these very recordings).
+    en = load_params(HERE / "en-mapped.yaml")
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         cli(["import", "xrmb", str(args.data / "xrmb" / "jw11_tp005.txy"), "-o", str(root / "xrmb"), "--split-at", "s"])

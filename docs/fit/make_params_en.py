@@ -30,7 +30,7 @@ sys.path.insert(0, str(ROOT))
 import numpy as np  # noqa: E402
 
 from animatronic.engine.params import COEFFICIENTS, IDX, load_params  # noqa: E402
-from animatronic.fit.english import SENTENCE_FIT, fit, load_recording  # noqa: E402
+from animatronic.fit.english import CHANNELS, SENTENCE_FIT, fit, load_recording  # noqa: E402
 from animatronic.fit.pipeline import stderr_progress  # noqa: E402
 
 SEED = HERE / "en-mapped.yaml"
@@ -118,11 +118,13 @@ def main() -> int:
         "# and the X-ray microbeam jw11 /sa/ series, planned from their reference phone timings. Start:",
         "# docs/fit/en-mapped.yaml, whose targets are the Italian measurements of config/params/it.yaml",
         "# mapped to the nearest English phone (the set this one replaces). The fit:",
-        f"#   animatronic fit CORPUS --params docs/fit/en-mapped.yaml --free {o.free} --normalise",
-        f"#     --prior {o.prior:g} --lead {o.lead:g} --keep-closures --speech-only --max-evaluations {o.max_evaluations}",
-        "# i.e. least squares of every phone's target on ULO LLO ULP LLP JO, with an offset and a gain per",
+        f"#   animatronic fit CORPUS --params docs/fit/en-mapped.yaml --channels {','.join(CHANNELS)} --free {o.free}",
+        f"#     --normalise --prior {o.prior:g} --lead {o.lead:g} --keep-closures --speech-only",
+        f"#     {' '.join('--bound ' + b for b in o.bounds)} --max-evaluations {o.max_evaluations}",
+        f"# i.e. least squares of every phone's target on {' '.join(CHANNELS)}, with an offset and a gain per",
         "# speaker and channel (speakers differ in size; each recording measures from its own zero),",
-        "# every target pulled towards its start by the prior, whose weight was chosen by the",
+        "# every target pulled towards its start by the prior, none below contact (lips) or rest (jaw),",
+        "# since only a closure presses the lips together. The prior's weight was chosen by the",
         "# leave-one-recording-out score, as was the lead. Speakers' normalisation (offset mm, gain):",
     ]
     for s, sp in enumerate(norm.speakers):
@@ -131,17 +133,19 @@ def main() -> int:
     lines += [
         "# Fitted: the targets of the phones the recordings speak (each line names the recordings and",
         "# their frames inside the phone). Not fitted, kept from the mapped set: LW (no recording measures",
-        "# the mouth corners in the fitted sets), every dominance coefficient (theta, c: freeing them scored",
-        "# lower held out), and every phone the recordings do not have (said on its line).",
-        "# Bilabials: Table 2 dominance and resistance 1 kept (what closes the lips at any rate); their",
-        "# lip targets could only close further. /hh hv/ keep alpha 0.3 (no lip gesture of their own).",
+        "# the mouth corners), ULP and LLP (the real protrusion spans many times the mapped one: a scale",
+        "# the speakers' gains cannot tell from the targets), every dominance coefficient (theta, c:",
+        "# freeing them scored lower held out), and every phone the recordings do not have (on its line).",
+        "# Closures (/p b m f v/): dominance, resistance 1 and lip targets kept (Table 2 for /p b m/: what",
+        "# closes the lips at any rate, and how far they press, which sensors cannot see; they pin the",
+        "# lips' zero for the other phones); only their jaw is fitted. /hh hv/ keep alpha 0.3.",
         "model: cosi",
         "shape: look-ahead",
         "silence: pau",
         "silence_max: 0.3",
         f"# The movement runs {o.lead * 1000:.0f} ms ahead of the phone timings (docs/model.md, \"Lead\"): real lips",
         "# lead the acoustic boundaries; the fitted targets and dominance carry most of it, and this lead",
-        "# raised the mean held-out r of the lips by 0.01 (docs/performance.md; 40 ms lowered it).",
+        "# raised the mean held-out r of lips and jaw by 0.01 (docs/performance.md; 40 ms lowered both).",
         f"lead: {o.lead:g}",
         "channels: [ULO, LLO, ULP, LLP, LW, JO]",
         "defaults:",
