@@ -329,9 +329,10 @@ def leave_one_out(init: ParamSet, channels: list[str], tokens: Sequence[FitToken
     for k, rec in enumerate(recordings, start=1):
         held = [t for t in tokens if recording_of(t.name) == rec]
         rest = [t for t in tokens if recording_of(t.name) != rec]
+        name = held[0].name if len(held) == 1 else rec    # a lone token is its own recording
         if progress is not None:
-            sys.stderr.write(f"leave-one-out {k}/{len(recordings)}: fitting without {rec}\n")
-        folds.append(LeftOut(rec, fit_prepared(init, channels, rest, held, options, [], progress), held))
+            sys.stderr.write(f"leave-one-out {k}/{len(recordings)}: fitting without {name}\n")
+        folds.append(LeftOut(name, fit_prepared(init, channels, rest, held, options, [], progress), held))
     return folds
 
 

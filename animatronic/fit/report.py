@@ -67,6 +67,22 @@ def plot_token(token: FitToken, fitted: ParamSet, initial: ParamSet | None, path
     plt.close(fig)
 
 
+def _in_model_frame(o: FitOutcome, tok: FitToken) -> tuple[FitToken, str]:
+    """With --normalise, the recording through its speaker's fitted offset and gain undone, so that
+    it is drawn in the model's millimetres beside the curves it was fitted with."""
+    norm = getattr(o.solution, "normalisation", None)
+    if norm is None:
+        return tok, ""
+    from animatronic.fit.speakers import speaker_of
+
+    speaker = speaker_of(tok.name)
+    if speaker not in norm.speakers:
+        return tok, ""
+    s = norm.speakers.index(speaker)
+    y = (tok.y - norm.offset[s]) / norm.gain[s]
+    return FitToken(tok.name, tok.times, y, tok.timeline), f", recorded in the model's frame ({speaker}'s offset and gain undone)"
+
+
 def _pick(outcome: FitOutcome, limit: int) -> list[tuple[FitToken, str]]:
     picked: list[tuple[FitToken, str]] = [(t, "held out") for t in outcome.held_tokens[: limit // 2]]
     seen_items: set[str] = set()
@@ -115,7 +131,8 @@ def write_report(outcome: FitOutcome, path: str | os.PathLike[str], corpus_dir: 
     try:
         for tok, role in _pick(o, max_plots):
             png = report.with_name(f"{report.stem}-{tok.name}.png")
-            plot_token(tok, fit_ps, init_ps, png, title=f"{tok.name} ({role})")
+            tok, note = _in_model_frame(o, tok)
+            plot_token(tok, fit_ps, init_ps, png, title=f"{tok.name} ({role}){note}")
             pngs.append(png)
         with atomic_write(report) as f:
             f.write(_markdown(o, corpus_dir, command, pngs))
