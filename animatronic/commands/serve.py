@@ -24,7 +24,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                        help="also serve on this TCP address (default host 127.0.0.1; 0: any free port)")
     where.add_argument("--socket", metavar="PATH", help="also serve on this Unix socket (mode 0600)")
     p.add_argument("--allow-remote", action="store_true",
-                   help="let --listen bind an address that is not loopback (a security risk)")
+                   help="accepted for older scripts: a non-loopback --listen needs a token anyway")
+    p.add_argument("--token-file", metavar="FILE",
+                   help="the shared secret every connection's hello must carry (else "
+                        "$ANIMATRONIC_SERVE_TOKEN); required for a non-loopback --listen")
+    p.add_argument("--tls-cert", metavar="CERT.pem", help="serve --listen over TLS with this certificate")
+    p.add_argument("--tls-key", metavar="KEY.pem", help="the certificate's private key")
+    from animatronic.serve import limits
+    limits.add_arguments(p)
     p.add_argument("--lang", choices=("it", "en"), default="it", help="default language (default it)")
     p.add_argument("--tts", choices=("festival", "espeak"), default="festival",
                    help="speech synthesiser (default festival)")
@@ -42,21 +49,41 @@ def run(args: argparse.Namespace) -> int:
 
     from animatronic.commands.say import check_outputs
     from animatronic.head import Head
+    from animatronic import signals
+    from animatronic.errors import ConfigError
+    from animatronic.serve import access, limits
     from animatronic.serve.server import Server, parse_listen
 
     check_outputs(args, ("trace",))
-    listen = parse_listen(args.listen, args.allow_remote) if args.listen is not None else None
+    token = access.load_token(args.token_file, warn=sys.stderr.write)
+    if args.allow_remote and token is None:
+        raise ConfigError("--allow-remote: a listener others can reach needs a token "
+                          f"(--token-file FILE, or ${access.TOKEN_ENV})")
+    tls = access.tls_context(args.tls_cert, args.tls_key)
+    if tls is not None and args.listen is None:
+        raise ConfigError("--tls-cert: TLS is for --listen (a --socket stays on this machine)")
+    bounds = limits.from_args(args)
+    listen = parse_listen(args.listen, token is not None) if args.listen is not None else None
     head = Head.open(args.robot, args.port, lang=args.lang, params=args.params, tts=args.tts,
                      audio=not args.no_audio, shaping=args.shaping == "on", trace=args.trace,
                      sim_faults=args.sim_faults)
+    signalled: list[int] = []
     try:
         async def main() -> None:
-            await Server(head, asyncio.get_running_loop()).run(listen, args.socket)
+            server = Server(head, asyncio.get_running_loop(), token=token, tls=tls, limits=bounds)
+            try:
+                await server.run(listen, args.socket)
+            finally:
+                if server.signalled is not None:
+                    signalled.append(server.signalled)
         asyncio.run(main())
     finally:
         # Ctrl-C, SIGTERM and SIGHUP arrive here as KeyboardInterrupt (animatronic.signals):
         # neutral, torque as configured, bus closed; the CLI then exits 130/143/129.
         head.close()
+    if signalled:
+        # The clients were told and the head is at rest: exit as the signal says (130/143/129).
+        raise signals.interrupt_for(signalled[0])
     if head.faulted:
         sys.stderr.write(f"error: {head.status['fault']}\n")
         return 1

@@ -1,7 +1,7 @@
 """The JSON-lines protocol of `animatronic serve` (docs/cli.md): requests in, events out.
 
 One JSON object per line. A request is `{"id": ID, "op": OP, ...}` with OP one of say, play, stop,
-status, reset, quit; an event is `{"id": ID, "event": EVENT, ...}`. `parse` turns a line into a
+status, reset, quit, hello; an event is `{"id": ID, "event": EVENT, ...}`. `parse` turns a line into a
 `Request` whose fields are checked (types, no unknown keys), or raises `ProtocolError` with the id
 when the line had one, so that the error event can carry it.
 """
@@ -23,9 +23,9 @@ FIELDS: dict[str, dict[str, tuple[tuple[type, ...], bool]]] = {
     "status": {},
     "reset": {},
     "quit": {},
+    # The first line of a connection when the server wants a token; harmless otherwise.
+    "hello": {"token": ((str,), False)},
 }
-#: The longest line read (a reply of a few paragraphs is far shorter).
-MAX_LINE = 1 << 20
 
 
 class ProtocolError(Exception):
@@ -43,7 +43,7 @@ class Request:
     fields: dict[str, Any]
 
 
-def _valid_id(value: Any) -> bool:
+def valid_id(value: Any) -> bool:
     return (isinstance(value, str) or (isinstance(value, int) and not isinstance(value, bool))) \
         and len(str(value)) <= 200
 
@@ -60,7 +60,9 @@ def parse(line: str | bytes) -> Request:
     if not isinstance(obj, dict):
         raise ProtocolError("malformed line: a request is a JSON object")
     rid = obj.get("id")
-    if not _valid_id(rid):
+    if obj.get("op") == "hello" and "id" not in obj:
+        rid = None                           # `hello` may come without an id
+    elif not valid_id(rid):
         raise ProtocolError("request: 'id' must be a string or an integer" if "id" in obj
                             else "request: no 'id'")
     op = obj.get("op")

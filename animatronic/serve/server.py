@@ -4,16 +4,21 @@ Every client (stdin/stdout is one, each connection another) sends request lines;
 events go back to the client that sent it, with its id. Requests of one client are handled in
 order; `say` and `play` only queue (the head's threads do the work), so a long utterance never
 holds up the protocol. A client that goes away is forgotten: what it queued is still spoken and
-the head ends at rest as always. Only loopback addresses are served unless the command line says
-otherwise (`--allow-remote`, with a warning).
+the head ends at rest as always. A listener others can reach needs a token: each connection's
+first line is then `hello` with it (`access`); TLS keeps it off the wire; `limits` bounds what one
+client may ask. A stop signal is handled inside the loop: every client hears `stopped` for what
+was cut or queued, then `closing`, then its connection closes; the command brings the head to rest.
 """
 
 from __future__ import annotations
 
 import asyncio
 import ipaddress
+import json
 import os
+import signal
 import socket
+import ssl
 import stat
 import sys
 import threading
@@ -22,7 +27,13 @@ from typing import Any
 
 from animatronic.errors import AnimatronicError, ConfigError
 from animatronic.head.head import Head, error_line
-from animatronic.serve import protocol
+from animatronic.serve import access, protocol
+from animatronic.serve.limits import Limits
+from animatronic.signals import STOP_SIGNALS
+
+
+class LimitError(ConfigError):
+    """A request over one of the server's limits (its message starts with the limit's name)."""
 
 
 class Client:
@@ -63,9 +74,9 @@ def public_id(value: Any) -> Any:
     return value.id if isinstance(value, Ticket) else value
 
 
-def parse_listen(spec: str, allow_remote: bool) -> tuple[str, int]:
-    """`HOST:PORT`, `:PORT` or `PORT` -> (host, port); a host that is not loopback needs
-    `allow_remote`."""
+def parse_listen(spec: str, token: bool) -> tuple[str, int]:
+    """`HOST:PORT`, `:PORT` or `PORT` -> (host, port); a host that is not loopback needs a token
+    (`token`: one was given), since anyone who can reach the port could make the robot speak."""
     host, _, port_text = spec.rpartition(":")
     host = host.strip("[]") or "127.0.0.1"
     try:
@@ -74,9 +85,9 @@ def parse_listen(spec: str, allow_remote: bool) -> tuple[str, int]:
             raise ValueError
     except ValueError:
         raise ConfigError(f"--listen: {spec!r} is not HOST:PORT (a port 0-65535)") from None
-    if not is_loopback(host) and not allow_remote:
-        raise ConfigError(f"--listen: {host} is not a loopback address: anyone who can reach it "
-                          "could make the robot speak (--allow-remote to bind it anyway)")
+    if not is_loopback(host) and not token:
+        raise ConfigError(f"--listen: {host} is not a loopback address: a listener others can "
+                          f"reach needs a token (--token-file FILE, or ${access.TOKEN_ENV})")
     return host, port
 
 
@@ -93,14 +104,20 @@ class Server:
     """Routes lines to the head and the head's events back to their clients."""
 
     def __init__(self, head: Head, loop: asyncio.AbstractEventLoop,
-                 log: Callable[[str], object] = sys.stderr.write) -> None:
+                 log: Callable[[str], object] = sys.stderr.write, *, token: str | None = None,
+                 tls: ssl.SSLContext | None = None, limits: Limits = Limits()) -> None:
         self.head = head
         self.loop = loop
         self.log = log
+        self.token, self.tls, self.limits = token, tls, limits
+        self.failures = access.FailureLog()
         self.quitting = asyncio.Event()
+        self.closing = False
+        self.signalled: int | None = None      # the stop signal that ended the server
         self.listening = 0
         self._loop_thread = threading.get_ident()
-        self.clients: set[Client] = set()     # connected now: told of a fault found at rest
+        self.clients: set[Client] = set()     # told of a fault found at rest, and of closing
+        self.connections: dict[Client, asyncio.StreamWriter] = {}
         head.on_event = self.on_event
 
     # ---- events from the head's threads ----------------------------------------------------
@@ -134,6 +151,8 @@ class Server:
         try:
             if self.quitting.is_set() and request.op != "status":
                 raise ConfigError("the server is quitting")
+            if request.op in ("say", "play"):
+                self.check_limits(client, request.op, f)
             if request.op == "say":
                 self.head.say(f["text"], lang=f.get("lang"), voice=f.get("voice"),
                               speed=float(f.get("speed", 1.0)), no_audio=f.get("no_audio", False),
@@ -154,6 +173,9 @@ class Server:
             elif request.op == "reset":
                 await self.loop.run_in_executor(None, self.head.reset)
                 client.send(protocol.event(rid, "finished", op="reset"))
+            elif request.op == "hello":
+                # Already admitted (or no token is wanted): answered, nothing else changes.
+                client.send(protocol.event(rid, "hello", robot=self.head.robot.name))
             elif request.op == "quit":
                 self.quitting.set()
                 # What is queued is still spoken; then the head goes to rest and the server ends.
@@ -165,22 +187,73 @@ class Server:
         except Exception as e:  # noqa: BLE001 - a bug must cost one request, not the client
             client.send(protocol.event(rid, "error", message=f"internal error: {e!r}"))
 
+    def check_limits(self, client: Client, op: str, f: dict[str, Any]) -> None:
+        """Refuse what would let one client stall or exhaust the head for the others."""
+        text = f.get("text", "")
+        if len(text) > self.limits.max_text:
+            raise LimitError(f"max_text: {op}: the text has {len(text)} characters, more than "
+                             f"{self.limits.max_text} (--max-text)")
+        if client.name == "stdin":
+            return                            # the operator's own pipe: it queues what it likes
+        waiting = sum(1 for t in self.head.status["queued"]
+                      if isinstance(t, Ticket) and t.client is client)
+        if waiting >= self.limits.max_queued:
+            raise LimitError(f"max_queued: {op}: {waiting} utterances of this client are queued "
+                             f"already (--max-queued {self.limits.max_queued}); wait for one to "
+                             "start, or stop")
+
+    def waiting_for_speech(self, client: Client) -> bool:
+        status = self.head.status
+        return any(isinstance(t, Ticket) and t.client is client
+                   for t in [status["current"], *status["queued"]])
+
     # ---- clients ---------------------------------------------------------------------------
     async def serve_stream(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
-        peer = writer.get_extra_info("peername") or "unix socket"
-        client = Client(str(peer), writer.write)
-        self.clients.add(client)
+        peer = writer.get_extra_info("peername")
+        address = str(peer[0]) if isinstance(peer, tuple) else "unix socket"
+        client = Client(f"{peer[0]}:{peer[1]}" if isinstance(peer, tuple) else address, writer.write)
+        if len(self.connections) >= self.limits.max_clients:
+            client.send(protocol.event(None, "error", message=(
+                f"max_clients: {self.limits.max_clients} clients are connected already "
+                "(--max-clients); closing")))
+            await close_writer(writer)
+            return
+        self.connections[client] = writer
+        authed = self.token is None
+        if authed:
+            self.clients.add(client)
         try:
-            while not reader.at_eof():
+            while not reader.at_eof() and not self.closing:
+                timeout = self.limits.hello_timeout if not authed else (self.limits.idle_timeout or None)
                 try:
-                    line = await reader.readuntil(b"\n")
+                    line = await asyncio.wait_for(reader.readuntil(b"\n"), timeout)
+                except asyncio.TimeoutError:
+                    if authed and self.waiting_for_speech(client):
+                        continue               # not idle: its reply is queued or speaking
+                    what = ("hello_timeout: no hello within" if not authed
+                            else "idle_timeout: nothing received for")
+                    option = "" if not authed else " (--idle-timeout)"
+                    client.send(protocol.event(None, "error", message=(
+                        f"{what} {timeout:g} s{option}; closing")))
+                    break
                 except asyncio.IncompleteReadError as e:
                     line = e.partial           # the last line, without its newline
-                except asyncio.LimitOverrunError:
-                    client.send(protocol.event(None, "error", message=f"malformed line: longer "
-                                               f"than {protocol.MAX_LINE} bytes; closing"))
-                    break
-                await self.handle_line(client, line)
+                except asyncio.LimitOverrunError as e:
+                    client.send(protocol.event(None, "error", message=(
+                        f"max_line: a line longer than {self.limits.max_line} bytes (--max-line); "
+                        "skipped")))
+                    if not await skip_line(reader, e.consumed):
+                        break
+                    continue
+                if not authed:
+                    if not line.strip():
+                        continue
+                    if not await self.check_hello(client, address, line):
+                        break
+                    authed = True
+                    self.clients.add(client)
+                else:
+                    await self.handle_line(client, line)
                 if client.alive:
                     await writer.drain()
         except (ConnectionError, OSError):
@@ -188,11 +261,40 @@ class Server:
         finally:
             client.alive = False
             self.clients.discard(client)
-            writer.close()
+            self.connections.pop(client, None)
+            await close_writer(writer)
+
+    async def check_hello(self, client: Client, address: str, line: bytes) -> bool:
+        """The first line of a connection when a token is required: `hello` with the token."""
+        wait = self.failures.wait(address)
+        if wait > self.limits.hello_timeout:
+            # Guessing from here is locked out for now; the connection's slot is freed at once.
+            client.send(protocol.event(None, "error", message=(
+                f"hello: too many wrong tokens from {address}: try again in {wait:.0f} s; closing")))
+            return False
+        await asyncio.sleep(wait)
+        try:
+            obj = json.loads(line)
+        except (ValueError, UnicodeDecodeError):
+            obj = None
+        rid = obj.get("id") if isinstance(obj, dict) and protocol.valid_id(obj.get("id")) else None
+        if isinstance(obj, dict) and obj.get("op") == "hello":
+            if access.token_matches(self.token or "", obj.get("token")):
+                self.failures.succeeded(address)
+                client.send(protocol.event(rid, "hello", robot=self.head.robot.name))
+                return True
+            why, logged = "hello: wrong token", "a wrong token"
+        else:
+            why, logged = 'hello: the first line must be {"op": "hello", "token": "..."}', "no hello"
+        count = self.failures.failed(address)
+        self.log(f"serve: {logged} from {address} ({count} in a row)\n")
+        client.send(protocol.event(rid, "error", message=f"{why}; closing"))
+        return False
 
     async def serve_stdin(self) -> None:
         """stdin/stdout as one client; a thread reads (stdin may be a tty, a file or a pipe)."""
         lines: asyncio.Queue[bytes | None] = asyncio.Queue()
+        max_line = self.limits.max_line
 
         def post(line: bytes | None) -> None:
             try:
@@ -210,7 +312,7 @@ class Server:
                     *complete, pending = pending.split(b"\n")
                     for line in complete:
                         post(line)
-                    if len(pending) > protocol.MAX_LINE:
+                    if len(pending) > max_line:
                         post(pending)          # parsed as it is: an error event, then on
                         pending = b""
             except OSError:
@@ -236,26 +338,59 @@ class Server:
             await self.loop.run_in_executor(None, self.head.wait_idle)
             self.stop_event.set()
 
+    # ---- stopping --------------------------------------------------------------------------
+    def on_signal(self, signum: int) -> None:
+        """A stop signal: every client is told, the head is brought to rest, the server ends."""
+        if self.signalled is None:
+            self.signalled = signum
+            self.shutdown_task = self.loop.create_task(self.shutdown(signal.Signals(signum).name))
+
+    async def shutdown(self, reason: str) -> None:
+        self.quitting.set()
+        self.head.stop(flush=True)             # `stopped` for everything queued, now
+        # The cut utterance ends on the head's thread (its `stopped` comes through on_event);
+        # the wait is bounded by the speed limits' way back, with a margin.
+        await self.loop.run_in_executor(None, self.head.wait_idle, 5.0)
+        await asyncio.sleep(0)                 # deliver events posted from the head's threads
+        farewell = protocol.event(None, "closing", reason=reason,
+                                  message=f"the head is going away ({reason})")
+        send_all(list(self.clients), farewell)
+        self.closing = True
+        writers = list(self.connections.values())
+        await asyncio.gather(*(close_writer(w) for w in writers), return_exceptions=True)
+        self.stop_event.set()
+
+    def on_loop_error(self, loop: asyncio.AbstractEventLoop, context: dict[str, Any]) -> None:
+        """A failure inside asyncio's own machinery (a TLS handshake with random bytes, a reset
+        connection): one line on stderr, never a traceback; the server goes on."""
+        error = context.get("exception")
+        detail = f": {error.__class__.__name__}: {error}" if error is not None else ""
+        self.log(f"serve: {context.get('message', 'connection error')}{detail}\n")
+
     async def run(self, listen: tuple[str, int] | None, socket_path: str | None) -> None:
         self.stop_event = asyncio.Event()
+        self.loop.set_exception_handler(self.on_loop_error)
         servers = []
         if listen is not None:
             server = await asyncio.start_server(self.serve_stream, listen[0], listen[1],
-                                                limit=protocol.MAX_LINE)
+                                                limit=self.limits.max_line, ssl=self.tls,
+                                                ssl_handshake_timeout=self.limits.hello_timeout
+                                                if self.tls is not None else None)
             servers.append(server)
             host, port = server.sockets[0].getsockname()[:2]
-            if not is_loopback(listen[0]):
-                self.log(f"warning: serving on {host}:{port}, which is not loopback: anyone who "
-                         "can reach it can make the robot speak\n")
-            self.log(f"serve: listening on {host}:{port}\n")
+            if not is_loopback(listen[0]) and self.tls is None:
+                self.log(f"warning: serving on {host}:{port} without TLS: the token and the speech "
+                         "cross the network in clear (--tls-cert, --tls-key)\n")
+            self.log(f"serve: listening on {host}:{port}{' (TLS)' if self.tls else ''}\n")
         if socket_path is not None:
             remove_stale_socket(socket_path)
             server = await asyncio.start_unix_server(self.serve_stream, socket_path,
-                                                     limit=protocol.MAX_LINE)
+                                                     limit=self.limits.max_line)
             os.chmod(socket_path, 0o600)       # this user only
             servers.append(server)
             self.log(f"serve: listening on {socket_path}\n")
         self.listening = len(servers)
+        handled = install_stop_handlers(self.loop, self.on_signal)
         self.log("ready\n")
         stdin_task = asyncio.create_task(self.serve_stdin())
         try:
@@ -264,11 +399,55 @@ class Server:
             stdin_task.cancel()
             for server in servers:
                 server.close()
+            restore_stop_handlers(self.loop, handled)
             if socket_path is not None:
                 try:
                     os.unlink(socket_path)
                 except OSError:
                     pass
+
+
+async def skip_line(reader: asyncio.StreamReader, consumed: int) -> bool:
+    """Drop the rest of an over-long line; False when the connection ended first."""
+    while True:
+        try:
+            await reader.readexactly(consumed)
+            await reader.readuntil(b"\n")
+            return True
+        except asyncio.LimitOverrunError as e:
+            consumed = e.consumed
+        except asyncio.IncompleteReadError:
+            return False
+
+
+async def close_writer(writer: asyncio.StreamWriter) -> None:
+    writer.close()
+    try:
+        await asyncio.wait_for(writer.wait_closed(), 2.0)
+    except (OSError, asyncio.TimeoutError, ConnectionError):
+        pass
+
+
+def install_stop_handlers(loop: asyncio.AbstractEventLoop,
+                          handler: Callable[[int], None]) -> dict[int, Any]:
+    """Stop signals handled inside the loop (no KeyboardInterrupt through asyncio's machinery,
+    which is what printed tracebacks); returns the handlers they replaced, for restoring."""
+    previous: dict[int, Any] = {}
+    if threading.current_thread() is not threading.main_thread():
+        return previous
+    for sig in STOP_SIGNALS:
+        current = signal.getsignal(sig)
+        if current is signal.SIG_IGN:          # nohup: stays ignored
+            continue
+        previous[sig] = current
+        loop.add_signal_handler(sig, handler, sig)
+    return previous
+
+
+def restore_stop_handlers(loop: asyncio.AbstractEventLoop, previous: dict[int, Any]) -> None:
+    for sig, handler in previous.items():
+        loop.remove_signal_handler(sig)
+        signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
 
 
 def remove_stale_socket(path: str) -> None:
