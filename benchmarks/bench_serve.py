@@ -212,12 +212,174 @@ def bench_soak(n: int, syllable: str, tmp: str) -> None:
           f"the last: growth {(rss[n] - rss[100]) / 1024:+.2f} MiB (target < 5 MiB)")
 
 
+def start_serve(args: list[str], stdin=subprocess.PIPE) -> tuple[subprocess.Popen, list[str]]:
+    serve = subprocess.Popen([sys.executable, "-m", "animatronic", "serve", "--no-audio", *args],
+                             stdin=stdin, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    lines = []
+    while True:
+        line = serve.stderr.readline().decode()
+        if not line:
+            raise SystemExit(f"serve ended before ready: {''.join(lines)}")
+        lines.append(line)
+        if line.strip() == "ready":
+            return serve, lines
+
+
+class Line:
+    """Reads event lines from a socket-like object (plain or TLS)."""
+
+    def __init__(self, sock) -> None:
+        self.sock, self.buffer = sock, b""
+
+    def send(self, obj: dict) -> None:
+        self.sock.sendall(json.dumps(obj).encode() + b"\n")
+
+    def event(self, timeout: float = 60.0) -> dict:
+        self.sock.settimeout(timeout)
+        while b"\n" not in self.buffer:
+            chunk = self.sock.recv(65536)
+            if not chunk:
+                raise SystemExit("the server closed a connection")
+            self.buffer += chunk
+        line, self.buffer = self.buffer.split(b"\n", 1)
+        return json.loads(line)
+
+
+def bench_first_reply(runs: int, later: int) -> None:
+    """A fresh server each run: the first `say` after `ready` against the later ones, each timed
+    from the request's line sent to its `started` event read (the client's view)."""
+    import socket
+    first, rest = [], []
+    for run in range(runs):
+        serve, lines = start_serve(["--port", "sim", "--listen", "0"], stdin=subprocess.DEVNULL)
+        host, port = next(l for l in lines if "listening on" in l).split("listening on ")[1].split()[0].rsplit(":", 1)
+        c = Line(socket.create_connection((host, int(port))))
+        for k in range(1 + later):
+            text = SENTENCES[(run + k) % len(SENTENCES)]
+            t0 = time.monotonic()
+            c.send({"id": k, "op": "say", "text": text, "no_audio": True})
+            while (e := c.event())["event"] != "started":
+                pass
+            (first if k == 0 else rest).append(time.monotonic() - t0)
+            while (e := c.event())["event"] not in ("finished", "stopped", "error", "fault"):
+                pass
+        c.send({"id": "q", "op": "quit"})
+        serve.wait(30)
+    print(f"first reply after ready ({runs} fresh servers): median {1e3 * pct(first, 50):.0f} ms "
+          f"(range {1e3 * min(first):.0f}-{1e3 * max(first):.0f}); later replies median "
+          f"{1e3 * pct(rest, 50):.0f} ms; ratio {pct(first, 50) / pct(rest, 50):.2f} (target <= 1.5)")
+
+
+def bench_soak_tls(n: int, clients: int, syllable: str, tmp: str) -> None:
+    """`clients` TLS connections with a token, `n` requests in all, every tenth a `stop`; what the
+    simulator received is read from its trace; the server's RSS from the 100th answer on."""
+    import socket
+    import ssl
+    import threading
+    from animatronic.paths import shipped
+    from calib.robot import load_robot
+    cert, key, token_file = (os.path.join(tmp, name) for name in ("cert.pem", "key.pem", "token"))
+    subprocess.run(["openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", key,
+                    "-out", cert, "-days", "2", "-subj", "/CN=localhost",
+                    "-addext", "subjectAltName=DNS:localhost"], check=True, capture_output=True)
+    with open(token_file, "w") as f:
+        f.write("bench-token-0123456789abcdef\n")
+    os.chmod(token_file, 0o600)
+    robot_path = shipped("robots", "dynamixel-head.yaml")
+    robot = load_robot(robot_path)
+    trace = os.path.join(tmp, "soak-tls-trace.csv")
+    sim = subprocess.Popen([sys.executable, "-m", "animatronic", "sim", "--robot", robot_path,
+                            "--trace", trace], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    port_path = sim.stdout.readline().split("port: ", 1)[1].strip()
+    serve, lines = start_serve(["--robot", robot_path, "--port", port_path, "--listen", "0",
+                                "--token-file", token_file, "--tls-cert", cert, "--tls-key", key],
+                               stdin=subprocess.DEVNULL)
+    host, port = next(l for l in lines if "listening on" in l).split("listening on ")[1].split()[0].rsplit(":", 1)
+    context = ssl.create_default_context(cafile=cert)
+    answered: dict[tuple[int, int], str] = {}
+    rss: dict[int, int] = {}
+    lock = threading.Lock()
+    per_client = n // clients
+
+    def client(c: int) -> None:
+        conn = Line(context.wrap_socket(socket.create_connection((host, int(port))), server_hostname="localhost"))
+        conn.send({"op": "hello", "token": "bench-token-0123456789abcdef"})
+        assert conn.event()["event"] == "hello"
+        pending: set[int] = set()
+        for k in range(per_client):
+            if k % 10 == 9:
+                conn.send({"id": k, "op": "stop"})
+            else:
+                conn.send({"id": k, "op": "play", "timings": syllable, "no_audio": True})
+            pending.add(k)
+            while len(pending) >= 2 or (k == per_client - 1 and pending):
+                e = conn.event()
+                if e["id"] in pending and e["event"] in ("finished", "stopped", "error", "fault"):
+                    pending.discard(e["id"])
+                    with lock:
+                        answered[(c, e["id"])] = e["event"]
+                        if len(answered) == 100:
+                            rss[100] = rss_kib(serve.pid)
+                        if len(answered) % 100 == 0:
+                            sys.stderr.write(f"\rsoak-tls: {len(answered)} / {per_client * clients} answered")
+
+    t0 = time.monotonic()
+    threads = [threading.Thread(target=client, args=(c,)) for c in range(clients)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    rss[len(answered)] = rss_kib(serve.pid)
+    wall = time.monotonic() - t0
+    sys.stderr.write("\n")
+    serve.send_signal(15)
+    serve.wait(30)
+    sim.send_signal(2)
+    sim.wait(30)
+    goals: dict[int, list[int]] = {s.id: [] for s in robot.servos.values()}
+    with open(trace) as f:
+        next(f)
+        for line in f:
+            _, servo, command, value = line.rstrip("\n").split(",")
+            if command == "goal" and int(servo) in goals:
+                goals[int(servo)].append(int(float(value)))
+    outside = jumps = 0
+    for s in robot.servos.values():
+        v = np.asarray(goals[s.id])
+        outside += int(np.sum((v < s.limits[0]) | (v > s.limits[1])))
+        if s.max_speed:
+            jumps += int(np.sum(np.abs(np.diff(v)) > max(1, int(s.max_speed / robot.rate_hz))))
+    states: dict[str, int] = {}
+    for state in answered.values():
+        states[state] = states.get(state, 0) + 1
+    last = max(rss)
+    print(f"soak-tls: {clients} TLS clients, {per_client * clients} requests (every tenth a stop) in "
+          f"{wall:.0f} s: {len(answered)} answered ({states}); goals received "
+          f"{sum(len(v) for v in goals.values())}, {outside} outside the limits, {jumps} beyond one "
+          f"speed step; server RSS {rss[100] / 1024:.1f} MiB at the 100th answer, "
+          f"{rss[last] / 1024:.1f} MiB at the last: growth {(rss[last] - rss[100]) / 1024:+.2f} MiB (target < 5)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--requests", type=int, default=1000, help="soak requests (0: no soak)")
+    ap.add_argument("--first", type=int, default=0, metavar="RUNS",
+                    help="only: the first reply after ready, on RUNS fresh servers")
+    ap.add_argument("--soak-tls", type=int, default=0, metavar="N",
+                    help="only: N requests from 4 TLS clients with a token, every tenth a stop")
     args = ap.parse_args()
     print("load:", subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip())
+    if args.first or args.soak_tls:
+        with tempfile.TemporaryDirectory() as tmp:
+            syllable = os.path.join(tmp, "pa.csv")
+            with open(syllable, "w") as f:
+                f.write(SYLLABLE)
+            if args.first:
+                bench_first_reply(args.first, later=4)
+            if args.soak_tls:
+                bench_soak_tls(args.soak_tls, 4, syllable, tmp)
+        return
     from animatronic import Head
     with tempfile.TemporaryDirectory() as tmp:
         syllable = os.path.join(tmp, "pa.csv")

@@ -81,12 +81,22 @@ class Planner:
 
     def warm_up(self) -> None:
         """Import and run once what the first request would (timing readers, the engine, the
-        shaping stage): ~0.1 s at open instead of in the first utterance's latency."""
+        shaping stage with its solver and closure rows): done at open, so that the first reply
+        starts as quickly as the tenth (a plan of silence alone never reaches the solver, and
+        its first set-up cost the first reply ~0.4 s)."""
         import animatronic.timings  # noqa: F401 - imported for its side effect: loaded modules
         from animatronic.segments import Segment
         params, _ = self.for_lang(None)
-        label = params.silence or params.phonemes[0]
-        self.goals([Segment(label, 0.0, 0.1), Segment(label, 0.1, 0.2)], None)
+        silence = params.silence or params.phonemes[0]
+        closing = [ph for ph in params.phonemes if ph in params.closures]
+        if not closing:
+            self.goals([Segment(silence, 0.0, 0.1), Segment(silence, 0.1, 0.2)], None)
+            return
+        # /a m a m a/-like: the most open phoneme between closures, at a normal syllable rate.
+        jaw = params.channels.index("JO") if "JO" in params.channels else 0
+        opening = params.phonemes[int(np.argmax(params.coefficient("target")[:, jaw]))]
+        labels = [silence] + [opening, closing[0]] * 3 + [opening, silence]
+        self.goals([Segment(label, 0.1 * k, 0.1 * (k + 1)) for k, label in enumerate(labels)], None)
 
     def warm_up_festival(self) -> None:
         """Start Festival with the default language's voice loaded (~0.2 s, once), so that no
