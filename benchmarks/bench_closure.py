@@ -14,7 +14,7 @@ each speed, each shipped head (config/robots/) and shaping off and on:
 2. times the shaping stage per second of speech (best of `--solve-repeat`) beside a baseline measured
    in the same run: the engine's `plan()` of the same utterance, and `shape(..., enabled=False)`.
 
-Progress on stderr; the Markdown tables (for the README) on stdout, with the machine's load.
+Progress on stderr; the Markdown tables (for docs/performance.md) on stdout, with the machine's load.
 """
 
 from __future__ import annotations

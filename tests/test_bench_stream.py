@@ -1,5 +1,5 @@
 """benchmarks/bench_stream.py reports, in one run, a no-work baseline beside each streamed rate and
-the machine's load at its start and end, so its README table is a ratio a reader can reproduce.
+the machine's load at its start and end, so its table in docs/performance.md is a ratio a reader can reproduce.
 (No timing is asserted: speed is the benchmark's to report, not a test's to judge.)"""
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """`plan --fap`: the file's structure against the portable rules, the mapping's signs and
 magnitudes against the plan (closures, an open vowel), the round trip plan -> FAP -> mm, the
-README's excerpt against what the code writes."""
+excerpt in docs/fap.md against what the code writes."""
 
 from __future__ import annotations
 
@@ -149,9 +149,9 @@ def test_round_trip_plan_fap_mm_is_within_one_fap_unit(papa_plan, tmp_path, lowe
 
 
 def test_the_readme_example_is_what_plan_writes(tmp_path):
-    readme = (ROOT / "README.md").read_text()
+    readme = (ROOT / "docs" / "fap.md").read_text()   # the README's FAP walk-through moved there
     block = re.search(r"```\n(2\.1 papa 25 \d+\n.*?)```", readme, re.S)
-    assert block, "README: the FAP excerpt (a block starting '2.1 papa 25') is missing"
+    assert block, "docs/fap.md: the FAP excerpt (a block starting '2.1 papa 25') is missing"
     out = tmp_path / "papa.fap"
     assert main(["plan", str(PAPA), "--fap", str(out)]) == 0
     written = out.read_text().split("\n")

@@ -1,4 +1,4 @@
-"""The README's FAP figure: the 100 Hz plan of docs/papa.segs and the 25 fps FAP file made from it.
+"""docs/fap.md's figure: the 100 Hz plan of docs/papa.segs and the 25 fps FAP file made from it.
 
     python docs/fap/make_figure.py [OUT.png]      # default docs/fap/papa-fap.png
 """

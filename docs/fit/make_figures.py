@@ -6,7 +6,7 @@ FOLDER holds `mocha/fsew0_001.{ema,lab}` and `xrmb/jw11_tp005.{txy,lab}` (defaul
 $ANIMATRONIC_ARTICULATORY, else ../shared/data/articulatory beside the repository); they are
 research data obtained from their owners (docs/cli.md, "Getting the recordings") and never copied
 here. Works in a temporary folder and writes only the PNGs below plus the numbers on stdout
-(pasted into the README):
+(quoted in docs/fit.md):
 
 - xrmb-sa-series.png: the X-ray microbeam /sa/ series, nine repetitions, three held out (shaded),
   recorded (black) and fitted (red) for every channel.

@@ -1,4 +1,4 @@
-"""The README's preview screenshots: "Il papà mangia una mela buona." at an /m/ and at an /a/.
+"""docs/preview.md's screenshots: "Il papà mangia una mela buona." at an /m/ and at an /a/.
 
     python docs/preview/make_screenshots.py [--robot config/robots/dynamixel-head.yaml]
 
