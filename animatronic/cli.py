@@ -33,7 +33,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse that reports a usage error as one `error: ` line (CONTRACT.md), exit 2."""
+    """argparse that reports a usage error as one `error: ` line, exit 2 (docs/cli.md: every command)."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
         sys.stderr.write(f"error: {self.prog}: {message}\n")
@@ -86,7 +86,7 @@ def _main(argv: Sequence[str] | None) -> int:
         signal.signal(signal.SIGPIPE, signal.SIG_DFL)
         return 0
     except OSError as e:
-        # A file or device the user named could not be used: bad input, one line (CONTRACT.md).
+        # A file or device the user named could not be used: bad input, one line (docs/cli.md, exit 2).
         where = f"{e.filename}: " if e.filename else ""
         _error_line(f"{where}{e.strerror or e}")
         return 2

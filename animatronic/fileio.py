@@ -1,7 +1,8 @@
 """Output that never destroys what it points at: every output option of every command goes here.
 
 - A regular file (or a new one) is replaced atomically: written to a temporary file beside it and
-  renamed into place, so an error half-way never leaves a half-written file (CONTRACT.md).
+  renamed into place, so an error half-way never leaves a half-written file (docs/cli.md promises it
+  for every output).
 - A symlink is followed: the file it points to is replaced (atomically, beside it) and the link
   stays a link (`-o /dev/stdout` is not turned into a file).
 - A character device, FIFO or socket (`/dev/null`, a named pipe) is written straight into:

@@ -1,6 +1,6 @@
 """The one data type between pipeline stages: a time base, a frames x channels array, channel names.
 
-Also owns the trajectory CSV of CONTRACT.md (`time_s,<channel>,...`, mm, at least 6 decimals).
+Also owns the trajectory CSV of docs/cli.md (`time_s,<channel>,...`, mm, at least 6 decimals).
 """
 
 from __future__ import annotations

@@ -1,9 +1,9 @@
-"""Closure benchmark (issue 10): do the lips close on the simulated robot, with and without shaping?
+"""Closure benchmark (docs/performance.md): do lips close on the simulated robot, with and without shaping?
 
     python3 benchmarks/bench_closure.py [--heads dynamixel,maestro,ssc32] [--speeds 1,1.5,2]
                                         [--texts it,en] [--repeat 2] [--solve-repeat 5] [--solve-only]
 
-For each text (issue 10's Italian paragraph; an English one as dense in /p b m/), Festival's timing at
+For each text (simrun.py's Italian paragraph; an English one as dense in /p b m/), Festival's timing at
 each speed, each shipped head (config/robots/) and shaping off and on:
 
 1. streams the utterance through `--port sim` in real time (the session, driver and simulator code
@@ -150,7 +150,7 @@ def main(argv: list[str] | None = None) -> int:
                   + " / ".join(fidelity) + " |")
         print()
     print("Solve time per second of speech (ms), best of", args.solve_repeat,
-          "(issue 10's target: 50 ms per 10 s of speech, 5 ms per second)\n")
+          "(the target: 50 ms per 10 s of speech, 5 ms per second)\n")
     print("| text | head | speed | plan() (baseline) | shape off | shape on | on / plan | ms per 10 s |")
     print("|---|---|---|---|---|---|---|---|")
     for (lang, head, speed), t in solves.items():

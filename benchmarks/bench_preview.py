@@ -7,7 +7,7 @@ times in one headless Chromium (PreviewBrowser, as the tests do) and the seconds
 `previewReady` are taken, beside a baseline in the same browser: a blank page that embeds the same
 WAV as a data URI (what any page with this voice costs). The video is rendered at 640x480, 25 fps,
 beside a baseline that pipes the same number of blank frames through the same ffmpeg command (the
-encoding alone). Targets (issue 12): page <= 2 MB, ready < 1 s, <= 0.5 s of rendering per second of
+encoding alone). Targets (docs/performance.md): page <= 2 MB, ready < 1 s, <= 0.5 s of rendering per second of
 speech.
 """
 

@@ -1,4 +1,4 @@
-"""A head that stays on (issue 11), on the simulator: latency, gaps, barge-in, and a soak.
+"""A head that stays on (docs/head.md), on the simulator: latency, gaps, barge-in, and a soak.
 
     python benchmarks/bench_serve.py [--repeat 5] [--requests 1000] [--plot OUT.png]
 

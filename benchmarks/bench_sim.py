@@ -5,7 +5,7 @@
 Prints (1) the round-trip time per instruction (median, p95, worst; failed = SDK timeouts) against the physical minimum at 1 Mbaud (the
 instruction's and reply's wire time plus the return delay, here set to 0), and (2) the highest
 sync-write rate the simulator sustains for 6 servos, against the bus's physical limit
-(HARDWARE.md: a 44-byte sync write of 6 goal positions takes 0.44 ms at 1 Mbaud).
+(docs/hardware.md: a 44-byte sync write of 6 goal positions takes 0.44 ms at 1 Mbaud).
 
 By default the simulator runs as `animatronic sim` in its own process, as a user would run it,
 so the client's busy-polling does not compete with it for the GIL; `--in-process` measures the

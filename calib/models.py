@@ -1,6 +1,6 @@
 """Servo model data: what each supported model can reach, in its bus's own units.
 
-Units are the device's own (HARDWARE.md): Dynamixel position ticks, Maestro quarter-microseconds,
+Units are the device's own (docs/hardware.md): Dynamixel position ticks, Maestro quarter-microseconds,
 SSC-32 microseconds. Hobby servos have no model number and no feedback; their position is a pulse
 width, so the same hobby model has a range of 2000..10000 on a Maestro and 500..2500 on an SSC-32.
 

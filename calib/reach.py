@@ -5,7 +5,7 @@ through are the curve's range intersected with the limits, mapped back through t
 those per-servo ranges and the drive mix, two small linear programs (scipy's HiGHS) give what a
 builder needs to know before plugging in:
 
-- the smallest lip aperture ULO + LLO the servos can make (MODEL.md: closure is ULO + LLO <= 0),
+- the smallest lip aperture ULO + LLO the servos can make (docs/model.md: closure is ULO + LLO <= 0),
   through the drive mix, so a lower-lip servo riding on the jaw counts the jaw's share;
 - the largest jaw opening JO, and the largest jaw opening at which the lips can still close.
 

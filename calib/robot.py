@@ -1,4 +1,4 @@
-"""The robot file (CONTRACT.md): dataclasses and the one validating loader, `load_robot`.
+"""The robot file (docs/cli.md, "Robot file"): dataclasses and the one validating loader, `load_robot`.
 
 Every check a robot file gets happens here, once, so every command refuses a bad file the same way:
 a `ConfigError` whose message names the file (and line), the servo and the key, e.g.
@@ -34,10 +34,10 @@ from calib import models
 from calib.models import ServoDynamics, ServoModel
 from calib.yamlio import line_of, node_line, read_yaml
 
-#: The engine's six channels (MODEL.md), used when no parameter set's channels are given.
+#: The engine's six channels (docs/model.md), used when no parameter set's channels are given.
 DEFAULT_CHANNELS: tuple[str, ...] = ("ULO", "LLO", "ULP", "LLP", "LW", "JO")
 
-#: dynamixel-sdk's PortHandler.setBaudRate accepts only these (HARDWARE.md).
+#: dynamixel-sdk's PortHandler.setBaudRate accepts only these (its source; docs/hardware.md).
 DYNAMIXEL_BAUDS = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000, 576000, 921600,
                    1000000, 1152000, 2000000, 2500000, 3000000, 3500000, 4000000)
 SSC32_BAUDS = (2400, 9600, 38400, 115200)
@@ -358,7 +358,7 @@ def load_robot(path: str | os.PathLike[str], channels: Sequence[str] | None = No
     """Load and validate a robot file. `channels`: the parameter set's channels, in its order.
 
     Without `channels` the drive channels are not checked against a parameter set and
-    `robot.channels` is MODEL.md's six (plus any other channel the file drives, in file order).
+    `robot.channels` is docs/model.md's six (plus any other channel the file drives, in file order).
     """
     w = _Where(str(path))
     doc = read_yaml(path)

@@ -2,7 +2,7 @@
 
 Sources: the ROBOTIS e-manual control-table pages of XL330-M288-T, XL430-W250-T, XM430-W350-T (and
 W210-T, the model of the e-manual's worked examples) and
-AX-12A (and HARDWARE.md, which repeats the addresses the project relies on). `access` is "R" or
+AX-12A (docs/hardware.md repeats the addresses the project relies on). `access` is "R" or
 "RW"; items below `eeprom_end` (64 on the X series, 24 on the AX-12A) are EEPROM, which the X series
 refuses to write while Torque Enable is 1. `lo`/`hi` bound what a WRITE may store (data range
 error outside); `None` for a bound means "the position limits" where that applies (Goal Position).
@@ -28,7 +28,7 @@ class Item(NamedTuple):
     hi: int | None = None
 
 
-# The X series shares one layout (HARDWARE.md); the models differ in defaults and a few items.
+# The X series shares one layout (e-manual; docs/hardware.md); the models differ in defaults and a few items.
 def _x_series(model_number: int, *, temp_limit: int, max_volt: int, min_volt: int, velocity_limit: int,
               current_limit: int | None, shutdown: int, p_gain: int, i_gain: int, d_gain: int,
               vel_p: int, vel_i: int, baud_default: int, supply_dv: int) -> dict[str, tuple]:

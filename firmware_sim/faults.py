@@ -1,4 +1,4 @@
-"""Faults on demand: the `--faults SPEC` grammar of CONTRACT.md and the seeded dice that apply it.
+"""Faults on demand: the `--faults SPEC` grammar of docs/cli.md and the seeded dice that apply it.
 
 SPEC is comma-separated `key=value` items: `seed=N`, `drop=P`, `corrupt=P`, `delay=MS`,
 `late=P@MS`, `unplug=ID@T`, `overload=ID@T`, `overheat=ID@T` (several allowed), `brownout=T`

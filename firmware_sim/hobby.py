@@ -3,7 +3,7 @@
 Two things move. The controller ramps its output pulse towards the target (Maestro speed and
 acceleration; SSC-32 timed group moves); that pulse is what Get Position / QP report, because a
 hobby servo sends nothing back. The horn then follows the pulse as fast as the servo's motor goes,
-with a deadband of a few microseconds (HARDWARE.md), and goes limp when the pulses stop. The
+with a deadband of a few microseconds (5-10 us, docs/hardware.md), and goes limp when the pulses stop. The
 channel's `pulse_at(t)` supplies the pulse; this class integrates the horn behind it in steps of
 at most `FOLLOW_STEP_S`.
 

@@ -1,6 +1,6 @@
-"""A second, deliberately naive implementation of MODEL.md, for the tests only.
+"""A second, deliberately naive implementation of docs/model.md, for the tests only.
 
-Plain Python floats and loops, every segment at every frame, written from MODEL.md's formulas
+Plain Python floats and loops, every segment at every frame, written from docs/model.md's formulas
 without sharing code with `animatronic.engine.model`: the engine must agree with it to 1e-6 mm.
 Input: a list of (phoneme_key, start, end) after label mapping, and a parsed parameter dict of the
 form {coef: {phoneme: {channel: value}}} produced by `coefficients_of` below.

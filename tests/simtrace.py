@@ -1,4 +1,4 @@
-"""Reading what the simulated servos received, from a simulator trace (CONTRACT.md trace rows)."""
+"""Reading what the simulated servos received, from a simulator trace (docs/cli.md, Trace CSV)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Bytes the hobby-servo drivers put on the wire, against HARDWARE.md's worked examples."""
+"""Bytes the hobby-servo drivers put on the wire, against the vendors' worked examples (docs/hardware.md)."""
 
 from __future__ import annotations
 

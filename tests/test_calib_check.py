@@ -165,7 +165,7 @@ def test_reach_of_the_shipped_heads(head, aperture, jaw, closing_jaw) -> None:
 
 
 def test_shipped_files_check_without_a_single_warning() -> None:
-    """Issue 15.8: a file nobody touched gets no warning (every servo used to be starred)."""
+    """A regression: a file nobody touched gets no warning (every servo used to be starred)."""
     for head in ("dynamixel-head.yaml", "maestro-head.yaml", "ssc32-head.yaml"):
         proc = _check(shipped("robots", head))
         assert proc.returncode == 0, proc.stderr

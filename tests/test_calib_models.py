@@ -1,5 +1,5 @@
 """One list of supported servo models (calib.models), used by robot files, `sim --help`, the README
-and the simulator alike (issue 15.7: XM430-W210-T was simulated and documented but refused)."""
+and the simulator alike (a regression: XM430-W210-T was simulated and documented but refused)."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """The robot-file loader: the shipped examples load, and every invalid file is refused with an error
-that names the file, the line, the servo and the key (CONTRACT.md)."""
+that names the file, the line, the servo and the key (docs/cli.md, Robot file)."""
 
 from __future__ import annotations
 
@@ -84,7 +84,7 @@ def test_fields_and_defaults(tmp_path: Path) -> None:
     assert robot.servos["lower_lip"].neutral == 2048
     assert robot.servos["lower_lip"].max_speed is None
     assert robot.path == tmp_path / "robot.yaml"
-    # Without channels: MODEL.md's six
+    # Without channels: docs/model.md's six
     assert load_robot(write(tmp_path, BASE)).channels == DEFAULT_CHANNELS
 
 
@@ -137,7 +137,7 @@ BAD = [
 
 
 def test_limits_tighter_than_the_curve_are_accepted(tmp_path: Path) -> None:
-    """Issue 14.1: the whole travel measured once, the limits narrowed later; the curve maps, the
+    """The whole travel measured once, the limits narrowed later; the curve maps, the
     limits clamp, last. (Refused before: "point 2 ([8, 2300]) is outside the limits [2000, 2200]".)"""
     import numpy as np
     from calib.transmission import Calibration

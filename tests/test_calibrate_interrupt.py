@@ -1,4 +1,4 @@
-"""Issue 15.2: a stop signal in `animatronic calibrate` never lands inside a bus transaction, and
+"""A stop signal in `animatronic calibrate` never lands inside a bus transaction, and
 the servo always goes back to rest. The CLI runs on a real pseudo-terminal (Ctrl-C typed as the
 byte 0x03, so the terminal's line discipline raises SIGINT, as at a keyboard; SIGTERM and SIGHUP
 sent as `kill` and a closing terminal would), against an external simulator that outlives it, so

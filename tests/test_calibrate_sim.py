@@ -260,7 +260,7 @@ def test_cli_on_a_terminal_with_arrow_keys(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("sig, status, line", [
     (2, 130, "error: interrupted"),                   # Ctrl-C
-    (15, 143, "error: interrupted by SIGTERM"),       # kill, timeout, systemd (issue 15.1)
+    (15, 143, "error: interrupted by SIGTERM"),       # kill, timeout, systemd (docs/cli.md)
     (1, 129, "error: interrupted by SIGHUP"),         # the terminal closed
 ])
 def test_ctrl_c_while_jogging_exits_130_and_changes_nothing(tmp_path: Path, sig: int, status: int,
@@ -303,7 +303,7 @@ def test_interrupt_brings_the_servo_back_to_neutral_on_the_simulator(tmp_path: P
 
 def test_cli_on_a_bus_of_the_other_protocol_says_what_was_tried(tmp_path: Path) -> None:
     """calibrate --port on a protocol-1 bus with a protocol-2 robot file: the one error line says
-    which protocol and baud were tried and what else may be wrong (issue 15 item 11)."""
+    which protocol and baud were tried and what else may be wrong (a wrong baud: a newcomer's first error)."""
     from firmware_sim import SimServoSpec, start_sim
     path = copy_robot(tmp_path, "dynamixel-head")
     with start_sim("dynamixel", [SimServoSpec(id=i, model="AX-12A") for i in (1, 2, 3, 4, 5)],

@@ -1,4 +1,4 @@
-"""The terminal model behind the README screenshot: CR, erase-line, backspace, wrapping."""
+"""The terminal model behind docs/calibrate.md's screenshot: CR, erase-line, backspace, wrapping."""
 
 from animatronic.calibrate.termshot import render
 

@@ -1,4 +1,4 @@
-"""`animatronic plan` as CONTRACT.md states it: formats, CSV, plot, errors."""
+"""`animatronic plan` as docs/cli.md states it: formats, CSV, plot, errors."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
-"""Issue 10's targets, judged on the plant: the simulated servos' present positions (the trace),
-never the plan. Festival's timing of issue 10's Italian paragraph and of an English text as dense
+"""Closure targets (docs/performance.md) on the plant: the simulated servos' present positions (the trace),
+never the plan. Festival's timing of the closure benchmark's Italian paragraph and of an English text as dense
 in /p b m/, streamed with shaping on through `--port sim` on every shipped head.
 
 - Closure of /p b m/ (lip aperture ULO + LLO <= 0.5 mm inside the acoustic segment): 100 % at 1x

@@ -1,4 +1,4 @@
-"""Outputs never destroy what they point at (issue 15.4): a regular file is replaced atomically, a
+"""Outputs never destroy what they point at (docs/cli.md): a regular file is replaced atomically, a
 symlink keeps being a link to the file that gets the output, a character device and a FIFO are
 written into (not replaced by a file), and `-` is stdout. Through the CLI, as users point it."""
 
@@ -127,7 +127,7 @@ def test_say_writes_its_trace_into_a_device(tmp_path):
 @pytest.mark.parametrize("suffix, magic", [(".svg", b"<?xml"), (".pdf", b"%PDF"), (".jpg", b"\xff\xd8\xff"),
                                            (".png", b"\x89PNG")])
 def test_a_plot_is_written_in_the_format_its_extension_names(tmp_path, suffix, magic):
-    """Issue 15.9: `plan --plot x.svg` wrote PNG bytes under that name."""
+    """A regression: `plan --plot x.svg` wrote PNG bytes under that name."""
     out = tmp_path / f"papa{suffix}"
     proc = plan("--plot", str(out), "-o", os.devnull)
     assert proc.returncode == 0, proc.stderr

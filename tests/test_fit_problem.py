@@ -25,7 +25,7 @@ def test_table_round_trip_with_ties(free, tied, seed):
     problem = build_problem(PS, phonemes, free, ties, RANGES)
     # Every free coefficient of every phoneme and channel appears exactly once; a tie is one entry.
     assert len(problem.free) == len(free) * len(PS.channels) * len(phonemes) - len(PS.channels) * (len(tied) - 1)
-    # Boxes contain the start, are never empty, and never leave MODEL.md's valid range.
+    # Boxes contain the start, are never empty, and never leave docs/model.md's valid range.
     assert np.all(problem.lower <= problem.x0) and np.all(problem.x0 <= problem.upper)
     assert np.all(problem.lower < problem.upper)
     for fp, lo, hi in zip(problem.free, problem.lower, problem.upper):

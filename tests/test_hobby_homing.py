@@ -1,4 +1,4 @@
-"""Maestro and SSC-32 heads are homed gently (issue 15.3): a simulator started away from neutral,
+"""Maestro and SSC-32 heads are homed gently (docs/robot.md, Safety): a simulator started away from neutral,
 then the simulated horn's own motion before the first streamed frame is never faster than the
 robot's neutral speed. (These boards report the pulse they generate; turning it off at start-up,
 as the session once did for every bus, made the next pulse jump and the servo race to neutral.)"""

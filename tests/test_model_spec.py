@@ -1,4 +1,4 @@
-"""The engine against MODEL.md: values derived by hand, the listed properties, and a second,
+"""The engine against docs/model.md: values derived by hand, the listed properties, and a second,
 independent implementation (tests/reference_model.py) on generated inputs."""
 
 from __future__ import annotations
@@ -221,14 +221,14 @@ def test_skip_rule_equals_all_segments_on_long_inputs(phon, seed, model):
         t += d
     tl = resolve(items, ps)
     times = frame_times(tl, 100.0)
-    # MODEL.md: skipping weights below 1e-15 of the maximum keeps the result within 1e-6 mm. (Where
+    # docs/model.md: skipping weights below 1e-15 of the maximum keeps the result within 1e-6 mm. (Where
     # the look-ahead shape over a 1 ms extent makes F reach 1e9 mm, summation order alone moves the
     # last digits: there only float64's relative precision can hold, hence the rtol.)
     np.testing.assert_allclose(evaluate(tl, ps, times), evaluate_all_segments(tl, ps, times),
                                atol=1e-6, rtol=1e-12)
 
 
-# ------------------------------------------------------------------ MODEL.md's properties
+# ------------------------------------------------------------------ docs/model.md's properties
 
 @settings(max_examples=60, deadline=None)
 @given(segment_lists(), st.lists(st.floats(-10, 10), min_size=len(LABELS), max_size=len(LABELS)),

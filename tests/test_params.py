@@ -24,7 +24,7 @@ def test_lookup_chain_channel_phoneme_defaults_builtin():
     assert ps.table[IDX["c_fw"], a, y] == 2.0      # phoneme level
     assert ps.table[IDX["theta_bw"], a, y] == 9.0  # defaults
     assert ps.table[IDX["target"], a, y] == 0.5    # target from defaults
-    assert ps.table[IDX["resistance"], a, x] == DEFAULTS["resistance"]  # MODEL.md's column
+    assert ps.table[IDX["resistance"], a, x] == DEFAULTS["resistance"]  # docs/model.md's column
     assert ps.model == "cosi" and ps.shape == "look-ahead"
 
 
@@ -115,7 +115,7 @@ def test_dump_params_round_trips(tmp_path):
 
 def test_labels_another_shipped_set_knows_get_a_hint_naming_it():
     """English timings with the Italian default (say/plan/stream, or fit's corpus): the error says
-    which shipped set knows them all and how to choose it (issue 15 item 10)."""
+    which shipped set knows them all and how to choose it (docs/cli.md, Exit status and errors)."""
     from animatronic.engine.params import default_params_path, load_default_params
     from animatronic.engine.timeline import resolve
     english = [Segment("pau", 0, 0.1, "x.lab", 1), Segment("th", 0.1, 0.2, "x.lab", 2),

@@ -1,6 +1,6 @@
 """Inputs that arrive through a pipe (`-`, `/dev/stdin`, a FIFO) are read once and then detected
 from their content: the readers that sniff a file's format first and parse it second must see the
-same bytes both times (issue 15, item 5)."""
+same bytes both times (a pipe cannot be read twice)."""
 
 from __future__ import annotations
 

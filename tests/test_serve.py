@@ -1,6 +1,6 @@
 """`animatronic serve` as a user runs it: a subprocess on the simulator, spoken to in JSON lines
 over stdin/stdout, a Unix socket and a loopback TCP port; what the servos received is read back
-from its `--trace` (CONTRACT.md trace CSV)."""
+from its `--trace` (docs/cli.md, Trace CSV)."""
 
 from __future__ import annotations
 

@@ -25,7 +25,7 @@ def papa(speed: float) -> list[Segment]:
 
 
 def closing_run(robot, segs, shaping: bool = True, tries: int = 2):
-    """The run (of up to `tries`, as issue 10 measures: best of two) that closed the most
+    """The run (of up to `tries`, as the closure benchmark measures: best of two) that closed the most
     bilabials: a loaded machine skips late frames, and a skipped frame can cost a closure."""
     best = None
     for _ in range(tries):

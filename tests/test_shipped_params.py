@@ -13,7 +13,7 @@ from animatronic.engine.model import plan
 from animatronic.engine.params import IDX, load_default_params
 from animatronic.segments import Segment
 
-# TTS.md: the 41 phones of Festival's Italian voices, and the English radio set.
+# docs/tts.md: the 41 phones of Festival's Italian voices, and the English radio set.
 ITALIAN = ("i e E a o O u i1 e1 E1 a1 o1 O1 u1 j w p t k b d g f s S v z Z ts tS dz dZ "
            "m n J ng nf l L r #").split()
 ENGLISH = ("aa ae ah ao aw ax axr ay b ch d dh dx eh el em en er ey f g hh hv ih iy jh k l "

@@ -1,4 +1,4 @@
-"""`animatronic sim` as users run it (CONTRACT.md), the trace it writes, its plot, scenarios."""
+"""`animatronic sim` as users run it (docs/cli.md), the trace it writes, its plot, scenarios."""
 
 from __future__ import annotations
 

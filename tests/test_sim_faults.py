@@ -1,4 +1,4 @@
-"""Faults on demand (CONTRACT.md fault specs): parsing, seeded reproducibility, and each fault's
+"""Faults on demand (docs/cli.md, Fault specs): parsing, seeded reproducibility, and each fault's
 effect as the real dynamixel-sdk (or raw bytes) sees it."""
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """The simulated Pololu Maestro over the pty with pyserial: compact, Pololu and Mini SSC protocols,
-speed and acceleration, errors for bad bytes (Maestro user's guide, HARDWARE.md)."""
+speed and acceleration, errors for bad bytes (Maestro user's guide, docs/hardware.md)."""
 
 from __future__ import annotations
 

@@ -215,7 +215,7 @@ def test_hobby_models_move_as_fast_as_calib_says(kind, units_per_us):
     with start_sim(kind, specs) as sim:
         for ch, name in enumerate(HOBBY_MODELS):
             assert sim.servo(ch).motion.v_max == pytest.approx(models.lookup(kind, name).no_load_speed), name
-            assert sim.servo(ch).motion.deadband <= 10 * units_per_us        # HARDWARE.md: 5-10 us
+            assert sim.servo(ch).motion.deadband <= 10 * units_per_us        # docs/hardware.md: 5-10 us
 
 
 def test_dynamixel_models_agree_with_calib_on_speed_and_range():

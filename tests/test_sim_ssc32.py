@@ -1,5 +1,5 @@
 """The simulated SSC-32 over the pty with pyserial: group moves with T and S, Q, QP, pulse off,
-VER, and what happens to lines it cannot read (SSC-32U user guide, HARDWARE.md)."""
+VER, and what happens to lines it cannot read (SSC-32U user guide, docs/hardware.md)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""SIGTERM and SIGHUP stop a run as Ctrl-C does (issue 15.1): neutral, torque as configured, trace
+"""SIGTERM and SIGHUP stop a run as Ctrl-C does (docs/cli.md): neutral, torque as configured, trace
 written, one `error:` line, exit 128 + signal. The servos are a separate `animatronic sim` process,
 as a user (or systemd, Docker, `timeout`) would run them; their state is read back afterwards with
 the real dynamixel-sdk."""

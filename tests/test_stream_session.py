@@ -169,7 +169,7 @@ def test_on_a_real_port_the_driver_records_what_it_sent(tmp_path, params, traj):
 
 def test_a_bus_speaking_the_other_protocol_is_named_with_the_protocol_and_baud_tried(params, traj):
     """A simulator serving protocol 1 (AX-12A), the robot file asking protocol 2: the error says what
-    was tried and that the other protocol or another baud may be why (issue 15 item 11)."""
+    was tried and that the other protocol or another baud may be why (a newcomer's first error)."""
     from animatronic.errors import BusError
     from firmware_sim import SimServoSpec, start_sim
     robot = head(params)

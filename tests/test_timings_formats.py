@@ -419,7 +419,7 @@ def test_timit_phn_is_read_in_samples_not_htk_units(tmp_path):
 
 
 def test_textgrid_blank_intervals_are_silence_and_the_trailing_one_ends_the_plan_at_rest(tmp_path):
-    # Issue 15 item 6: a trailing `text = ""` was dropped, so the plan ended on the last phone with
+    # A regression: a trailing `text = ""` was dropped, so the plan ended on the last phone with
     # the jaw open (JO 8.37 mm). Blank intervals inside are gaps the engine fills with silence.
     from animatronic.engine.model import plan
     from animatronic.engine.params import load_default_params

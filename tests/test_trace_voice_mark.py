@@ -1,4 +1,4 @@
-"""The trace marks the voice (CONTRACT.md): one row `time_s,0,voice_start,0` at the audio's first
+"""The trace marks the voice (docs/cli.md, Trace CSV): one row `time_s,0,voice_start,0` at the audio's first
 sample, in the simulator's trace (`--port sim` and a separate `animatronic sim` process) and in the
 driver's own trace on real hardware (here: a driver talking to a simulator through its pty path)."""
 

@@ -12,7 +12,7 @@ from animatronic.tts.wav import wav_info
 
 needs_festival = pytest.mark.skipif(shutil.which("festival") is None, reason="festival not installed")
 
-# TTS.md: the phone sets of the Festival voices, which are the shipped parameter sets' labels.
+# docs/tts.md: the phone sets of the Festival voices, which are the shipped parameter sets' labels.
 ITALIAN = set("# a a1 e e1 E E1 i i1 o o1 O O1 u u1 j w p t k b d g f s S v z Z ts tS dz dZ "
               "m n J ng nf l L r".split())
 ENGLISH = set("aa ae ah ao aw ax axr ay b ch d dh dx eh el em en er ey f g hh hv ih iy jh k l "
@@ -24,7 +24,7 @@ def check_timeline(segments, wav):
     assert all(a.end == b.start and a.start < a.end for a, b in zip(segments, segments[1:]))
     info = wav_info(wav)
     assert info.rate == 16000 and info.channels == 1
-    # TTS.md: the wave runs ~25 ms past the last segment end.
+    # docs/tts.md: the wave runs ~25 ms past the last segment end.
     assert 0.005 < info.duration - segments[-1].end < 0.05
 
 

@@ -60,7 +60,7 @@ class Bus(ABC):
         self.close()
 
 
-# --- Streaming extensions (issue 6). Non-abstract, so a minimal driver still satisfies the ABC. ---
+# --- Streaming extensions, for the fixed-rate loop. Non-abstract, so a minimal driver still satisfies the ABC. ---
 
 class BusFault(FaultError):
     """A fault on one servo (or the whole bus, `servo_id=None`) detected while streaming.
@@ -129,7 +129,7 @@ class StreamingBus(Bus):
 
     def mark_voice_start(self, t_monotonic: float) -> None:
         """The audio's first sample plays at `t_monotonic` (time.monotonic()): time zero of the
-        timings. Recorded as the trace row `time_s,0,voice_start,0` (CONTRACT.md), by the driver's
+        timings. Recorded as the trace row `time_s,0,voice_start,0` (docs/cli.md, Trace CSV), by the driver's
         own trace on real hardware and by the simulator behind `--port sim`."""
         if self.trace is not None:
             self.trace.record_at(t_monotonic, 0, VOICE_START, 0)

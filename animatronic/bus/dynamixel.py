@@ -1,7 +1,7 @@
 """Dynamixel bus driver (Protocol 2.0 X-series, Protocol 1.0 AX-series) over `dynamixel-sdk`.
 
 Owns: one sync write of every goal per frame,
-present-position telemetry by sync read at a lower rate where the bus has time (HARDWARE.md), the
+present-position telemetry by sync read at a lower rate where the bus has time (docs/hardware.md), the
 streaming settings (Return Delay Time 0, Bus Watchdog armed so a dead host stops the servos), and
 turning silence, alert bits and Hardware Error Status into a `BusFault` that names the servo.
 Values are device ticks; clamping and calibration happen before values reach this module. The
@@ -207,7 +207,7 @@ class DynamixelBus(StreamingBus):
             return
         units = max(1, min(127, round(self.watchdog_s / WATCHDOG_UNIT_S)))
         for i in ids:
-            # Writing 0 first clears a tripped watchdog (HARDWARE.md: goals refused until cleared).
+            # Writing 0 first clears a tripped watchdog (docs/hardware.md: goals refused until cleared).
             self._write_item(i, self.table.bus_watchdog, 1, 0, "bus watchdog", "bus_watchdog")
             self._write_item(i, self.table.bus_watchdog, 1, units, "bus watchdog", "bus_watchdog")
         self._armed = ids

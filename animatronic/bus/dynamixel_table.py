@@ -1,4 +1,5 @@
-"""The Dynamixel facts the driver uses: control-table addresses and error bits (HARDWARE.md).
+"""The Dynamixel facts the driver uses: control-table addresses and error bits (the ROBOTIS
+e-manual's, as docs/hardware.md "Protocol reference" lists them).
 
 One `ControlTable` per protocol family (X series over Protocol 2.0, AX-12A over Protocol 1.0),
 the Hardware Error Status / status-packet error bits, and their names for `error: ` lines.
@@ -27,7 +28,7 @@ class ControlTable:
     bus_watchdog: int | None
 
 
-# X-series (XL330, XL430, XM430 share these; HARDWARE.md). 0.229 rpm x 4096 ticks / 60 s.
+# X-series (XL330, XL430, XM430 share these: e-manual, docs/hardware.md). 0.229 rpm x 4096 ticks / 60 s.
 X_SERIES = ControlTable(9, 64, 116, 4, 132, 4, 112, 4, 0.229 * 4096 / 60, 70, 98)
 # AX-12A: 0.111 rpm per Moving Speed unit, 1024 ticks over 300 degrees (1228.8 per revolution).
 AX_SERIES = ControlTable(5, 24, 30, 2, 36, 2, 32, 2, 0.111 * 1228.8 / 60, None, None)

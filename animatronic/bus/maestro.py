@@ -1,4 +1,5 @@
-"""Pololu Maestro driver: the compact serial protocol through pyserial (HARDWARE.md).
+"""Pololu Maestro driver: the compact serial protocol through pyserial (bytes: docs/hardware.md,
+"Protocol reference", from Pololu's user's guide).
 
 Owns: Set Target / Set Multiple Targets per frame (quarter-microseconds), Set Speed, Get Position
 telemetry, Get Errors health checks, and pulses off (target 0) for release. A Maestro reports the
@@ -37,7 +38,7 @@ def lo7hi7(value: int) -> bytes:
 
 
 def set_target(channel: int, target: int) -> bytes:
-    """`84 ch lo7 hi7` (HARDWARE.md: 1500 us = 6000 -> `84 02 70 2E` on channel 2)."""
+    """`84 ch lo7 hi7` (Pololu's guide, docs/hardware.md: 1500 us = 6000 -> `84 02 70 2E` on channel 2)."""
     return bytes((SET_TARGET, channel)) + lo7hi7(target)
 
 

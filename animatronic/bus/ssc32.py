@@ -1,4 +1,5 @@
-"""Lynxmotion SSC-32 / SSC-32U driver: the ASCII protocol through pyserial (HARDWARE.md).
+"""Lynxmotion SSC-32 / SSC-32U driver: the ASCII protocol through pyserial (commands:
+docs/hardware.md, "Protocol reference", from the SSC-32U user guide).
 
 Owns: one group move per frame (`#ch P pw ... T period`, so every servo starts and ends the move
 together and the move lasts one frame), `S` speed for the gentle neutral approach, `QP` pulse-width

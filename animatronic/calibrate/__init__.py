@@ -7,5 +7,5 @@
 - `writeback`: the robot file rewritten with the new points, comments and layout kept;
 - `busio`: the bus opened for `check`/`calibrate`, and the control-table reads they need;
 - `simhand`: a simulated hand moving limp servos on `--port sim`;
-- `plot`, `termshot`: the `--plot` figure and the README's screenshot.
+- `plot`, `termshot`: the `--plot` figure and docs/calibrate.md's screenshot.
 """

@@ -6,7 +6,7 @@ Bus drivers live in `animatronic.bus`; the bus is opened through the command lay
 limits (Min/Max Position Limit, addresses 52/48 on the X series), read where the driver can.
 
 The bus it yields is a `WholeTransactions` view: a stop signal (Ctrl-C, SIGTERM, SIGHUP) that
-arrives during a bus call is held until the call is over and raised then (issue 15.2: an
+arrives during a bus call is held until the call is over and raised then (an
 interrupt inside a dynamixel-sdk transaction left the port "busy", and the way back to rest failed).
 """
 
@@ -20,7 +20,7 @@ from typing import Any
 from animatronic.signals import deferred
 from calib.robot import BusConfig, Robot
 
-# X-series control table (HARDWARE.md): Max Position Limit 48, Min Position Limit 52, 4 bytes each.
+# X-series control table (docs/hardware.md): Max Position Limit 48, Min Position Limit 52, 4 bytes each.
 _MAX_POSITION_LIMIT, _MIN_POSITION_LIMIT = 48, 52
 
 

@@ -1,4 +1,4 @@
-"""The README's screenshot of `animatronic calibrate`: a real session on a pseudo-terminal, keys typed
+"""docs/calibrate.md's screenshot of `animatronic calibrate`: a real session on a pseudo-terminal, keys typed
 as a user would (arrow keys as escape sequences), the screen kept by a minimal terminal model, then
 saved as text and drawn as a PNG (matplotlib, monospace).
 

@@ -84,7 +84,7 @@ def update_servo(doc: Any, name: str, points: Sequence[tuple[float, int]], limit
         block = node.get("dynamics")
         if not hasattr(block, "__setitem__"):
             from ruamel.yaml.comments import CommentedMap
-            block = CommentedMap()           # block style, as the README's example writes it
+            block = CommentedMap()           # block style, as docs/cli.md's example writes it
             node["dynamics"] = block
         for key, value in dynamics.items():
             block[key] = value

@@ -1,6 +1,6 @@
 """`animatronic fit CORPUS_DIR --params INIT.yaml -o FITTED.yaml`: least-squares model coefficients.
 
-CONTRACT.md: a corpus is a folder of `NAME.csv` recordings beside timing files of the same NAME;
+docs/cli.md, "Fit corpus": a corpus is a folder of `NAME.csv` recordings beside timing files of the same NAME;
 FITTED.yaml is a complete parameter file that `plan` accepts. Progress goes to stderr, one line
 per trust-region iteration.
 """

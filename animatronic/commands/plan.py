@@ -1,4 +1,4 @@
-"""`animatronic plan TIMINGS`: timings to articulatory trajectories (CONTRACT.md), CSV and plot.
+"""`animatronic plan TIMINGS`: timings to articulatory trajectories (docs/cli.md, plan), CSV and plot.
 
 With `--robot R.yaml` the output is the robot's predicted motion instead: the plan shaped for the
 robot's servos (`--shaping on|off`), mapped back to the channels in mm as the servos are predicted

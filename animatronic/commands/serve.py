@@ -33,7 +33,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     from animatronic.commands.say import add_shaping_argument
     add_shaping_argument(p)
     p.add_argument("--trace", metavar="TRACE.csv", help="record every value the servos received")
-    p.add_argument("--sim-faults", metavar="SPEC", help="faults to inject with --port sim (CONTRACT.md)")
+    p.add_argument("--sim-faults", metavar="SPEC", help="faults to inject with --port sim (docs/cli.md, sim)")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -1,4 +1,4 @@
-"""`animatronic sim` — the simulated servo bus as a real serial device (CONTRACT.md).
+"""`animatronic sim` — the simulated servo bus as a real serial device (docs/cli.md, sim).
 
 Prints exactly one line `port: /dev/pts/N` (flushed), serves until SIGINT, SIGTERM or SIGHUP, exits 0.
 Then writes `--trace` (atomically) and `--plot` (commanded vs simulated position per servo).

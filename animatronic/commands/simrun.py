@@ -26,7 +26,7 @@ from animatronic.trajectory import Trajectory
 from calib.robot import Robot
 from calib.transmission import Calibration
 
-#: Issue 10's Italian paragraph (29 bilabials in Festival's Italian timing).
+#: The closure benchmark's Italian paragraph, dense in /p b m/ (29 bilabials in Festival's Italian timing).
 ITALIAN_TEXT = ("Mamma mia, il babbo porta pane e burro. Bevo una bibita fresca prima di partire. "
                 "Mi piace molto il pomodoro maturo. Ho comprato un ombrello blu per Paola.")
 #: An English text for the same targets, as dense in /p b m/ (Festival's English timing).

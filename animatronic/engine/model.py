@@ -1,9 +1,9 @@
-"""The coarticulation engine: MODEL.md's F(t) for every channel, vectorised, exact to the skip rule.
+"""The coarticulation engine: docs/model.md's F(t) for every channel, vectorised, exact to the skip rule.
 
 F(t) = sum_i T_i S_i R_i D_i / sum_i R_i D_i, with the weights w_i = R_i D_i computed in the log
 domain and normalised per frame by the frame's largest log-weight.
 
-Cost. A segment whose weight is below 1e-15 of a frame's largest weight may be skipped (MODEL.md).
+Cost. A segment whose weight is below 1e-15 of a frame's largest weight may be skipped (docs/model.md).
 `reach` bounds, for every segment, the run of target intervals in which it can still matter, from
 its own coefficients and a per-interval lower bound on the frame maximum; each frame then evaluates
 one contiguous run of segments instead of all N. Nothing is assumed about how far a tail reaches.
@@ -27,7 +27,7 @@ from animatronic.trajectory import Trajectory
 
 __all__ = ["Timeline", "resolve", "evaluate", "plan", "weights", "channel_terms", "ChannelTerms"]
 
-#: ln(1e15): a weight this far below a frame's maximum (in log) may be skipped (MODEL.md). One more
+#: ln(1e15): a weight this far below a frame's maximum (in log) may be skipped (docs/model.md). One more
 #: keeps rounding in the bounds from ever dropping a segment the rule keeps; `reach` adds, per
 #: segment, the log of its largest |T_i S_i|, so that what a skipped segment would have added to
 #: the numerator, not only its weight, stays below 1e-15 (a look-ahead shape over a 1 ms extent
@@ -112,7 +112,7 @@ def _sides(fw: np.ndarray, bw: np.ndarray) -> np.ndarray:
 
 
 def channel_terms(timeline: Timeline, params: ParamSet, channel: int) -> ChannelTerms:
-    """Gather one channel's coefficients per segment and build its extents (MODEL.md)."""
+    """Gather one channel's coefficients per segment and build its extents (docs/model.md)."""
     coef = params.table[:, timeline.phoneme, channel]  # (n_coefficients, N)
     start, end = timeline.start, timeline.end
     t = start + coef[IDX["anchor"]] * (end - start)

@@ -1,8 +1,8 @@
-"""Parameter files (MODEL.md "The parameter file"): loading, validation, lookup, writing back.
+"""Parameter files (docs/model.md, docs/cli.md "Parameter file"): loading, validation, lookup, writing back.
 
 A file is validated once, here, into a `ParamSet` whose coefficients are one dense table
 `table[coefficient, phoneme, channel]`, resolved through the lookup chain
-channel level -> phoneme level -> `defaults` -> MODEL.md's default column.
+channel level -> phoneme level -> `defaults` -> docs/model.md's default column.
 Every error names the file, the phoneme and the key.
 """
 
@@ -27,7 +27,7 @@ COEFFICIENTS: tuple[str, ...] = (
     "target", "alpha", "theta_bw", "theta_fw", "c_bw", "c_fw", "resistance",
     "beta_bw", "beta_fw", "p_bw", "p_fw", "anchor",
 )
-#: MODEL.md's default column (target has none: it is required).
+#: docs/model.md's default column (target has none: it is required).
 DEFAULTS: dict[str, float] = {
     "alpha": 1.0, "theta_bw": 15.0, "theta_fw": 15.0, "c_bw": 1.0, "c_fw": 1.0,
     "resistance": 0.97, "beta_bw": 0.0, "beta_fw": 0.0, "p_bw": 1.0, "p_fw": 1.0, "anchor": 0.5,
@@ -246,7 +246,7 @@ def _number(value: Any, name: str, where: str, key: str) -> float:
     return v
 
 
-#: Upper bounds beyond MODEL.md's validity rules, far outside any face: they keep every term of
+#: Upper bounds beyond docs/model.md's validity rules, far outside any face: they keep every term of
 #: F finite (|tau|^c, (tau/g)^p, T * S) for any input the engine accepts, so no output is NaN or inf.
 MAX_EXPONENT = 20.0
 MAX_MAGNITUDE = 1e6

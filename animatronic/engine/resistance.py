@@ -1,4 +1,4 @@
-"""Temporal-resistance extents h_bw, h_fw (MODEL.md, paper eq. 16) and look-ahead extents g.
+"""Temporal-resistance extents h_bw, h_fw (docs/model.md, paper eq. 16) and look-ahead extents g.
 
 One right-to-left and one left-to-right pass, O(N). Every time difference is floored at 1 ms.
 """
@@ -7,7 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
-#: Every time difference that builds an extent is floored at this (MODEL.md).
+#: Every time difference that builds an extent is floored at this (docs/model.md: two
+#: target instants can coincide when anchors differ).
 MIN_EXTENT = 0.001
 
 

@@ -1,4 +1,5 @@
-"""From timing segments to the engine's timeline (MODEL.md "Input: segments").
+"""From timing segments to the engine's timeline (docs/model.md "From timings to the
+engine's input").
 
 Maps every label to a phoneme (itself or through the parameter file's `aliases`), fills gaps with
 the `silence` phoneme and cuts long silences into pieces no longer than `silence_max`.
@@ -17,7 +18,7 @@ from animatronic.engine.params import ParamSet, default_params_path, shipped_set
 from animatronic.segments import Segment
 from animatronic.timings.base import shown
 
-#: A gap longer than this (seconds) is silence in real speech (MODEL.md).
+#: A gap longer than this (seconds) is silence in real speech (docs/model.md).
 GAP_EPS = 1e-9
 #: Segment times beyond this (seconds, 11.6 days) are refused: no speech is that long, and it
 #: keeps every power of a time difference in the engine finite.
@@ -46,7 +47,7 @@ class Timeline:
 
 
 def check_segments(segments: Sequence[Segment]) -> tuple[np.ndarray, np.ndarray]:
-    """The ordering rules of MODEL.md: N >= 1, finite, 0 <= start < end <= next start.
+    """The ordering rules of docs/model.md: N >= 1, finite, 0 <= start < end <= next start.
 
     Returns the (start, end) arrays; the error names the first segment that breaks a rule.
     """
@@ -112,7 +113,7 @@ def _other_set_hint(labels: Iterable[str]) -> str:
 
 
 def resolve(segments: Sequence[Segment], params: ParamSet, fallback: str | None = None) -> Timeline:
-    """Segments -> Timeline: labels to phonemes, gaps to silence, long silences cut (MODEL.md)."""
+    """Segments -> Timeline: labels to phonemes, gaps to silence, long silences cut (docs/model.md)."""
     start, end = check_segments(segments)
     phon = label_phonemes(segments, params, fallback)
     labels = np.array([s.label for s in segments], dtype=object)
@@ -150,7 +151,7 @@ def _split_silences(phon: np.ndarray, start: np.ndarray, end: np.ndarray, labels
 
 
 def frame_times(timeline: Timeline, rate: float) -> np.ndarray:
-    """t_n = n / rate for n = 0 .. floor(end_{N-1} * rate + 1e-9), inclusive (MODEL.md)."""
+    """t_n = n / rate for n = 0 .. floor(end_{N-1} * rate + 1e-9), inclusive (docs/model.md)."""
     if not (math.isfinite(rate) and 0 < rate <= MAX_RATE):
         raise ConfigError(f"--rate: {rate:g} is not a frame rate in (0, {MAX_RATE:g}] Hz")
     n = math.floor(timeline.duration * rate + 1e-9)

@@ -1,4 +1,4 @@
-"""A fitting corpus on disk (CONTRACT.md `animatronic fit`): a folder of tokens.
+"""A fitting corpus on disk (docs/cli.md, "Fit corpus"): a folder of tokens.
 
 Each token is `NAME.csv` (header `time_s,<channel>,...`, mm, as recorded) beside a timing file with
 the same NAME in any format `animatronic.timings` reads (`NAME.lab`, `NAME.segs`, ...). The timing

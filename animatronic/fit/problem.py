@@ -3,7 +3,7 @@
 A free parameter is one coefficient of one channel for one phoneme, or for a tied class of
 phonemes that share it (`--tie theta_fw=a,i,u`). The vector x holds the free parameters; every
 other coefficient stays as the initial parameter file has it. Bounds keep every coefficient valid
-(MODEL.md: theta >= 0, alpha > 0, c > 0, p > 0, resistance and anchor in [0, 1]) inside practical
+(docs/model.md: theta >= 0, alpha > 0, c > 0, p > 0, resistance and anchor in [0, 1]) inside practical
 boxes, widened where the initial value lies outside them.
 """
 
@@ -30,7 +30,7 @@ BOXES: dict[str, tuple[float, float]] = {
 }
 #: Targets may lie this far (mm) beyond the recorded range: resistant phonemes aim past what they reach.
 TARGET_MARGIN_MM = 20.0
-#: Limits no box may cross: MODEL.md's validity, and the parameter file's own ceilings
+#: Limits no box may cross: docs/model.md's validity, and the parameter file's own ceilings
 #: (params.MAX_EXPONENT, MAX_MAGNITUDE), so that FITTED.yaml always loads, whatever --bound says.
 HARD: dict[str, tuple[float, float]] = {
     "target": (-MAX_MAGNITUDE, MAX_MAGNITUDE), "beta_bw": (-MAX_MAGNITUDE, MAX_MAGNITUDE),

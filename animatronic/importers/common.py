@@ -1,13 +1,13 @@
 """What every articulography importer shares: filtering and resampling to the model's frame rate,
 lip channels from coil/pellet coordinates, splitting a recording into tokens, and writing a corpus.
 
-A corpus (CONTRACT.md, `animatronic fit`) is a folder of tokens: `NAME.csv` (header
+A corpus (docs/cli.md, "Fit corpus") is a folder of tokens: `NAME.csv` (header
 `time_s,<channel>,...`, mm) beside `NAME.lab` (HTK: `START END LABEL`, 100 ns units). A token's
 labels may cover more than its recording (the whole utterance): the fitter evaluates the model over
 all of them and scores only the recorded frames, so a repetition cut out of a running series keeps
 its neighbours' coarticulation.
 
-Channel conventions (MODEL.md: displacement from rest, positive = opening / protruding):
+Channel conventions (docs/model.md: displacement from rest, positive = opening / protruding):
 
 - `ULO` = upper-lip height above its height at closure, `LLO` = lower-lip depth below its height at
   closure, so that `ULO + LLO` is the coil-to-coil lip aperture minus the aperture at closure

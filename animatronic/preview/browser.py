@@ -1,4 +1,4 @@
-"""Drive a preview page in headless Chromium (selenium): the tests' and the README screenshots' code.
+"""Drive a preview page in headless Chromium (selenium): the tests' and docs/preview.md screenshots' code.
 
     with PreviewBrowser() as b:
         b.load("out/preview.html")

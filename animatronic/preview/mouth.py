@@ -1,7 +1,7 @@
 """The mouth's shape from the six channels: the one geometry both the page and the video draw.
 
 Coordinates are mm in the front view, x to the speaker's left-right, y up, origin at the point
-where the lips touch at rest (MODEL.md: the channels are displacements from that rest pose).
+where the lips touch at rest (docs/model.md: the channels are displacements from that rest pose).
 Each outline is a list of path commands `(op, [x, y, ...])` with `op` in M, L, C, Z. The page's
 JavaScript (assets/preview.js, `mouthPaths`) evaluates the same formulas from the same
 `GEOMETRY` numbers; tests/test_preview_browser.py checks that both give the same outlines.
@@ -38,7 +38,7 @@ CHANNELS = ("ULO", "LLO", "ULP", "LLP", "LW", "JO")
 
 
 def aperture(values: Mapping[str, float]) -> float:
-    """Lip aperture ULO + LLO (mm), clamped at 0 for display (MODEL.md: <= 0 is closed)."""
+    """Lip aperture ULO + LLO (mm), clamped at 0 for display (docs/model.md: <= 0 is closed)."""
     return max(0.0, float(values.get("ULO", 0.0)) + float(values.get("LLO", 0.0)))
 
 

@@ -1,4 +1,4 @@
-"""Servo-aware shaping (issue 10): from the plan (mm) to the goals to send, so the lips close on the
+"""Servo-aware shaping (docs/shaping.md): from the plan (mm) to the goals to send, so the lips close on the
 robot, and the measurement of what the servos achieved.
 
 Between the engine and the stream. Modules, in the order they are used:

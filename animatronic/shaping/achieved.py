@@ -1,6 +1,6 @@
 """What the robot actually did: a trace's `present` rows on the voice clock, in mm, and closures.
 
-The measurement half of issue 10. From a trace (CONTRACT.md rows `time_s,servo,command,value`,
+Shaping's check on the robot. From a trace (docs/cli.md rows `time_s,servo,command,value`,
 with its `voice_start` mark), the calibration and the timings:
 
 - `achieved_motion`: every servo's present position on the voice clock (time zero = the audio's
@@ -8,7 +8,8 @@ with its `voice_start` mark), the calibration and the timings:
   servo's calibration and the inverted drive mix (`servos_to_channels`);
 - `closure_report`: for every closure phone the parameter file declares (`closures:`), whether the
   plan, the prediction and the servos made it. Bilabials (/p b m/): the lip aperture ULO + LLO is
-  at most `CLOSED_MM` somewhere inside the phone's acoustic segment, as issue 10 measures it;
+  at most `CLOSED_MM` somewhere inside the phone's acoustic segment, as the closure
+  benchmark counts it (docs/performance.md);
   labiodentals (/f v/): the lower lip (LLO) comes within `LABIODENTAL_MM` of the phone's target;
 - `rms_mm`: the RMS distance between two motions in mm over the channels the servos move (tracking:
   achieved vs the calibrated plan; model fidelity: predicted vs achieved).
@@ -31,7 +32,8 @@ from animatronic.tracefile import VOICE_START, TraceRow
 from animatronic.trajectory import Trajectory
 from calib.transmission import Calibration
 
-#: Bilabial closed: lip aperture ULO + LLO at most this (mm) inside the segment (issue 10).
+#: Bilabial closed: lip aperture ULO + LLO at most this (mm) inside the segment (the closure
+#: benchmark's criterion, docs/performance.md; shaping aims at -0.5 mm, a 1 mm margin).
 CLOSED_MM = 0.5
 #: Labiodental made: LLO within this (mm) of the phone's LLO target inside the segment.
 LABIODENTAL_MM = 1.0

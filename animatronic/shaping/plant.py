@@ -33,9 +33,8 @@ if TYPE_CHECKING:
 #: The controller's share of the delay, in frames (see the module docstring).
 HOLD_FRAMES = {"dynamixel": 0.5, "maestro": 0.5, "ssc32": 1.0}
 #: The prediction integrates each horn's motion in steps of at most this (s), and at least this many
-#: per frame: 5 ms at 100 Hz, 6.7 ms at 50 Hz. With the braking speed exact for the step (below),
-#: that is as close to the continuous motion (0.06-0.14 mm RMS on the shipped heads' shaped
-#: paragraph) as steps of 2.5 and 4 ms were with sqrt(2 a d), in half the steps.
+#: per frame: with the braking speed exact for the step (below), the coarsest steps that stay close
+#: to the continuous motion (measured: docs/performance.md, "How the QP's settings were chosen").
 SUBSTEP_S = 0.007
 MIN_SUBSTEPS = 2
 #: Hobby servo pulses repeat every 20 ms (the Maestro's default period; analog servos expect 50 Hz).

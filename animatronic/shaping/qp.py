@@ -34,21 +34,16 @@ if TYPE_CHECKING:
 #: Weight of the deviation's second difference against the deviation itself: a little smoothing
 #: so the solution does not chatter between the speed bounds.
 SMOOTH = 0.5
-#: Cost per mm (and per mm^2) a closure row is missed by: far above the tracking cost a closure
-#: asks for (an exact penalty: above the rows' multipliers the soft rows hold as hard ones
-#: would), so a closure is given up only where the servos cannot make it. Not higher than that
-#: needs: over `bench_closure.py`'s 18 cases, 1e3 took 5 150 ADMM iterations, 3e2 4 650 (3 400 at
-#: 1e2, which made the goals of a slowed lip step faster than the servo), and 3e2 with
-#: check_termination 10 (below) 2 640; all closed the same 567 of 567 closures predicted.
+#: Cost per mm (and per mm^2) a closure row is missed by: an exact penalty, above the rows'
+#: multipliers, so a closure is given up only where the servos cannot make it; no higher, since
+#: more costs iterations (measured: docs/performance.md, "How the QP's settings were chosen").
 RHO, RHO2 = 3e2, 3e2
-#: OSQP's tolerances, on the QP's variables (millimetres, see `scale`). 5e-2 rather than 3e-2: 7 %
-#: fewer iterations over the 18 cases, the same closures predicted and tracking error.
+#: OSQP's tolerances, on the QP's variables (millimetres, see `scale`): the loosest that predicts
+#: the same closures and tracking error (docs/performance.md).
 EPS = 5e-2
 MAX_ITER = 8000
-#: check_termination 10: the solves after the first (warm, 10-30 iterations) stop near where they
-#: converge, not at the next multiple of 25. scaling 4: OSQP's own equilibration needs few passes
-#: on variables already in millimetres (10, its default, took a third of the set-up, for as many
-#: iterations).
+#: check_termination 10: warm solves stop near where they converge, not at the next multiple of 25;
+#: scaling 4: variables already in millimetres need few equilibration passes (docs/performance.md).
 SETTINGS = dict(rho=0.01, eps_abs=EPS, eps_rel=EPS, max_iter=MAX_ITER, polishing=False, verbose=False, adaptive_rho=True,
                 check_termination=10, scaling=4)
 

@@ -1,6 +1,6 @@
 """What every timing reader shares: decoding a file, strict numbers, and the segment-list rules.
 
-The rules (MODEL.md "Input: segments") are enforced once, here, for every format: times are
+The rules (docs/model.md, "From timings ...") are enforced once, here, for every format: times are
 finite and not negative, a segment ends after it starts, segments are sorted and do not overlap.
 Every violation is a `TimingError("FILE:LINE: what is wrong")`, the line being the one that
 holds the offending segment.

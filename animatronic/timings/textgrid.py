@@ -6,7 +6,7 @@ value stream is: "ooTextFile" "TextGrid" xmin xmax <exists> N, then per tier: cl
 xmax n, then n x (xmin xmax text) for an "IntervalTier" or n x (time mark) for a "TextTier".
 
 The phone tier is the interval tier named `phones`, `phone` or `segments` (that order, any
-case), else the last interval tier. Intervals whose text is empty or blank are gaps: MODEL.md
+case), else the last interval tier. Intervals whose text is empty or blank are gaps: docs/model.md
 fills gaps with the parameter set's silence phoneme where it names one, so a gap is the faithful
 reading of an unlabelled stretch. Trailing blank intervals are read as one `sil` segment (an
 alias of silence in the shipped sets), since a gap at the end would end the plan early. Praat's UTF-16 files (BOM) are read as such.

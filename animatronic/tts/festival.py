@@ -2,7 +2,7 @@
 
     segments = synthesize("Il papà mangia.", lang="it", voice=None, speed=1.0, wav_path="o.wav")
 
-The run follows TTS.md: select the voice, divide the voice's `Duration_Stretch` by speed, synthesise the
+The run follows docs/tts.md: select the voice, divide the voice's `Duration_Stretch` by speed, synthesise the
 whole text as ONE utterance (one timeline for several sentences; `text2wave` would restart at 0
 per sentence), save the segments (xlabel, parsed with timings.xlabel) and a RIFF wave into a
 private temporary directory, then copy the wave into place atomically. Segment labels are the
@@ -43,12 +43,9 @@ KNOWN_VOICES = {
     "kal_diphone": ("en", "festvox-kallpc16k"),
 }
 SPEED_RANGE = (0.25, 4.0)
-#: Festival's Lisp heap, in cells (`--heap`). Its default, 10 million cells, is 320 MB that every
-#: run allocates and clears before it reads a line: 0.3 s of the 0.4 s a short sentence took
-#: (strace: the wait follows that mmap). One million (32 MB) gives byte-identical segments and
-#: waves for texts up to 8 minutes of speech (60 times issue 10's paragraph, 21 s to synthesise;
-#: the 30 s timeout ends longer ones anyway), in half the memory. Four minutes of speech need
-#: about 200 000 cells; the voices' own start needs over 100 000.
+#: Festival's Lisp heap, in cells (`--heap`): its 10 million default is allocated and cleared at
+#: every start, most of a short sentence's time; one million still fits any text the 30 s timeout
+#: lets through, with identical output (measured: docs/performance.md, "Festival").
 HEAP_CELLS = 1_000_000
 
 _TRANSLITERATE = {
@@ -126,7 +123,7 @@ def read_result(returncode: int | None, output: str, voice: str, segs: Path, wav
 
 
 def build_script(latin1_text: str, voice: str, speed: float, segs_path: Path, wav_path: Path) -> str:
-    """The Scheme script of one run (TTS.md recipe)."""
+    """The Scheme script of one run (docs/tts.md gives it)."""
     return (f"(voice_{voice})\n"
             # Relative to the voice's own stretch (kal_diphone sets 1.1), so speed 1 is its
             # natural rate.

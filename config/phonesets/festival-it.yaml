@@ -1,7 +1,7 @@
 # Festival Italian (voices pc_diphone, lp_diphone; ISTC Padova) -> config/params/it.yaml.
 #
 # The shipped Italian parameter set is written in Festival's own Italian labels, so this map is
-# the identity on the 41 phones (TTS.md), plus the silence spellings other Italian tools use.
+# the identity on the 41 phones (docs/tts.md), plus the silence spellings other Italian tools use.
 # Vowels: i e E a o O u (e o closed, E O open); a trailing 1 marks the stressed vowel.
 # Semivowels j w; stops p t k b d g; fricatives f s S v z Z; affricates ts tS dz dZ;
 # nasals m n J (gn) ng (velar) nf (labiodental); liquids l L (gli) r; silence #.

@@ -1,7 +1,8 @@
 """Dynamixel Protocol 2.0, device side: framing, CRC-16, byte stuffing, and every instruction.
 
-Written from the ROBOTIS e-manual (Protocol 2.0 page) and HARDWARE.md, not from the SDK. Besides the
-instructions HARDWARE.md lists, FAST_SYNC_READ and FAST_BULK_READ answer in one chained packet.
+Written from the ROBOTIS e-manual (Protocol 2.0 page; docs/hardware.md), not from the SDK, so that
+it tests the driver. Besides the instructions listed there, FAST_SYNC_READ and FAST_BULK_READ answer
+in one chained packet.
 Framing: `FF FF FD 00 ID LEN_L LEN_H INST PARAMS CRC_L CRC_H`; the receiver hunts for the header,
 waits for LEN bytes, checks the CRC (a unicast packet with a bad CRC gets a CRC error status),
 removes stuffing, and dispatches. Bytes that never complete a packet are dropped after

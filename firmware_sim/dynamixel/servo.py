@@ -1,7 +1,7 @@
 """One simulated Dynamixel: its control-table memory, the firmware rules for reading and writing it,
 and the link between the table and the motion model.
 
-Firmware rules implemented (ROBOTIS e-manual, HARDWARE.md): writes must cover whole items (data
+Firmware rules implemented (ROBOTIS e-manual; docs/hardware.md): writes must cover whole items (data
 length error otherwise), read-only and undefined addresses refuse writes (access error), the
 EEPROM area is locked while Torque Enable is 1 on the X series (access error), values outside an
 item's range are refused (data range error; Goal Position against the position limits), a write is
