@@ -12,7 +12,8 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 #: The README, then the pages its examples link to (docs/cli.md, the reference, shows placeholders).
 PAGES = ["README.md"] + [f"docs/{name}.md" for name in
-                         ("preview", "robot", "shaping", "head", "calibrate", "fap", "fit")]
+                         ("preview", "robot", "shaping", "head", "calibrate", "fap", "fit", "tts",
+                          "performance")]
 OUTPUT_OPTIONS = ("-o", "--trace", "--plot", "--wav", "--timings", "--report", "--video", "--fap")
 COMMAND = re.compile(r"(?:^ {4}|`)((?:\./dev|animatronic|python3?|cp) [^`\n]*?)(?:`|  #|$)", re.M)
 
