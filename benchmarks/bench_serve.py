@@ -298,6 +298,7 @@ def bench_soak_tls(n: int, clients: int, syllable: str, tmp: str) -> None:
     context = ssl.create_default_context(cafile=cert)
     answered: dict[tuple[int, int], str] = {}
     rss: dict[int, int] = {}
+    faults: list[str] = []
     lock = threading.Lock()
     per_client = n // clients
 
@@ -314,6 +315,12 @@ def bench_soak_tls(n: int, clients: int, syllable: str, tmp: str) -> None:
             pending.add(k)
             while len(pending) >= 2 or (k == per_client - 1 and pending):
                 e = conn.event()
+                if e["event"] == "fault":
+                    # A stall starved the simulator until a servo missed its replies: a real
+                    # brain resets the head and goes on (the other clients' requests wait).
+                    with lock:
+                        faults.append(e.get("message", ""))
+                    conn.send({"id": f"reset-{k}", "op": "reset"})
                 if e["id"] in pending and e["event"] in ("finished", "stopped", "error", "fault"):
                     pending.discard(e["id"])
                     with lock:
@@ -357,7 +364,8 @@ def bench_soak_tls(n: int, clients: int, syllable: str, tmp: str) -> None:
           f"{wall:.0f} s: {len(answered)} answered ({states}); goals received "
           f"{sum(len(v) for v in goals.values())}, {outside} outside the limits, {jumps} beyond one "
           f"speed step; server RSS {rss[100] / 1024:.1f} MiB at the 100th answer, "
-          f"{rss[last] / 1024:.1f} MiB at the last: growth {(rss[last] - rss[100]) / 1024:+.2f} MiB (target < 5)")
+          f"{rss[last] / 1024:.1f} MiB at the last: growth {(rss[last] - rss[100]) / 1024:+.2f} MiB (target < 5); "
+          f"{len(faults)} faults (each reset by its client){': ' + faults[0] if faults else ''}")
 
 
 def main() -> None:
