@@ -71,6 +71,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _main(argv: Sequence[str] | None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv:
+        # Bare `animatronic`: what it can do (the commands, one line each), not a usage error.
+        build_parser().print_help()
+        return 0
     try:
         # Build only the requested subcommand's parser when we can: imports stay lazy.
         only = argv[0] if argv and argv[0] in COMMANDS else None

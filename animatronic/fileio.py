@@ -68,11 +68,18 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
         yield Path(path)
         return
     target = Path(os.path.realpath(path))     # through symlinks: the link itself stays
-    fd, tmp = _mkstemp(target, f".{target.stem}.", target.suffix or ".tmp")
+    try:
+        fd, tmp = _mkstemp(target, f".{target.stem}.", target.suffix or ".tmp")
+    except OSError as e:
+        # Named by the user's path, not the temporary name beside it that could not be made.
+        raise OSError(e.errno, e.strerror, os.fspath(path)) from None
     os.close(fd)
     try:
         yield Path(tmp)
-        _commit(tmp, target)
+        try:
+            _commit(tmp, target)
+        except OSError as e:
+            raise OSError(e.errno, e.strerror, os.fspath(path)) from None
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
@@ -113,6 +120,22 @@ def check_writable(path: str | os.PathLike[str], option: str) -> None:
     parent = target.parent if str(target.parent) else Path(".")
     if not parent.is_dir():
         raise ConfigError(f"{option} {path}: folder {parent} does not exist")
+    probe(path, option)
+
+
+def probe(path: str | os.PathLike[str], option: str) -> None:
+    """Make and remove the temporary file an atomic write of `path` would make: the one check that
+    holds where permission bits do not tell (root, read-only mounts, /sys, /proc). A ConfigError
+    naming `option` and the user's path, never the temporary name."""
+    if writes_in_place(path):
+        return
+    target = Path(os.path.realpath(path))
+    try:
+        fd, tmp = _mkstemp(target, f".{target.stem}.", target.suffix or ".tmp")
+    except OSError as e:
+        raise ConfigError(f"{option} {os.fspath(path)}: cannot write there: {e.strerror or e}") from None
+    os.close(fd)
+    os.unlink(tmp)
 
 
 def plot_format(path: str | os.PathLike[str], option: str = "--plot") -> str:

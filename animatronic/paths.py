@@ -25,3 +25,8 @@ def config_dir() -> Path:
 def shipped(*parts: str) -> Path:
     """A path inside the shipped config tree, e.g. `shipped("params", "it.yaml")`."""
     return config_dir().joinpath(*parts)
+
+
+def default_robot() -> Path:
+    """The robot file used when none is given: the shipped five-servo Dynamixel head."""
+    return shipped("robots", "dynamixel-head.yaml")

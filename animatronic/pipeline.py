@@ -1,5 +1,5 @@
-"""The shared steps of every command that plans: parameter set and segments from options, and an
-utterance's plan -> shaped motion (`say`, `stream`, and what serves or previews speech)."""
+"""The shared step of every command that plans: a resolved input (animatronic.resolver) -> plan ->
+shaped motion (`say`, `stream`, `plan --robot`, and what serves or previews speech)."""
 
 from __future__ import annotations
 
@@ -8,10 +8,11 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from animatronic.engine.params import ParamSet, default_params_path, load_params
+from animatronic.engine.params import ParamSet
 from animatronic.segments import Segment
 
 if TYPE_CHECKING:
+    from animatronic.resolver import Resolved
     from animatronic.shaping import ShapedMotion
     from animatronic.trajectory import Trajectory
     from calib.robot import Robot
@@ -29,42 +30,32 @@ class Utterance:
     motion: "ShapedMotion"
 
 
-def load_param_set(path: str | None, lang: str = "it", model: str | None = None) -> ParamSet:
-    """`--params` (or the shipped set for `--lang`), with an optional `--model` override."""
-    params = load_params(path if path else default_params_path(lang))
-    return params.with_model(model) if model else params
-
-
-def load_segments(path: str, fmt: str = "auto", phoneset: str | None = None, fallback: str | None = None,
-                  params: ParamSet | None = None, lang: str = "it",
-                  note: Callable[[str], None] | None = None) -> list[Segment]:
-    """Read a timing file and relabel it from a foreign phone set: the one asked for, or, when some
-    labels are not the parameter set's and exactly one shipped reading of them fits, that one."""
-    from animatronic.timings import detect_format, read_timings
-    segments = read_timings(path, fmt=fmt)
-    if not phoneset and params is not None:
-        labels = {s.label for s in segments}
-        if any(params.resolve_label(label) is None for label in labels):
-            from animatronic.timings.phonesets import guess_phoneset
-            phoneset = guess_phoneset(labels, lang, fmt if fmt != "auto" else detect_format(path))
-            if phoneset:
-                (note or _stderr)(f"note: {path}: labels read as phone set {phoneset} (--phoneset to choose)")
-    if phoneset:
-        from animatronic.timings.phonesets import map_labels
-        segments = map_labels(segments, phoneset=phoneset, fallback=fallback)
-    return segments
-
-
 def _stderr(message: str) -> None:
     sys.stderr.write(message + "\n")
 
 
+def plan_input(got: "Resolved", robot: "Robot", cal: "Calibration", shaping: bool = True,
+               note: Callable[[str], None] | None = None,
+               shaper: Callable[..., "ShapedMotion"] | None = None,
+               params: ParamSet | None = None) -> Utterance:
+    """A resolved input (animatronic.resolver) -> shaped motion: its segments planned at the robot's
+    rate, or the plan it already is (FAP, trajectory CSV) shaped as it is. `params`: the set to plan
+    with when the input did not bring one (TEXT synthesised apart from it)."""
+    if got.plan is not None:
+        return shape_plan(got.plan, got.segments, got.params, robot, cal, shaping, note, shaper)
+    chosen = params if params is not None else got.params
+    assert chosen is not None, "phones to plan without a parameter set"
+    return plan_utterance(got.segments, chosen, robot, cal, shaping, note, shaper, got.fallback)
+
+
 def plan_utterance(segments: Sequence[Segment], params: ParamSet, robot: "Robot", cal: "Calibration",
                    shaping: bool = True, note: Callable[[str], None] | None = None,
-                   shaper: Callable[..., "ShapedMotion"] | None = None) -> Utterance:
-    """Segments -> plan at the robot's rate -> shaped motion; each shaping warning is noted once."""
+                   shaper: Callable[..., "ShapedMotion"] | None = None,
+                   fallback: str | None = None) -> Utterance:
+    """Segments -> plan at the robot's rate -> shaped motion; each shaping warning is noted once.
+    `fallback`: the phoneme for labels the parameter set lacks (`--fallback`)."""
     from animatronic.engine.model import plan
-    traj = plan(segments, params, rate=robot.rate_hz)
+    traj = plan(segments, params, rate=robot.rate_hz, fallback=fallback)
     return shape_plan(traj, segments, params, robot, cal, shaping, note, shaper)
 
 

@@ -168,7 +168,7 @@ def test_a_robot_files_fapu_reads_the_file_and_fapu_overrides_it(tmp_path, capsy
     robot.write_text(ROBOT.read_text() + "fapu: {MNS0: 40, MW0: 60}\n")
     from calib.robot import load_robot
     assert load_robot(robot).fapu == {"MNS0": 40.0, "MW0": 60.0}
-    from animatronic.commands import fapopts
+    from animatronic import options as fapopts
     import argparse
     args = argparse.Namespace(fapu=None)
     assert fapopts.fapu(args, load_robot(robot)) == FAPU(40.0, 60.0)
@@ -217,8 +217,7 @@ def test_a_fap_files_closures_are_held_shut_by_shaping(tmp_path):
     # stage, which then closes them on the robot (without them the shipped Dynamixel head's
     # predicted lips open 1.7 mm at the /m/ of "mela", 1.36 s: the servos cannot follow the plan).
     from animatronic.fap.convert import closure_segments
-    from animatronic.commands import fapopts
-    import argparse
+    from animatronic.resolver import Request, resolve
     fap = tmp_path / "papa.fap"
     assert main(["plan", str(ROOT / "docs" / "papa.segs"), "--fap", str(fap)]) == 0
     traj = read_fap_trajectory(fap)
@@ -229,9 +228,8 @@ def test_a_fap_files_closures_are_held_shut_by_shaping(tmp_path):
     from calib.robot import load_robot
     from calib.transmission import Calibration
     from animatronic.pipeline import shape_plan
-    args = argparse.Namespace(input=str(fap), robot=str(ROBOT), fapu=None, fap_lower_lip="absolute",
-                              params=None, lang="it")
-    traj, robot, segments, params = fapopts.stream_input(args, load_robot)
+    got = resolve(Request(str(fap), ("fap", "trajectory", "timings"), robot=str(ROBOT), lang="it"))
+    traj, robot, segments, params = got.plan, got.robot, got.segments, got.params
     assert params is not None and {s.label for s in segments} == {"p"}
     motion = shape_plan(traj, segments, params, robot, Calibration(robot, channels=traj.channels),
                         note=lambda m: None).motion.predicted_mm()

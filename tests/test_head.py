@@ -188,14 +188,15 @@ def test_wait_raises_the_fault(syllable):
 def test_the_head_streams_the_pipelines_shaped_motion_through_the_safety_stage(syllable):
     """What the servos received for a `play` is the motion `say`/`stream` would stream
     (pipeline.plan_utterance, shaping on), each frame through the SafetyStage from the last goal."""
-    from animatronic.pipeline import load_segments, plan_utterance
+    from animatronic.pipeline import plan_utterance
+    from animatronic.resolver import Request, resolve
     with open_head() as head:
         sim = remember(head)
         stage = head._session.stage
         params, cal = head.planner.for_lang("it")
         result = head.play(syllable).result
         rest = head._session.neutral.copy()
-    motion = plan_utterance(load_segments(syllable, params=params), params, head.robot, cal).motion
+    motion = plan_utterance(resolve(Request(syllable), params=params).segments, params, head.robot, cal).motion
     expected, previous = [], rest
     for k in result.sent_frames:
         previous = stage.apply(motion.goals[k], previous)

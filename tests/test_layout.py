@@ -22,6 +22,7 @@ WATCHED = PACKAGES + ("serial", "dynamixel_sdk", "osqp", "selenium")
 #: Shared by every stage: errors, files, and the plain data types passed between stages. The FAP
 #: units are one of those: parameter and robot files may carry a face's, and validate it on load.
 COMMON = {"animatronic.errors", "animatronic.fileio", "animatronic.inputs", "animatronic.paths",
+          "animatronic.languages",
           "animatronic.segments", "animatronic.trajectory", "animatronic.tracefile",
           "animatronic.signals", "animatronic.fap.fapu"}
 
@@ -35,7 +36,10 @@ ALLOWED = {
     "animatronic.importers": {"animatronic.timings"},
     "calib": set(),
     "animatronic.shaping": {"animatronic.engine", "calib", "osqp"},
-    "animatronic.pipeline": {"animatronic.timings", "animatronic.engine", "animatronic.shaping", "calib"},
+    "animatronic.pipeline": {"animatronic.timings", "animatronic.engine", "animatronic.shaping", "calib",
+                             "animatronic.resolver"},
+    "animatronic.resolver": {"animatronic.timings", "animatronic.tts", "animatronic.engine",
+                             "animatronic.fap", "calib"},
     "animatronic.bus": {"serial", "dynamixel_sdk"},
     "firmware_sim": set(),
     "animatronic.simbus": {"animatronic.bus", "firmware_sim"},
@@ -45,8 +49,8 @@ ALLOWED = {
                             "selenium"},
     "animatronic.calibrate": {"calib", "animatronic.bus", "animatronic.simbus", "serial"},
     "animatronic.head": {"animatronic.timings", "animatronic.tts", "animatronic.engine", "animatronic.shaping",
-                         "calib", "animatronic.pipeline", "animatronic.bus", "animatronic.simbus",
-                         "animatronic.stream"},
+                         "calib", "animatronic.pipeline", "animatronic.resolver", "animatronic.bus",
+                         "animatronic.simbus", "animatronic.stream"},
     "animatronic.serve": {"animatronic.head"},
 }
 
@@ -120,7 +124,8 @@ def test_only_the_command_line_imports_the_commands():
 
 def test_every_stage_is_placed():
     """A new folder must be given its place in the order (else it would escape these checks)."""
-    top = {"animatronic", "animatronic.cli", "animatronic.__main__", "animatronic.commands"}
+    top = {"animatronic", "animatronic.cli", "animatronic.__main__", "animatronic.commands",
+           "animatronic.options"}
     assert set(GRAPH) - set(ALLOWED) - COMMON - top == set()
     assert set(ALLOWED) <= set(GRAPH), "every stage imports at least the errors: the reader found too little"
 

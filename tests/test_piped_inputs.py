@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from animatronic.commands.stream import is_trajectory_csv
+from animatronic.resolver import is_trajectory_csv
 from animatronic.fap.convert import looks_like_fap, read_fap_trajectory
 from animatronic.timings import read_timings
 from animatronic.trajectory import read_csv

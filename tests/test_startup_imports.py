@@ -13,9 +13,9 @@ import sys
 
 CHECK = """
 import argparse, sys
-from animatronic.commands import fapopts
+from animatronic import options
 args = argparse.Namespace(fap=None, fps=None, fapu=None, fap_lower_lip="absolute")
-fapopts.check(args, wav_beside=True)
+options.check_fap(args, wav_beside=True)
 heavy = sorted(m for m in ("animatronic.fap.convert", "animatronic.fap.resample", "scipy.signal")
                if m in sys.modules)
 assert not heavy, heavy

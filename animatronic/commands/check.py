@@ -20,7 +20,9 @@ HELP = "validate a robot file (and ping its servos)"
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("robot", metavar="ROBOT.yaml", help="the robot file to check")
     p.add_argument("--params", metavar="PARAMS.yaml", help="parameter file whose channels the servos are driven by")
-    p.add_argument("--lang", default="it", choices=("it", "en"), help="shipped parameter set (default it)")
+    from animatronic.languages import DEFAULT_LANGUAGE, LANGUAGES
+    p.add_argument("--lang", default=DEFAULT_LANGUAGE, choices=LANGUAGES,
+                   help=f"shipped parameter set (default {DEFAULT_LANGUAGE})")
     p.add_argument("--port", metavar="PORT|sim", help="also ping every servo on this port ('sim': the simulator)")
 
 

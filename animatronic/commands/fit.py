@@ -20,7 +20,9 @@ HELP = "estimate model coefficients from recordings"
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("corpus", metavar="CORPUS_DIR", help="folder of NAME.csv + NAME.lab tokens")
     parser.add_argument("--params", metavar="INIT.yaml", help="initial parameter file (default: shipped --lang set)")
-    parser.add_argument("--lang", default="it", choices=("it", "en"), help="shipped set when --params is absent")
+    from animatronic.languages import DEFAULT_LANGUAGE, LANGUAGES
+    parser.add_argument("--lang", default=DEFAULT_LANGUAGE, choices=LANGUAGES,
+                        help="shipped set when --params is absent")
     parser.add_argument("-o", "--output", metavar="FITTED.yaml", required=True, help="fitted parameter file")
     parser.add_argument("--free", metavar="NAME,...",
                         help="coefficients that move (default target,theta_bw,theta_fw,c_bw,c_fw)")

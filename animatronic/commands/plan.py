@@ -10,25 +10,20 @@ from __future__ import annotations
 import argparse
 
 HELP = "timings to articulatory trajectories (CSV, plot)"
-FORMATS = ("auto", "xlabel", "htk", "pho", "textgrid", "polly", "csv", "rhubarb")
+KINDS = ("timings",)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from animatronic import options
     p.add_argument("timings", metavar="TIMINGS", help="a timing/label file (format auto-detected)")
-    p.add_argument("--format", default="auto", choices=FORMATS, help="timing format (default: auto)")
-    p.add_argument("--params", metavar="PARAMS.yaml", help="parameter file (default: the shipped set for --lang)")
-    p.add_argument("--lang", default="it", choices=("it", "en"), help="language of the shipped parameter set")
+    options.add_input_arguments(p, KINDS, skip=("wav",))
     p.add_argument("--rate", type=float, default=100.0, metavar="HZ", help="frames per second (default 100)")
     p.add_argument("--model", choices=("cosi", "cohen-massaro"), help="override the parameter file's model")
-    p.add_argument("--phoneset", metavar="NAME", help="relabel the timings from this phone set first "
-                   "(e.g. espeak-it, mocha); see config/phonesets/")
-    p.add_argument("--fallback", metavar="PHONEME", help="use this phoneme for labels the parameter set lacks")
     p.add_argument("-o", "--output", metavar="OUT.csv", help="CSV output (default: stdout, unless --fap)")
     p.add_argument("--plot", metavar="OUT.png", help="draw the channels and the lip aperture")
     p.add_argument("--compare", choices=("cosi", "cohen-massaro"), metavar="MODEL",
                    help="with --plot: overlay the same file run as MODEL, dashed")
-    from animatronic.commands import fapopts
-    fapopts.add_arguments(p)
+    options.add_fap_arguments(p)
     p.add_argument("--robot", metavar="ROBOT.yaml",
                    help="write and plot the motion this robot's servos are predicted to make (mm)")
     p.add_argument("--shaping", choices=("on", "off"), default="on",
@@ -36,13 +31,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from animatronic.pipeline import load_segments, load_param_set
     from animatronic.engine.model import plan
     import contextlib
     import sys
 
-    from animatronic.commands import fapopts
+    from animatronic import options
     from animatronic.fileio import atomic_path, atomic_write, check_writable, plot_format
+    from animatronic.resolver import Request, resolve
     from animatronic.trajectory import format_csv
 
     for option, path in (("-o", args.output), ("--plot", args.plot)):
@@ -54,10 +49,9 @@ def run(args: argparse.Namespace) -> int:
         from animatronic.errors import ConfigError
         raise ConfigError(f"--compare {args.compare}: only with --plot (it draws that model dashed "
                           "beside the plan)")
-    fapopts.check(args)
-    params = load_param_set(args.params, args.lang, args.model)
-    segments = load_segments(args.timings, args.format, args.phoneset, args.fallback, params=params,
-                             lang=args.lang)
+    options.check_fap(args)
+    got = resolve(Request.from_args(args, args.timings, KINDS))
+    params, segments = got.params, got.segments
     traj = plan(segments, params, rate=args.rate, fallback=args.fallback)
     if args.robot:
         for option, value in (("--compare", args.compare), ("--fap", args.fap)):
@@ -66,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
                 raise ConfigError(f"{option}: works on the plan, not with --robot")
         return _on_robot(args, params, segments, traj)
     text = format_csv(traj)  # formatted before anything is written: no partial output on error
-    fap = fapopts.fap_text(args, traj, params) if args.fap else None
+    fap = options.fap_text(args, traj, params) if args.fap else None
     with contextlib.ExitStack() as outputs:
         # Both outputs are written to temporary files and renamed only when both succeeded.
         if args.plot:
@@ -85,7 +79,6 @@ def run(args: argparse.Namespace) -> int:
         elif args.output == "-" or not args.fap:
             sys.stdout.write(text)
     return 0
-
 
 
 def _on_robot(args: argparse.Namespace, params, segments, traj) -> int:

@@ -15,32 +15,25 @@ import sys
 import tempfile
 
 HELP = "watch the mouth speak: a self-contained HTML page (and an MP4 with --video)"
-TIMING_SUFFIXES = (".lab", ".segs", ".seg", ".pho", ".textgrid", ".csv", ".json", ".marks", ".txt", ".htk", ".rec")
+KINDS = ("timings", "text")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from animatronic.commands.plan import FORMATS
+    from animatronic import options
     p.add_argument("source", metavar="TEXT|TIMINGS",
                    help="a sentence to synthesise, or a timing file (an existing path is read as timings)")
     p.add_argument("-o", "--output", metavar="OUT.html", required=True, help="the page to write")
     p.add_argument("--robot", metavar="ROBOT.yaml", help="add a face as this robot will move (servo-aware prediction)")
     p.add_argument("--trace", metavar="TRACE.csv", help="with --robot: show the motion this trace recorded instead")
-    p.add_argument("--wav", metavar="AUDIO.wav", help="with TIMINGS: the speech to embed")
     p.add_argument("--video", metavar="OUT.mp4", help="also render the view(s) with the voice (H.264 + AAC)")
     p.add_argument("--fps", type=int, default=25, help="video frames per second (default 25)")
-    p.add_argument("--lang", choices=("it", "en"), default="it", help="language (default it)")
-    p.add_argument("--tts", choices=("festival", "espeak"), default="festival", help="speech synthesiser for TEXT")
-    p.add_argument("--voice", help="TTS voice (Festival: pc_diphone, lp_diphone, kal_diphone)")
-    p.add_argument("--speed", type=float, default=1.0, metavar="FACTOR", help="speech rate factor for TEXT")
-    p.add_argument("--params", metavar="PARAMS.yaml", help="parameter file (default: shipped for --lang)")
-    p.add_argument("--format", default="auto", choices=FORMATS, help="timing format (default: auto)")
-    p.add_argument("--phoneset", metavar="NAME", help="relabel the timings from this phone set first")
-    p.add_argument("--fallback", metavar="PHONEME", help="use this phoneme for labels the parameter set lacks")
+    options.add_input_arguments(p, KINDS)
 
 
 def run(args: argparse.Namespace) -> int:
     from animatronic.errors import ConfigError
     from animatronic.fileio import check_writable
+    from animatronic.resolver import Request, check_request
 
     check_writable(args.output, "-o")
     if args.video:
@@ -52,16 +45,10 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError("--trace: needs --robot (its calibration maps servo units back to mm)")
     if not 1 <= args.fps <= 120:
         raise ConfigError(f"--fps: {args.fps} must be between 1 and 120")
-    is_file = os.path.isfile(args.source)
-    if not is_file and _looks_like_path(args.source):
-        raise ConfigError(f"{args.source}: no such timing file")
-    if is_file and args.speed != 1.0:
-        raise ConfigError("--speed: only for TEXT (timings have their own durations)")
-    if not is_file and args.wav:
-        raise ConfigError("--wav: only with TIMINGS (TEXT is synthesised and its speech embedded)")
+    request = check_request(Request.from_args(args, args.source, KINDS))
     tmp = tempfile.mkdtemp(prefix="animatronic-preview-")
     try:
-        return _preview(args, is_file, tmp)
+        return _preview(args, request, tmp)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
@@ -81,40 +68,26 @@ def _refuse_outputs_over_inputs(args: argparse.Namespace) -> None:
                 raise ConfigError(f"{option} {path}: is also {other}: an output would replace it")
 
 
-def _looks_like_path(source: str) -> bool:
-    """A word with a timing file's suffix or a folder in it is a mistyped path, not a sentence."""
-    return " " not in source.strip() and (os.sep in source or source.lower().endswith(TIMING_SUFFIXES))
-
-
-def _preview(args: argparse.Namespace, is_file: bool, tmp: str) -> int:
+def _preview(args: argparse.Namespace, request, tmp: str) -> int:
     from animatronic.engine.model import plan
     from animatronic.errors import ConfigError
     from animatronic.fileio import atomic_path, atomic_write
-    from animatronic.pipeline import load_param_set, load_segments
+    from animatronic.resolver import load_params, resolve
     from animatronic.preview.motion import closure_kinds, robot_motion, trace_motion
     from animatronic.preview.page import Face, build_page
 
-    params = load_param_set(args.params, args.lang)
+    params = load_params(request)
     robot = cal = None
     if args.robot:
         from calib.robot import load_robot
         from calib.transmission import Calibration
         robot = load_robot(args.robot, channels=params.channels)
         cal = Calibration(robot, channels=params.channels)
-    wav_path = args.wav
-    if is_file:
-        segments = load_segments(args.source, args.format, args.phoneset, args.fallback, params=params,
-                                 lang=args.lang)
-        title = os.path.basename(args.source)
-    else:
-        if not args.source.strip():
-            raise ConfigError("TEXT: nothing to say")
-        wav_path = os.path.join(tmp, "speech.wav")
-        segments = _synthesize(args, wav_path)
-        title = args.source.strip()
+    got = resolve(request, params=params, audio_path=os.path.join(tmp, "speech.wav"))
+    segments, title, wav_path = got.segments, got.title, got.audio
     wav, audio_seconds = _read_wav(wav_path, "--wav" if args.wav else None) if wav_path else (None, 0.0)
     note = "" if wav is not None else "No voice: the page plays on its own clock. "
-    traj = plan(segments, params, rate=robot.rate_hz if robot else 100.0, fallback=args.fallback)
+    traj = plan(segments, params, rate=robot.rate_hz if robot else 100.0, fallback=got.fallback)
     faces = [Face("plan", traj)]
     if robot is not None:
         if args.trace:
@@ -137,13 +110,6 @@ def _preview(args: argparse.Namespace, is_file: bool, tmp: str) -> int:
                          progress=ProgressBar("video") if renderer.duration > 3.0 else None)
         outputs.enter_context(atomic_write(args.output)).write(html)
     return 0
-
-
-def _synthesize(args: argparse.Namespace, wav_path: str):
-    from animatronic.tts import synthesizer
-    synthesize = synthesizer(args.tts)
-    kwargs = {"voice": args.voice} if args.voice else {}
-    return synthesize(args.source, lang=args.lang, speed=args.speed, wav_path=wav_path, timeout=30.0, **kwargs)
 
 
 def _read_wav(path: str, option: str | None) -> tuple[bytes, float]:

@@ -20,90 +20,42 @@ from collections.abc import Iterator
 from typing import IO, TYPE_CHECKING
 
 if TYPE_CHECKING:
+    from animatronic.resolver import Request
     from animatronic.shaping.worker import ShapingWorker
 
 HELP = "text to speech to moving lips"
 
 
+KINDS = ("text",)
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from animatronic import options
     p.add_argument("text", metavar="TEXT", help="what the robot says")
-    p.add_argument("--lang", choices=("it", "en"), default="it", help="language (default it)")
-    p.add_argument("--voice", help="TTS voice (Festival: pc_diphone, lp_diphone, kal_diphone)")
-    p.add_argument("--tts", choices=("festival", "espeak"), default="festival",
-                   help="speech synthesiser (default festival)")
-    p.add_argument("--robot", metavar="ROBOT.yaml",
-                   help="robot file (default: the shipped five-servo Dynamixel head)")
+    options.add_input_arguments(p, KINDS)
+    options.add_robot_argument(p)
     p.add_argument("--port", metavar="PORT|sim", help="serial port, or 'sim' (default: the robot file's)")
     p.add_argument("--wav", metavar="OUT.wav", help="also keep the synthesised audio here")
     p.add_argument("--timings", metavar="OUT.segs", help="also write the phone timings (xlabel)")
     p.add_argument("--trace", metavar="TRACE.csv", help="record every value the servos received")
     p.add_argument("--no-audio", action="store_true", help="do not play the audio (same clock)")
-    p.add_argument("--speed", type=float, default=1.0, metavar="FACTOR",
-                   help="speech rate factor (1.5 = 1.5x faster)")
     p.add_argument("--sim-faults", metavar="SPEC", help="faults to inject with --port sim (docs/cli.md)")
-    p.add_argument("--params", metavar="PARAMS.yaml", help="parameter file (default: shipped for --lang)")
     p.add_argument("--plot", metavar="OUT.png", help="plot plan, goals, predicted and (on sim) achieved motion, closures marked")
-    add_shaping_argument(p)
-    from animatronic.commands import fapopts
-    fapopts.add_arguments(p)   # --fap OUT.fap also writes OUT.wav beside it
-
-
-def add_shaping_argument(p: argparse.ArgumentParser) -> None:
-    from animatronic.pipeline import SHAPING_CHOICES
-    p.add_argument("--shaping", choices=SHAPING_CHOICES, default="on",
-                   help="on: servo-aware goals, so the lips close on the robot (default); "
-                        "off: stream the calibrated plan as it is")
-
-
-def load_robot_and_params(robot_path: str | None, params_path: str | None, lang: str):
-    """(robot, params) with the robot's drive channels checked against the parameter set."""
-    from animatronic.engine.params import load_default_params, load_params
-    from animatronic.paths import shipped
-    from calib.robot import load_robot
-
-    params = load_params(params_path) if params_path else load_default_params(lang)
-    robot = load_robot(robot_path or shipped("robots", "dynamixel-head.yaml"),
-                       channels=params.channels)
-    return robot, params
-
-
-
-def check_outputs(args: argparse.Namespace, options: tuple[str, ...]) -> None:
-    """Refuse an output path that cannot be written before anything is synthesised or moves.
-
-    Outputs are written atomically beside their target (animatronic.fileio), so what matters is a
-    writable directory and a target that is not a directory.
-    """
-    from animatronic.errors import ConfigError
-    from animatronic.fileio import plot_format, writes_in_place
-    if "plot" in options and getattr(args, "plot", None):
-        plot_format(args.plot)
-    for option in options:
-        path = getattr(args, option, None)
-        if not path or writes_in_place(path):     # `-`, a device, a FIFO: written into as it is
-            continue
-        target = os.path.realpath(path)            # a symlink: the file it points to is replaced
-        flag = "--" + option
-        directory = os.path.dirname(target)
-        if os.path.isdir(target):
-            raise ConfigError(f"{flag} {path}: is a directory")
-        if not os.path.isdir(directory) or not os.access(directory, os.W_OK | os.X_OK):
-            raise ConfigError(f"{flag} {path}: no writable directory {directory}")
+    options.add_shaping_argument(p)
+    options.add_fap_arguments(p)   # --fap OUT.fap also writes OUT.wav beside it
 
 
 def run(args: argparse.Namespace) -> int:
     started = time.monotonic()
-    from animatronic.errors import ConfigError
+    from animatronic import options
+    from animatronic.resolver import Request, check_request, resolve
 
-    if not args.speed > 0 or args.speed > 4:
-        raise ConfigError(f"--speed: {args.speed} must be above 0 and at most 4")
-    if not args.text.strip():
-        raise ConfigError("TEXT: nothing to say")
-    check_outputs(args, ("wav", "timings", "trace", "plot", "fap"))
-    from animatronic.commands import fapopts
-    fapopts.check(args, wav_beside=True)
+    # The request is checked whole (--lang, --speed, --voice, TEXT) before anything starts.
+    request = check_request(Request.from_args(args, args.text, KINDS))
+    options.check_outputs(args, ("wav", "timings", "trace", "plot", "fap"))
+    options.check_fap(args, wav_beside=True)
     from animatronic.tts import synthesizer
-    synthesize = synthesizer(args.tts)   # imported here, before any thread competes for the GIL
+    synthesize = synthesizer(request.tts)   # imported here, before any thread competes for the GIL
     tmp = tempfile.mkdtemp(prefix="animatronic-say-")
     wav_path = os.path.join(tmp, "say.wav")
     # Synthesis (a Festival subprocess, ~0.3 s) starts first and runs while the heavy imports,
@@ -119,8 +71,7 @@ def run(args: argparse.Namespace) -> int:
 
     def synth() -> None:
         try:
-            outcome["segments"] = synthesize(args.text, lang=args.lang, voice=args.voice,
-                                             speed=args.speed, wav_path=wav_path, timeout=30.0)
+            outcome["input"] = resolve(request, synthesize=synthesize, audio_path=wav_path)
         except BaseException as e:  # re-raised in the main thread
             outcome["error"] = e
         finally:
@@ -133,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         threading.Thread(target=synth, name="tts", daemon=True).start()
         try:
-            return _speak(args, started, synthesised, outcome, wav_path, worker)
+            return _speak(args, request, started, synthesised, outcome, wav_path, worker)
         finally:
             try:
                 synthesised.wait()  # never leave the synthesiser running behind us
@@ -144,16 +95,19 @@ def run(args: argparse.Namespace) -> int:
             worker.close()
 
 
-def _speak(args: argparse.Namespace, started: float, synthesised: threading.Event,
+def _speak(args: argparse.Namespace, request: "Request", started: float, synthesised: threading.Event,
            outcome: dict[str, object], wav_path: str, worker: "ShapingWorker | None") -> int:
-    from animatronic.pipeline import plan_utterance
+    from animatronic.pipeline import plan_input
+    from animatronic.resolver import check_fallback, load_params, load_robot
     from animatronic.stream.audio import AudioPlayer
     from animatronic.stream.report import report, write_plot
     from animatronic.stream.session import RobotSession
     from animatronic.simbus import open_robot_bus
     from calib.transmission import Calibration
 
-    robot, params = load_robot_and_params(args.robot, args.params, args.lang)
+    params = load_params(request)
+    check_fallback(request, params)
+    robot = load_robot(args.robot, params.channels)
     cal = Calibration(robot, channels=params.channels)
     with RobotSession(robot, cal, opener=open_robot_bus, port=args.port, trace_path=args.trace,
                       sim_faults=args.sim_faults) as session:
@@ -161,12 +115,13 @@ def _speak(args: argparse.Namespace, started: float, synthesised: threading.Even
         synthesised.wait()     # connected, servos at neutral: now the speech
         if "error" in outcome:
             raise outcome["error"]  # type: ignore[misc]
-        segments = outcome["segments"]
+        got = outcome["input"]
+        segments = got.segments
         # The player (aplay) starts opening the sound device while the plan is computed.
-        player = AudioPlayer(wav_path, enabled=not args.no_audio)
+        player = AudioPlayer(got.audio, enabled=not args.no_audio)
         try:
-            utterance = plan_utterance(segments, params, robot, cal, shaping=args.shaping == "on",
-                                       shaper=None if worker is None else worker.shape)
+            utterance = plan_input(got, robot, cal, shaping=args.shaping == "on",
+                                   shaper=None if worker is None else worker.shape, params=params)
             write_outputs(args, utterance, params, robot, segments, wav_path)   # before anything moves
             result = session.stream(utterance.motion, player=player)
         finally:
@@ -187,9 +142,9 @@ def write_outputs(args: argparse.Namespace, utterance, params, robot, segments, 
         speech = f.read()
     with contextlib.ExitStack() as outputs:
         if args.fap:
-            from animatronic.commands import fapopts
+            from animatronic import options
             from animatronic.fap.convert import wav_beside
-            fap = fapopts.fap_text(args, utterance.plan, params, robot)
+            fap = options.fap_text(args, utterance.plan, params, robot)
             outputs.enter_context(_output(args.fap, "--fap")).write(fap)
             outputs.enter_context(_output(wav_beside(args.fap), "--fap (its audio)", "wb")).write(speech)
         if args.wav:

@@ -16,8 +16,9 @@ HELP = "a head that stays on: speak requests from stdin, a local port or a socke
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--robot", metavar="ROBOT.yaml",
-                   help="robot file (default: the shipped five-servo Dynamixel head)")
+    from animatronic import options
+    from animatronic.resolver import OPTIONS
+    options.add_robot_argument(p)
     p.add_argument("--port", metavar="PORT|sim", help="serial port, or 'sim' (default: the robot file's)")
     where = p.add_mutually_exclusive_group()
     where.add_argument("--listen", metavar="[HOST:]PORT",
@@ -25,33 +26,41 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     where.add_argument("--socket", metavar="PATH", help="also serve on this Unix socket (mode 0600)")
     p.add_argument("--allow-remote", action="store_true",
                    help="let --listen bind an address that is not loopback (a security risk)")
-    p.add_argument("--lang", choices=("it", "en"), default="it", help="default language (default it)")
-    p.add_argument("--tts", choices=("festival", "espeak"), default="festival",
-                   help="speech synthesiser (default festival)")
-    p.add_argument("--params", metavar="PARAMS.yaml", help="parameter file (default: shipped for the language)")
+    for name in ("lang", "tts", "params"):     # the defaults of every request (a request's own win)
+        OPTIONS[name].add_to(p)
     p.add_argument("--no-audio", action="store_true", help="never play audio (same clock)")
-    from animatronic.commands.say import add_shaping_argument
-    add_shaping_argument(p)
+    options.add_shaping_argument(p)
     p.add_argument("--trace", metavar="TRACE.csv", help="record every value the servos received")
-    p.add_argument("--sim-faults", metavar="SPEC", help="faults to inject with --port sim (CONTRACT.md)")
+    p.add_argument("--sim-faults", metavar="SPEC", help="faults to inject with --port sim (docs/cli.md)")
 
 
 def run(args: argparse.Namespace) -> int:
     import asyncio
     import sys
 
-    from animatronic.commands.say import check_outputs
+    from animatronic import options
     from animatronic.head import Head
-    from animatronic.serve.server import Server, parse_listen
+    from animatronic.serve.server import Server, bind, parse_listen
 
-    check_outputs(args, ("trace",))
+    options.check_outputs(args, ("trace",))
     listen = parse_listen(args.listen, args.allow_remote) if args.listen is not None else None
-    head = Head.open(args.robot, args.port, lang=args.lang, params=args.params, tts=args.tts,
-                     audio=not args.no_audio, shaping=args.shaping == "on", trace=args.trace,
-                     sim_faults=args.sim_faults)
+    # The port is bound before the head is opened: one that is taken is refused before any servo
+    # moves (the server then serves on this very socket).
+    sock = bind(listen) if listen is not None else None
+    if args.socket is not None:
+        from animatronic.serve.server import remove_stale_socket
+        remove_stale_socket(args.socket)       # one another server listens on: refused now too
+    try:
+        head = Head.open(args.robot, args.port, lang=args.lang, params=args.params, tts=args.tts,
+                         audio=not args.no_audio, shaping=args.shaping == "on", trace=args.trace,
+                         sim_faults=args.sim_faults)
+    except BaseException:
+        if sock is not None:
+            sock.close()
+        raise
     try:
         async def main() -> None:
-            await Server(head, asyncio.get_running_loop()).run(listen, args.socket)
+            await Server(head, asyncio.get_running_loop()).run(listen, args.socket, sock=sock)
         asyncio.run(main())
     finally:
         # Ctrl-C, SIGTERM and SIGHUP arrive here as KeyboardInterrupt (animatronic.signals):

@@ -19,6 +19,7 @@ import numpy as np
 import yaml
 
 from animatronic.errors import ConfigError
+from animatronic.languages import DEFAULT_LANGUAGE, LANGUAGES, check_language
 from animatronic.fileio import atomic_write
 from animatronic.paths import shipped
 
@@ -123,19 +124,17 @@ class _Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # libyaml's parse
 
 
 def default_params_path(lang: str) -> Path:
-    if lang not in ("it", "en"):
-        raise ConfigError(f"--lang: {lang!r} is not one of it, en")
-    return shipped("params", f"{lang}.yaml")
+    return shipped("params", f"{check_language(lang)}.yaml")
 
 
-def load_default_params(lang: str = "it") -> ParamSet:
+def load_default_params(lang: str = DEFAULT_LANGUAGE) -> ParamSet:
     return load_params(default_params_path(lang))
 
 
 def shipped_set_knowing(labels: Iterable[str]) -> str | None:
     """The language of a shipped set that knows every one of `labels` (for an error's hint), if any."""
     wanted = list(labels)
-    for lang in ("it", "en"):
+    for lang in LANGUAGES:
         try:
             known = load_default_params(lang)
         except ConfigError:  # a damaged installation: no hint rather than a second error

@@ -25,6 +25,7 @@ from typing import Any
 
 from animatronic.bus.base import BusFault
 from animatronic.errors import AnimatronicError, ConfigError, FaultError
+from animatronic.languages import DEFAULT_LANGUAGE
 from animatronic.head.prepare import Planner, Prepared
 from animatronic.head.runner import Runner
 from animatronic.head.utterance import Utterance, UtteranceResult
@@ -76,7 +77,7 @@ class Head:
 
     # ---- opening and closing ---------------------------------------------------------------
     @classmethod
-    def open(cls, robot: str | None = None, port: str | None = None, *, lang: str = "it",
+    def open(cls, robot: str | None = None, port: str | None = None, *, lang: str = DEFAULT_LANGUAGE,
              params: str | None = None, tts: str = "festival", audio: bool = True,
              shaping: bool = True, trace: str | None = None, sim_faults: str | None = None,
              on_event: EventFn | None = None,
@@ -84,14 +85,13 @@ class Head:
         """Load the robot file (default: the shipped Dynamixel head), open its bus (`port`, else
         the file's; "sim" starts the simulator), bring every servo gently to neutral. `shaping`
         False streams the calibrated plan unshaped (`--shaping off`)."""
-        from animatronic.paths import shipped
-        from animatronic.pipeline import load_param_set
-        from calib.robot import load_robot
-        if tts not in ("festival", "espeak"):
-            raise ConfigError(f"tts: {tts!r} is not one of festival, espeak")
-        param_set = load_param_set(params, lang)
-        robot_file = load_robot(robot or shipped("robots", "dynamixel-head.yaml"),
-                                channels=param_set.channels)
+        from animatronic.languages import check_language
+        from animatronic.resolver import Request, load_params, load_robot
+        from animatronic.tts import check_tts
+        check_tts(tts, "tts")
+        param_set = load_params(Request("", lang=check_language(lang, "lang"), params=params,
+                                        named="field"))
+        robot_file = load_robot(robot, param_set.channels)
         planner = Planner(robot_file, param_set, params, lang, shaping=shaping, note=log)
         head = cls(planner, {"port": port, "trace_path": trace, "sim_faults": sim_faults},
                    tts=tts, audio=audio, on_event=on_event, log=log)

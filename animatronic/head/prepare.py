@@ -21,9 +21,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from animatronic.errors import ConfigError
+from animatronic.languages import DEFAULT_LANGUAGE
 
 if TYPE_CHECKING:
     from animatronic.engine.params import ParamSet
+    from animatronic.resolver import Request, Resolved
     from animatronic.stream.audio import AudioPlayer
     from calib.robot import Robot
     from calib.transmission import Calibration
@@ -59,7 +61,7 @@ class Planner:
     """Plans for one robot; the parameter set and calibration of each language are loaded once."""
 
     def __init__(self, robot: "Robot", params: "ParamSet", params_path: str | None = None,
-                 lang: str = "it", shaping: bool = True,
+                 lang: str = DEFAULT_LANGUAGE, shaping: bool = True,
                  note: Callable[[str], object] = sys.stderr.write) -> None:
         from calib.transmission import Calibration
         self.robot = robot
@@ -108,43 +110,54 @@ class Planner:
         return self._festival
 
     def for_lang(self, lang: str | None) -> tuple["ParamSet", "Calibration"]:
-        from animatronic.pipeline import load_param_set
+        from animatronic.languages import check_language
+        from animatronic.resolver import Request, load_params
         from calib.transmission import Calibration
-        lang = lang or self.default_lang
-        if lang not in ("it", "en"):
-            raise ConfigError(f"lang: {lang!r} is not one of it, en")
+        lang = check_language(lang or self.default_lang, "lang")
         key = lang if self.params_path is None else "--params"
         if key not in self._by_lang:
-            params = load_param_set(self.params_path, lang)
+            params = load_params(Request("", lang=lang, params=self.params_path, named="field"))
             self._by_lang[key] = (params, Calibration(self.robot, channels=params.channels))
         return self._by_lang[key]
 
     def goals(self, segments, lang: str | None) -> np.ndarray:
         """Segments -> plan at the robot's rate -> shaped motion (as `say` and `stream` have it:
         pipeline.plan_utterance) -> the device goal of every frame."""
-        from animatronic.pipeline import plan_utterance
+        from animatronic.resolver import Resolved
+        return self.plan(Resolved("segments", "", "", list(segments)), lang)
+
+    def plan(self, got: "Resolved", lang: str | None) -> np.ndarray:
+        """A resolved input -> plan at the robot's rate -> shaped motion (pipeline.plan_input, as
+        `say` and `stream` have it) -> the device goal of every frame."""
+        from animatronic.pipeline import plan_input
         params, cal = self.for_lang(lang)
-        utterance = plan_utterance(list(segments), params, self.robot, cal, shaping=self.shaping,
-                                   note=lambda line: self.note(line + "\n"))
+        utterance = plan_input(got, self.robot, cal, shaping=self.shaping,
+                               note=lambda line: self.note(line + "\n"), params=params)
         return np.asarray(utterance.motion.goals, dtype=np.int64)
+
+    def request(self, source: str, kinds: tuple[str, ...], lang: str | None, **options) -> "Request":
+        """A resolver request in the head's defaults; messages name the protocol's fields."""
+        from animatronic.resolver import Request
+        return Request(source, kinds, lang=lang or self.default_lang, params=self.params_path,
+                       named="field", **options)
 
     def say(self, text: str, lang: str | None = None, voice: str | None = None, speed: float = 1.0,
             tts: str = "festival") -> Prepared:
         """Synthesise `text` into a private temporary wav and plan it."""
+        from animatronic.resolver import check_request, resolve
+        request = check_request(self.request(text, ("text",), lang, voice=voice, speed=speed, tts=tts))
         if tts == "espeak":
             from animatronic.tts.espeak import synthesize
-        elif tts == "festival":
-            synthesize = self._festival_session().synthesize   # one process for every reply
         else:
-            raise ConfigError(f"tts: {tts!r} is not one of festival, espeak")
+            synthesize = self._festival_session().synthesize   # one process for every reply
+        params, _ = self.for_lang(lang)
         tmp = tempfile.mkdtemp(prefix="animatronic-head-")
         try:
             wav = os.path.join(tmp, "say.wav")
             t0 = time.monotonic()
-            segments = synthesize(text, lang=lang or self.default_lang, voice=voice, speed=speed,
-                                  wav_path=wav, timeout=30.0)
+            got = resolve(request, params=params, synthesize=synthesize, audio_path=wav)
             t1 = time.monotonic()
-            goals = self.goals(segments, lang)
+            goals = self.plan(got, lang)
             t2 = time.monotonic()
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
@@ -154,14 +167,11 @@ class Planner:
     def play(self, timings: str, wav: str | None, lang: str | None = None,
              fmt: str = "auto") -> Prepared:
         """A timing file (any format `plan` reads) and the wav synthesised elsewhere."""
-        from animatronic.pipeline import load_segments
-        from animatronic.stream.audio import wav_duration
+        from animatronic.resolver import resolve
         t0 = time.monotonic()
-        if wav is not None:
-            wav_duration(wav)      # a broken wav is refused before anything moves
         params, _ = self.for_lang(lang)
-        segments = load_segments(timings, fmt, params=params, lang=lang or self.default_lang,
-                                 note=lambda message: None)
+        got = resolve(self.request(timings, ("timings",), lang, format=fmt, wav=wav), params=params,
+                      note=lambda message: None)
         t1 = time.monotonic()
-        goals = self.goals(segments, lang)
-        return Prepared(goals, wav, {"read_s": t1 - t0, "plan_s": time.monotonic() - t1})
+        goals = self.plan(got, lang)
+        return Prepared(goals, got.audio, {"read_s": t1 - t0, "plan_s": time.monotonic() - t1})

@@ -80,6 +80,18 @@ def parse_listen(spec: str, allow_remote: bool) -> tuple[str, int]:
     return host, port
 
 
+def bind(listen: tuple[str, int]) -> socket.socket:
+    """The listening TCP socket for `listen`, bound now: a port that is taken (or an address this
+    machine does not have) is refused before the head is opened and its servos move."""
+    host, port = listen
+    try:
+        infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)
+        family, _, _, _, address = infos[0]
+        return socket.create_server(address, family=family)
+    except OSError as e:
+        raise ConfigError(f"--listen {host}:{port}: cannot listen there: {e.strerror or e}") from None
+
+
 def is_loopback(host: str) -> bool:
     if host == "localhost":
         return True
@@ -236,12 +248,15 @@ class Server:
             await self.loop.run_in_executor(None, self.head.wait_idle)
             self.stop_event.set()
 
-    async def run(self, listen: tuple[str, int] | None, socket_path: str | None) -> None:
+    async def run(self, listen: tuple[str, int] | None, socket_path: str | None,
+                  sock: socket.socket | None = None) -> None:
+        """Serve until quit; `sock`: the socket `bind(listen)` made (bound before the head opened)."""
         self.stop_event = asyncio.Event()
         servers = []
         if listen is not None:
-            server = await asyncio.start_server(self.serve_stream, listen[0], listen[1],
-                                                limit=protocol.MAX_LINE)
+            if sock is None:
+                sock = bind(listen)
+            server = await asyncio.start_server(self.serve_stream, sock=sock, limit=protocol.MAX_LINE)
             servers.append(server)
             host, port = server.sockets[0].getsockname()[:2]
             if not is_loopback(listen[0]):

@@ -27,7 +27,6 @@ any the set does not know get the set's `by_type` label for their phoneme type. 
 from __future__ import annotations
 
 import ctypes
-import math
 import os
 import re
 import threading
@@ -149,15 +148,10 @@ def _foreign_relabeller(languages: list[str | None], phoneset):
 
 
 def _rate_for(speed: float) -> int:
-    try:
-        speed = float(speed)
-    except (TypeError, ValueError):
-        raise ConfigError(f"--speed: {speed!r} is not a number") from None
+    # The range is RATE_RANGE_WPM around NORMAL_RATE_WPM: animatronic.tts.SPEED_RANGES["espeak"].
+    from animatronic.tts import check_speed
     lo, hi = RATE_RANGE_WPM
-    if not math.isfinite(speed) or not lo <= NORMAL_RATE_WPM * speed <= hi:
-        raise ConfigError(f"--speed: espeak-ng speaks {lo / NORMAL_RATE_WPM:.2f}..{hi / NORMAL_RATE_WPM:.2f} "
-                          f"times its normal rate, not {speed:g}")
-    return round(NORMAL_RATE_WPM * speed)
+    return min(max(round(NORMAL_RATE_WPM * check_speed(speed, "espeak")), lo), hi)
 
 
 def _library():

@@ -28,6 +28,7 @@ import subprocess
 import tempfile
 import unicodedata
 from pathlib import Path
+from collections.abc import Callable
 
 from animatronic.errors import ConfigError, TTSError
 from animatronic.segments import Segment
@@ -42,7 +43,7 @@ KNOWN_VOICES = {
     "lp_diphone": ("it", "festvox-italp16k"),
     "kal_diphone": ("en", "festvox-kallpc16k"),
 }
-SPEED_RANGE = (0.25, 4.0)
+
 #: Festival's Lisp heap, in cells (`--heap`). Its default, 10 million cells, is 320 MB that every
 #: run allocates and clears before it reads a line: 0.3 s of the 0.4 s a short sentence took
 #: (strace: the wait follows that mmap). One million (32 MB) gives byte-identical segments and
@@ -92,7 +93,7 @@ def synthesize(text: str, lang: str = "it", voice: str | None = None, speed: flo
 
 def checked_request(text: str, lang: str, voice: str | None, speed: float) -> tuple[str, str, float]:
     """The text as the voices read it, the voice and the speed, each checked (ConfigError, TTSError)."""
-    voice = _check_voice(lang, voice)
+    voice = check_voice(lang, voice)
     speed = _check_speed(speed)
     latin1 = to_latin1(checked_text(text), lang)
     if not any(c.isalnum() for c in latin1):
@@ -197,29 +198,25 @@ def _pad(m: re.Match) -> str:
     return f" {symbol} "
 
 
-def _check_voice(lang: str, voice: str | None) -> str:
+def check_voice(lang: str, voice: str | None, field: Callable[[str], str] = "--{}".format) -> str:
+    """The Festival voice to speak `lang` with (`voice`, checked, or the language's default).
+    `field(name)` names an argument in a message: an option (`--voice`) or the protocol's field."""
     if lang not in DEFAULT_VOICES:
-        raise ConfigError(f"--lang: Festival speaks {', '.join(DEFAULT_VOICES)}, not {lang!r}")
+        raise ConfigError(f"{field('lang')}: Festival speaks {', '.join(DEFAULT_VOICES)}, not {lang!r}")
     if voice is None:
         return DEFAULT_VOICES[lang]
     name = voice.removeprefix("voice_")
     if not _VOICE_NAME.match(name):
-        raise ConfigError(f"--voice: {voice!r} is not a Festival voice name")
+        raise ConfigError(f"{field('voice')}: {voice!r} is not a Festival voice name")
     known = KNOWN_VOICES.get(name)
     if known and known[0] != lang:
-        raise ConfigError(f"--voice: {name} speaks {known[0]!r}, not --lang {lang!r}")
+        raise ConfigError(f"{field('voice')}: {name} speaks {known[0]!r}, not {field('lang')} {lang!r}")
     return name
 
 
 def _check_speed(speed: float) -> float:
-    lo, hi = SPEED_RANGE
-    try:
-        speed = float(speed)
-    except (TypeError, ValueError):
-        raise ConfigError(f"--speed: {speed!r} is not a number") from None
-    if not lo <= speed <= hi:  # also refuses NaN
-        raise ConfigError(f"--speed: {speed:g} is outside {lo:g}..{hi:g}")
-    return speed
+    from animatronic.tts import check_speed
+    return check_speed(speed, "festival")
 
 
 def _raise_on_failure(returncode: int | None, stderr: str, voice: str, segs: Path, wav: Path) -> None:

@@ -52,8 +52,8 @@ class FestivalSession:
 
     def preload(self, lang: str = "it", voice: str | None = None, timeout: float = 30.0) -> None:
         """Start Festival and load the voice now, so the first utterance does not wait for it."""
-        from animatronic.tts.festival import _check_voice
-        voice = _check_voice(lang, voice)
+        from animatronic.tts.festival import check_voice
+        voice = check_voice(lang, voice)
         with self._lock:
             output, returncode = self._run(f"(voice_{voice})\n", voice, timeout)
         if returncode is None and "SIOD ERROR" not in output:

@@ -1,0 +1,476 @@
+"""The input resolver: whatever a command or the head is given to speak, turned into what the
+pipeline plans. `plan`, `say`, `stream`, `preview`, `serve` and `Head` all go through `resolve`.
+
+    from animatronic.resolver import Request, resolve
+    got = resolve(Request("docs/papa.segs", kinds=("timings",), lang="it"))
+    got.segments, got.params, got.plan, got.audio      # -> pipeline.plan_input(got, robot, cal)
+
+Interface
+---------
+`Request(source, kinds=..., **options)`: `source` is the TEXT or the path (`-`: stdin); `kinds`
+the input kinds the caller accepts (the first of them, in `KINDS` order, whose `claims(source)`
+holds is used); every other field is an option, named as on the command line without `--`
+(`lang`, `params`, `model`, `format`, `phoneset`, `fallback`, `tts`, `voice`, `speed`, `wav`,
+`fapu`, `fap_lower_lip`), plus `robot` (a robot file to load against the channels the input
+drives; None: no robot) and `named` ("option": messages name `--speed`; "field": they name
+`speed`, the protocol's field, as `serve` and `Head` need). `Request.from_args(args, source,
+kinds, **overrides)` reads the options from argparse.
+
+`check_request(request) -> Request`: the options checked (and normalised) for the kind the source
+is, before anything is read, synthesised or moves: an option the kind does not take, a speed out
+of the synthesiser's range, an unknown language, voice or format, an empty TEXT.
+
+`resolve(request, params=None, synthesize=None, audio_path=None, note=None) -> Resolved`:
+- `params`: the parameter set, when the caller holds it already (the head keeps one per
+  language); otherwise `load_params(request)` loads it (the one way parameters load: `params`,
+  else the shipped set of `lang`; `model` overrides its model) when the kind needs it;
+- `synthesize`: the TTS function for TEXT (default `tts.synthesizer(request.tts)`; the head passes
+  its long-running Festival session's);
+- `audio_path`: where synthesised audio is written (the caller owns and removes it);
+- `note(line)`: where `note:` lines go (default stderr; the head silences them).
+
+`Resolved`: `kind`, `segments` (phone segments labelled in the parameter set's phones; for a FAP
+file its lip closures as closure phones; none for a trajectory CSV), `params` (the set those labels
+are of; None for a trajectory CSV, and for TEXT unless it was given), `plan` (the trajectory in mm
+when the input already is one, FAP or trajectory CSV; None: plan the segments), `audio` (the wav to
+play in step: synthesised, `wav`, or None for the clock alone), `robot` (loaded when the request
+named one), `fallback`, `title`, and `channels` (what a robot file is loaded against).
+`pipeline.plan_input(got, robot, cal, ...)` turns it into the shaped motion to stream.
+
+`load_params(request)`, `load_robot(path, channels)` (None: the shipped head), `OPTIONS`,
+`add_arguments(parser, kinds)` (what `animatronic.options.add_input_arguments` declares).
+
+Adding an input kind
+--------------------
+One entry in `KINDS`: `InputKind(name, what, options, claims, read, check=None)`.
+- `options`: the names in `OPTIONS` it takes; a new option is declared once in `OPTIONS` and gets
+  a `Request` field of the same name. Every command that accepts the kind then declares exactly
+  these, with the same help, and refuses them given with a kind that does not take them.
+- `claims(source) -> bool`: whether a source is of this kind. Kinds are tried in `KINDS` order, so
+  one that recognises content (a header, a file extension) goes before those that take anything
+  (timings: any file; text: anything).
+- `read(request, context) -> Resolved`: reads it; `context.params()` is the parameter set (given or
+  loaded once), `context.note` the note sink, `context.synthesize` / `context.audio_path` the TTS.
+  Segments it returns are in the parameter set's labels (relabel with
+  `timings.phonesets.map_labels`), on the audio's timeline; `audio` is the wav to play.
+- `check(request) -> Request` (optional): the kind's option checks, run before anything is read.
+A command then accepts it by naming it in its `KINDS` tuple (`say`: text; `stream`: fap,
+trajectory, timings; `preview`: timings, text; `plan`: timings), and the head by a `Planner` method.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+from animatronic.errors import ConfigError
+from animatronic.languages import DEFAULT_LANGUAGE, LANGUAGES, check_language
+from animatronic.segments import Segment
+
+if TYPE_CHECKING:
+    import argparse
+
+    from animatronic.engine.params import ParamSet
+    from animatronic.trajectory import Trajectory
+    from calib.robot import Robot
+
+Note = Callable[[str], None]
+Synthesize = Callable[..., list]
+
+
+# ---- the options inputs take ---------------------------------------------------------------
+@dataclass(frozen=True)
+class Option:
+    """One option an input takes: its `Request` field, its flag and how argparse declares it."""
+
+    dest: str
+    flag: str
+    help: str | Callable[[], str]      # a callable is asked only when the option is declared
+    metavar: str | None = None
+    choices: tuple[str, ...] | Callable[[], tuple[str, ...]] | None = None
+    type: Callable[[str], Any] | None = None
+    default: Any = None
+
+    def add_to(self, parser: "argparse.ArgumentParser") -> None:
+        extra: dict[str, Any] = {"default": self.default, "dest": self.dest,
+                                 "help": self.help() if callable(self.help) else self.help}
+        for key in ("metavar", "choices", "type"):
+            value = getattr(self, key)
+            if value is not None:
+                extra[key] = value() if key == "choices" and callable(value) else value
+        parser.add_argument(self.flag, **extra)
+
+
+def _timing_formats() -> tuple[str, ...]:
+    from animatronic.timings import FORMATS
+    return FORMATS
+
+
+def _lower_lip_modes() -> tuple[str, ...]:
+    from animatronic.fap.mapping import LOWER_LIP_MODES
+    return LOWER_LIP_MODES
+
+
+def _format_help() -> str:
+    return f"timing format: {', '.join(_timing_formats())} (default: auto, from the content)"
+
+
+OPTIONS: dict[str, Option] = {o.dest: o for o in (
+    Option("lang", "--lang", f"language: the shipped parameter set (and the voice of TEXT; default "
+           f"{DEFAULT_LANGUAGE})", choices=LANGUAGES, default=DEFAULT_LANGUAGE),
+    Option("params", "--params", "parameter file (default: the shipped set for --lang)",
+           metavar="PARAMS.yaml"),
+    Option("fallback", "--fallback", "use this phoneme for labels the parameter set lacks",
+           metavar="PHONEME"),
+    Option("tts", "--tts", "speech synthesiser for TEXT (default festival)",
+           choices=("festival", "espeak"), default="festival"),
+    Option("voice", "--voice", "TTS voice (Festival: pc_diphone, lp_diphone, kal_diphone)"),
+    Option("speed", "--speed", "speech rate factor for TEXT (1.5 = 1.5x faster; Festival "
+           "0.25..4, espeak-ng 0.46..2.57)", metavar="FACTOR", type=float, default=1.0),
+    Option("format", "--format", _format_help, metavar="FORMAT", default="auto"),
+    Option("phoneset", "--phoneset", "relabel the timings from this phone set first (e.g. "
+           "espeak-it, mocha); see config/phonesets/", metavar="NAME"),
+    Option("wav", "--wav", "the speech to play in step with a file input (preview: to embed)",
+           metavar="AUDIO.wav"),
+    Option("fapu", "--fapu", "the face's FAP units in mm (default: the robot file's, the "
+           "parameter file's, else adult averages MNS0=22.3,MW0=52.3)", metavar="MNS0=MM,MW0=MM"),
+    Option("fap_lower_lip", "--fap-lower-lip", "lower-lip FAPs from the neutral face (absolute, "
+           "default) or relative to the jaw", choices=_lower_lip_modes, default="absolute"),
+)}
+
+
+# ---- a request and what it resolves to ---------------------------------------------------
+@dataclass(frozen=True)
+class Request:
+    """What to speak and how to read it. Fields after `kinds` are the options (see OPTIONS)."""
+
+    source: str
+    kinds: tuple[str, ...] = ("timings",)
+    lang: str = DEFAULT_LANGUAGE
+    params: str | None = None
+    model: str | None = None
+    format: str = "auto"
+    phoneset: str | None = None
+    fallback: str | None = None
+    tts: str = "festival"
+    voice: str | None = None
+    speed: float = 1.0
+    wav: str | None = None
+    fapu: str | None = None
+    fap_lower_lip: str = "absolute"
+    robot: str | None = None        # a robot file to load against the input's channels (None: none)
+    named: str = "option"           # messages name "option"s (--speed) or protocol "field"s (speed)
+
+    def name(self, dest: str) -> str:
+        """How a message names option `dest`: its flag on the command line, else the field."""
+        if self.named == "field":
+            return dest
+        return OPTIONS[dest].flag if dest in OPTIONS else "--" + dest.replace("_", "-")
+
+    @classmethod
+    def from_args(cls, args: "argparse.Namespace", source: str, kinds: Sequence[str],
+                  **overrides: Any) -> "Request":
+        """A request from a command's parsed arguments (options it does not declare keep their defaults)."""
+        values = {f.name: getattr(args, f.name) for f in dataclasses.fields(cls)
+                  if f.name not in ("source", "kinds", "named") and hasattr(args, f.name)}
+        values.update(overrides)
+        return cls(source, tuple(kinds), **values)
+
+
+@dataclass
+class Resolved:
+    """What the pipeline plans (see the module docstring)."""
+
+    kind: str
+    source: str
+    title: str
+    segments: list[Segment]
+    params: "ParamSet | None" = None
+    plan: "Trajectory | None" = None
+    audio: str | None = None
+    robot: "Robot | None" = None
+    fallback: str | None = None     # the phoneme for labels the parameter set lacks (planning)
+
+    @property
+    def channels(self) -> tuple[str, ...]:
+        """The channels the input drives: a robot file is loaded against these."""
+        if self.plan is not None:
+            return tuple(self.plan.channels)
+        assert self.params is not None, "a phone input without its parameter set"
+        return tuple(self.params.channels)
+
+
+@dataclass
+class Context:
+    """What a kind's `read` may use besides the request."""
+
+    request: Request
+    given_params: "ParamSet | None" = None
+    synthesize: Synthesize | None = None
+    audio_path: str | None = None
+    note: Note = field(default=lambda line: sys.stderr.write(line + "\n"))
+
+    def params(self) -> "ParamSet":
+        """The parameter set: the one given, else loaded from the request (once)."""
+        if self.given_params is None:
+            self.given_params = load_params(self.request)
+        return self.given_params
+
+
+# ---- the kinds ----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class InputKind:
+    name: str                                    # "text", "timings", ...
+    what: str                                    # how usage and messages call it: "TEXT"
+    options: tuple[str, ...]                     # the OPTIONS it takes
+    claims: Callable[[str], bool]                # is `source` of this kind?
+    read: Callable[[Request, Context], Resolved]
+    check: Callable[[Request], Request] | None = None   # options checked before anything is read
+
+
+def load_params(request: Request) -> "ParamSet":
+    """The parameter set of a request: `params` (a file), else the shipped set for `lang`; `model`
+    overrides its model."""
+    from animatronic.engine.params import default_params_path
+    from animatronic.engine.params import load_params as load
+    path = request.params if request.params else default_params_path(check_language(request.lang, request.name("lang")))
+    params = load(path)
+    return params.with_model(request.model) if request.model else params
+
+
+def load_robot(path: str | None, channels: Sequence[str]) -> "Robot":
+    """A robot file (None: the shipped five-servo Dynamixel head), its drive channels checked
+    against `channels`."""
+    from animatronic.paths import default_robot
+    from calib.robot import load_robot as load
+    return load(path or default_robot(), channels=list(channels))
+
+
+def _is_file(source: str) -> bool:
+    """A regular file, or `-` / a pipe / a device given as an input (read once, animatronic.inputs)."""
+    if source == "-":
+        return True
+    try:
+        return os.path.isfile(source) or (os.path.exists(source) and not os.path.isdir(source))
+    except (OSError, ValueError):
+        return False
+
+
+def _claims_fap(source: str) -> bool:
+    if not _is_file(source) and not source.lower().endswith(".fap"):
+        return False
+    from animatronic.fap.convert import looks_like_fap
+    return looks_like_fap(source)
+
+
+def is_trajectory_csv(source: str) -> bool:
+    """A trajectory CSV (as `plan` writes it): its first line's first column is `time_s`."""
+    if not _is_file(source):
+        return False
+    from animatronic.errors import TimingError
+    from animatronic.inputs import read_bytes   # a pipe is read once and kept for the reader
+    try:
+        head = read_bytes(source, 4096)[:4096]
+    except TimingError:
+        return False
+    first = head.decode("utf-8", errors="replace").split("\n", 1)[0]
+    return first.split(",")[0].strip().lstrip("\ufeff") == "time_s"
+
+
+def _check_text(request: Request) -> Request:
+    """Speed (one range per synthesiser, one message), language, voice, something to say."""
+    from animatronic.tts import check_speed, check_tts
+    check_tts(request.tts, request.name("tts"))
+    speed = check_speed(request.speed, request.tts, request.name("speed"))
+    if not isinstance(request.source, str) or not request.source.strip():
+        raise ConfigError(("text" if request.named == "field" else "TEXT") + ": nothing to say")
+    check_language(request.lang, request.name("lang"))
+    if request.tts == "festival" and request.voice is not None:
+        from animatronic.tts.festival import check_voice
+        check_voice(request.lang, request.voice, request.name)
+    return dataclasses.replace(request, speed=speed)
+
+
+def _read_text(request: Request, ctx: Context) -> Resolved:
+    from animatronic.tts import synthesizer
+    synthesize = ctx.synthesize or synthesizer(request.tts)
+    kwargs = {"voice": request.voice} if request.voice else {}
+    segments = synthesize(request.source, lang=request.lang, speed=request.speed,
+                          wav_path=ctx.audio_path, timeout=30.0, **kwargs)
+    return Resolved("text", request.source, request.source.strip(), list(segments),
+                    params=ctx.given_params, audio=ctx.audio_path)
+
+
+def _read_timings(request: Request, ctx: Context) -> Resolved:
+    """A timing file, relabelled from a foreign phone set: the one asked for, or, when some labels
+    are not the parameter set's and exactly one shipped reading of them fits, that one."""
+    from animatronic.timings import detect_format, read_timings
+    params = ctx.params()
+    check_fallback(request, params)
+    audio = _audio(request)
+    segments = read_timings(request.source, fmt=request.format)
+    phoneset = request.phoneset
+    if not phoneset:
+        labels = {s.label for s in segments}
+        if any(params.resolve_label(label) is None for label in labels):
+            from animatronic.timings.phonesets import guess_phoneset
+            fmt = request.format if request.format != "auto" else detect_format(request.source)
+            phoneset = guess_phoneset(labels, request.lang, fmt)
+            if phoneset:
+                ctx.note(f"note: {request.source}: labels read as phone set {phoneset} "
+                         f"({request.name('phoneset')} to choose)")
+    if phoneset:
+        from animatronic.timings.phonesets import map_labels
+        segments = map_labels(segments, phoneset=phoneset, fallback=request.fallback)
+    return Resolved("timings", request.source, os.path.basename(request.source), segments,
+                    params=params, audio=audio)
+
+
+def _audio(request: Request) -> str | None:
+    """The `wav` to play in step, checked: a broken one is refused before anything moves."""
+    if request.wav is not None:
+        from animatronic.tts.wav import wav_info
+        wav_info(request.wav, request.name("wav"))
+    return request.wav
+
+
+def _read_fap(request: Request, ctx: Context) -> Resolved:
+    """A FAP file as the six channels in mm, in the robot file's units (unless `fapu`); its lip
+    closures are named after the first bilabial closure phone of the parameter set, so shaping holds
+    them shut; a set that declares none leaves them to the file's own motion."""
+    from animatronic.fap.convert import closure_segments, read_fap_trajectory
+    from animatronic.fap.fapu import FAPU, parse_fapu_option
+    from animatronic.fap.mapping import CHANNELS
+    robot = load_robot(request.robot, CHANNELS) if request.robot else None
+    units = FAPU()
+    if robot is not None and robot.fapu:
+        units = units.updated(robot.fapu)
+    if request.fapu:
+        units = units.updated(parse_fapu_option(request.fapu))
+    traj = read_fap_trajectory(request.source, units, request.fap_lower_lip)
+    params = ctx.params()
+    label = next((ph for ph, kind in params.closures.items() if kind == "bilabial"), None)
+    segments = closure_segments(traj, label) if label else []
+    return Resolved("fap", request.source, os.path.basename(request.source), segments,
+                    params=params if segments else None, plan=traj, robot=robot,
+                    audio=_audio(request))
+
+
+def _read_trajectory(request: Request, ctx: Context) -> Resolved:
+    from animatronic.trajectory import read_csv
+    traj = read_csv(request.source)
+    return Resolved("trajectory", request.source, os.path.basename(request.source), [],
+                    plan=traj, audio=_audio(request))
+
+
+#: Every input kind, in the order a source is matched against them (content first, text last).
+KINDS: tuple[InputKind, ...] = (
+    InputKind("fap", "FILE.fap", ("lang", "params", "fapu", "fap_lower_lip", "wav"), _claims_fap,
+              _read_fap),
+    InputKind("trajectory", "TRAJ.csv", ("wav",), is_trajectory_csv, _read_trajectory),
+    InputKind("timings", "TIMINGS", ("lang", "params", "format", "phoneset", "fallback", "wav"),
+              _is_file, _read_timings),
+    InputKind("text", "TEXT", ("lang", "params", "fallback", "tts", "voice", "speed"),
+              lambda source: True, _read_text, _check_text),
+)
+BY_NAME = {k.name: k for k in KINDS}
+
+#: A word with a timing file's suffix or a folder in it is a mistyped path, not a sentence.
+TIMING_SUFFIXES = (".lab", ".segs", ".seg", ".pho", ".textgrid", ".csv", ".json", ".marks", ".txt",
+                   ".htk", ".rec", ".fap")
+
+
+def kinds(names: Sequence[str]) -> list[InputKind]:
+    """The kinds named, in matching order."""
+    unknown = [n for n in names if n not in BY_NAME]
+    assert not unknown, f"no input kind {unknown}"
+    return [k for k in KINDS if k.name in names]
+
+
+def options_of(names: Sequence[str]) -> list[Option]:
+    """The options the kinds `names` take, each once, in the order of OPTIONS."""
+    wanted = {o for k in kinds(names) for o in k.options}
+    return [o for dest, o in OPTIONS.items() if dest in wanted]
+
+
+def add_arguments(parser: "argparse.ArgumentParser", names: Sequence[str],
+                  skip: Sequence[str] = ()) -> None:
+    """Declare on `parser` every option the input kinds `names` take (`skip`: those the command
+    declares itself, e.g. `say`'s `--wav OUT.wav`)."""
+    for option in options_of(names):
+        if option.dest not in skip:
+            option.add_to(parser)
+
+
+def detect(request: Request) -> InputKind:
+    """The kind `request.source` is, among `request.kinds`."""
+    accepted = kinds(request.kinds)
+    for kind in accepted:
+        if kind.claims(request.source):
+            if kind.name == "text" and len(accepted) > 1 and _looks_like_path(request.source):
+                raise ConfigError(f"{request.source}: no such file (a path, not a sentence to say)")
+            return kind
+    return accepted[-1]     # a file kind that recognises nothing: its reader names what is wrong
+
+
+def _looks_like_path(source: str) -> bool:
+    return " " not in source.strip() and (os.sep in source or source.lower().endswith(TIMING_SUFFIXES))
+
+
+def check_options(request: Request, kind: InputKind) -> None:
+    """Refuse an option given (not at its default) that `kind` does not take, though the command
+    declares it for another kind it accepts."""
+    declared = {o.dest for o in options_of(request.kinds)}
+    defaults = {f.name: f.default for f in dataclasses.fields(Request)}
+    for dest in sorted(declared - set(kind.options), key=list(OPTIONS).index):
+        if getattr(request, dest) != defaults[dest]:
+            takers = " or ".join(k.what for k in kinds(request.kinds) if dest in k.options)
+            raise ConfigError(f"{request.name(dest)}: only with {takers}, not with {kind.what}")
+
+
+def check_request(request: Request) -> Request:
+    """The request with its options checked (and normalised) for the kind its source is, before
+    anything is read, synthesised or moves; ConfigError naming the option (or field) otherwise."""
+    return _checked(request)[0]
+
+
+def _checked(request: Request) -> tuple[Request, InputKind]:
+    if request.format != "auto" and request.format not in _timing_formats():
+        # Refused whatever the input, not only when a timing file is read.
+        raise ConfigError(f"{request.name('format')}: {request.format!r} is not one of "
+                          f"{', '.join(_timing_formats())}")
+    kind = detect(request)
+    check_options(request, kind)
+    if kind.check is not None:
+        request = kind.check(request)
+    return request, kind
+
+
+def check_fallback(request: Request, params: "ParamSet") -> None:
+    """`fallback`, if given, is a phoneme (or alias) of `params`: refused before anything moves."""
+    if request.fallback is not None and params.resolve_label(request.fallback) is None:
+        raise ConfigError(f"{request.name('fallback')}: {request.fallback!r} is not a phoneme or "
+                          f"alias of {params.path}")
+
+
+def resolve(request: Request, *, params: "ParamSet | None" = None,
+            synthesize: Synthesize | None = None, audio_path: str | None = None,
+            note: Note | None = None) -> Resolved:
+    """Read `request.source` as the first of `request.kinds` that claims it (see the module docstring)."""
+    request, kind = _checked(request)
+    ctx = Context(request, params, synthesize, audio_path)
+    if note is not None:
+        ctx.note = note
+    got = kind.read(request, ctx)
+    got.fallback = request.fallback
+    if request.robot is not None and got.robot is None:
+        got.robot = load_robot(request.robot, got.channels)
+    return got
+
+
+__all__ = ["KINDS", "OPTIONS", "InputKind", "Option", "Request", "Resolved", "add_arguments",
+           "check_fallback", "check_request", "detect", "load_params", "load_robot", "resolve"]
