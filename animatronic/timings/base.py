@@ -12,8 +12,8 @@ import codecs
 import math
 import os
 import re
-from collections.abc import Iterable
-from dataclasses import replace
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field, replace
 
 from animatronic.errors import TimingError
 from animatronic.inputs import read_bytes   # `-` and pipes too, read once
@@ -40,6 +40,46 @@ _SHOWN_CHARS = 40
 # n ways at every retry, so a long digit run followed by a letter took quadratic time (100 000
 # digits: minutes).
 _NUMBER = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?\Z")
+
+
+#: How sure a format's `sniff` is: a header decides alone; the shape of a row yields to the extension.
+HEADER = "header"
+ROW = "row"
+
+
+@dataclass(frozen=True)
+class TimingFormat:
+    """What a format module declares about itself (its `FORMAT`); detect.py loops over them.
+
+    `name`: the `--format` name; `title`: how the unknown-format message names it; `extensions`:
+    suffix -> None, or a test of the text that must also hold (`.lab` is xlabel only with a `#`
+    line); `sniff(text)`: HEADER when the content shows the format by a header, ROW when only a
+    row's shape does, None when it does not; `parse(text, path)`: the reader; `listed`: a
+    `--format` choice (TIMIT .phn is read by extension only)."""
+
+    name: str
+    title: str
+    parse: Callable[[str, str], list[Segment]]
+    sniff: Callable[[str], str | None] | None = None
+    extensions: Mapping[str, Callable[[str], bool] | None] = field(default_factory=dict)
+    listed: bool = True
+
+
+def content_head(text: str) -> str:
+    """The text without a BOM and leading blank space: where headers are looked for."""
+    return text.lstrip("\ufeff \t\r\n")
+
+
+def first_row(text: str) -> list[str] | None:
+    """The fields of the first data row (blank lines, `;` comments and MBROLA's lone `#` flush
+    skipped), or None: what the row-shape sniffs look at, without splitting the whole file."""
+    for raw in text.splitlines():
+        if ";" in raw:
+            raw = raw[: raw.index(";")]
+        content = raw.strip()
+        if content and content != "#":
+            return content.split()
+    return None
 
 
 def fail(path: str, line: int | None, message: str) -> TimingError:

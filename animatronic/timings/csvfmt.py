@@ -8,7 +8,7 @@ import io
 import os
 
 from animatronic.segments import Segment
-from animatronic.timings.base import fail, finish, number, read_text
+from animatronic.timings.base import HEADER, TimingFormat, data_lines, fail, finish, number, read_text
 
 COLUMNS = ("start", "end", "label")
 
@@ -57,3 +57,17 @@ def write(segments: list[Segment], f) -> None:
     w.writerow(COLUMNS)
     for seg in segments:
         w.writerow([repr(seg.start), repr(seg.end), seg.label])
+
+
+def sniff(text: str) -> str | None:
+    """A first line naming the columns start, end and label."""
+    lines = data_lines(text)
+    if not lines:
+        return None
+    first = lines[0][1]
+    if "," in first and set(COLUMNS) <= {c.strip().strip('"').lower() for c in first.split(",")}:
+        return HEADER
+    return None
+
+
+FORMAT = TimingFormat("csv", "CSV start,end,label", parse, sniff, {".csv": None})

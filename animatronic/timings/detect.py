@@ -1,83 +1,50 @@
 """Which timing format a file is in, from its content first and its extension second.
 
-Content decides whenever it is unambiguous, so a `.lab` may be Festival xlabel (it has a `#`
-line), HTK (integer 100 ns times) or MOCHA-style seconds (both read by the `htk` reader, which
-picks the unit; see htk.py). The extension is consulted when the content matches nothing, or
-only the shape of a row (see `guess`), so that a malformed file still reaches the reader of its
-format and gets that reader's precise `FILE:LINE` error instead of a vague "unknown format" or
-a misreading by another format's reader.
+Detection loops over the formats' own declarations (registry.py; each module's `FORMAT` says its
+extensions and how its content shows). Content decides whenever it is unambiguous, so a `.lab`
+may be Festival xlabel (it has a `#` line), HTK (integer 100 ns times) or MOCHA-style seconds
+(both read by the `htk` reader, which picks the unit; see htk.py). The extension is consulted when
+the content matches nothing, or only the shape of a row (see `guess`), so that a malformed file
+still reaches the reader of its format and gets that reader's precise `FILE:LINE` error instead of
+a vague "unknown format" or a misreading by another format's reader.
 """
 
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 
-from animatronic.timings.base import data_lines, fail, is_number
-from animatronic.timings.rhubarb import SHAPES
-
-_ESPS_HEADER_WORDS = ("signal", "type", "color", "colour", "font", "separator", "nfields",
-                      "comment", "file")
-
-_BY_EXTENSION = {
-    ".textgrid": "textgrid",
-    ".pho": "pho",
-    ".csv": "csv",
-    ".segs": "xlabel",
-    ".rec": "htk",
-    ".mlf": "htk",  # refused by the htk reader with a line saying why
-    ".phn": "phn",  # TIMIT: HTK-shaped rows in 16 kHz samples (htk.parse_phn)
-    ".htk": "htk",
-    ".marks": "polly",
-    ".jsonl": "polly",
-    ".tsv": "rhubarb",
-}
+from animatronic.timings.base import HEADER, ROW, TimingFormat, data_lines, fail
+from animatronic.timings.registry import REGISTERED
 
 
-def sniff(text: str) -> str | None:
-    """The format the content shows, or None when it matches none."""
-    head = text.lstrip("\ufeff \t\r\n")
-    if head.startswith(("File type", '"Praat chronological')) or '"ooTextFile' in head[:200]:
-        return "textgrid"
-    if head.startswith("#!MLF!#"):
-        return "htk"
-    if head.startswith("{"):
-        return "rhubarb" if '"mouthCues"' in head else "polly"
-    lines = data_lines(text)
-    if not lines:
-        return None
-    first = lines[0][1]
-    if "," in first and {"start", "end", "label"} <= {c.strip().strip('"').lower() for c in first.split(",")}:
-        return "csv"
-    if _looks_xlabel(lines):
-        return "xlabel"
-    # `#` alone is MBROLA's flush command, not a row to classify by.
-    rows = [r for r in data_lines(text, comment=";") if r[1] != "#"]
-    if not rows:
-        return None
-    fields = rows[0][1].split()
-    if is_number(fields[0]):
-        if len(fields) == 2 and fields[1] in SHAPES:
-            return "rhubarb"
-        if len(fields) >= 3 and is_number(fields[1]):
-            return "htk"
-        return None
-    if len(fields) >= 2 and is_number(fields[1]):
-        return "pho"
+def sniff(text: str, formats: Sequence[TimingFormat] = REGISTERED) -> tuple[str, str] | None:
+    """(format, HEADER or ROW) the content shows, or None when it matches none. A header found by
+    any format wins over a row shape found by another."""
+    rows = None
+    for fmt in formats:
+        if fmt.sniff is None:
+            continue
+        strength = fmt.sniff(text)
+        if strength == HEADER:
+            return fmt.name, HEADER
+        if strength == ROW and rows is None:
+            rows = fmt.name
+    return (rows, ROW) if rows else None
+
+
+def by_extension(text: str, path: str, formats: Sequence[TimingFormat] = REGISTERED) -> str | None:
+    """The format `path`'s extension names (with its declared test of the text, if any)."""
+    ext = os.path.splitext(path)[1].lower()
+    for fmt in formats:
+        if ext in fmt.extensions:
+            test = fmt.extensions[ext]
+            if test is None or test(text):
+                return fmt.name
     return None
 
 
-def _looks_xlabel(lines: list[tuple[int, str]]) -> bool:
-    """A `#` line, preceded only by ESPS header lines, followed by a row starting with a number."""
-    for i, (_, content) in enumerate(lines):
-        if content == "#":
-            after = lines[i + 1][1].split() if i + 1 < len(lines) else []
-            return not after or is_number(after[0])
-        if content.split()[0].lower() not in _ESPS_HEADER_WORDS:
-            return False
-    return False
-
-
-def guess(text: str, path: str) -> str:
+def guess(text: str, path: str, formats: Sequence[TimingFormat] = REGISTERED) -> str:
     """The format to read `path` with; TimingError when neither content nor extension tells.
 
     A header (TextGrid, JSON, CSV, xlabel's `#` line) decides by itself. The shape of a row
@@ -85,28 +52,14 @@ def guess(text: str, path: str) -> str:
     a headerless `0.1 100 a` like HTK. So when the extension names a different format, the
     extension wins and the file meets its own reader, whose error then names the real fault.
     """
-    found = sniff(text)
-    by_extension = _extension_format(text, path)
-    if found and not (found in _ROW_SHAPE_FORMATS and by_extension not in (None, found)):
-        return found
-    if by_extension:
-        return by_extension
+    found = sniff(text, formats)
+    extension = by_extension(text, path, formats)
+    if found and not (found[1] == ROW and extension not in (None, found[0])):
+        return found[0]
+    if extension:
+        return extension
     lines = data_lines(text)
+    titles = [f.title for f in formats if f.listed]
     raise fail(path, lines[0][0] if lines else 1,
-               "unknown timing format (not xlabel, HTK, MBROLA .pho, Praat TextGrid, Polly "
-               "speech marks, CSV start,end,label or Rhubarb); name it with --format")
-
-
-# Formats `sniff` recognises from the shape of a row only, not from a header.
-_ROW_SHAPE_FORMATS = ("htk", "pho", "rhubarb")  # "phn" only ever comes from the extension
-
-
-def _extension_format(text: str, path: str) -> str | None:
-    ext = os.path.splitext(path)[1].lower()
-    if ext in _BY_EXTENSION:
-        return _BY_EXTENSION[ext]
-    if ext == ".lab":
-        return "xlabel" if any(c == "#" for _, c in data_lines(text)) else "htk"
-    if ext == ".json":
-        return "rhubarb" if "mouthCues" in text else "polly"
-    return None
+               f"unknown timing format (not {', '.join(titles[:-1])} or {titles[-1]}); "
+               "name it with --format")

@@ -21,7 +21,8 @@ from __future__ import annotations
 import os
 
 from animatronic.segments import Segment
-from animatronic.timings.base import data_lines, fail, finish, is_number, number, read_text, shown
+from animatronic.timings.base import (HEADER, ROW, TimingFormat, content_head, data_lines, fail, finish,
+                                      first_row, is_number, number, read_text, shown)
 
 HTK_UNIT_S = 1e-7
 TIMIT_RATE_HZ = 16000
@@ -107,3 +108,20 @@ def write_seconds(segments: list[Segment], f) -> None:
     """The MOCHA-TIMIT layout: seconds with a decimal point."""
     for seg in segments:
         f.write(f"{seg.start:.6f} {seg.end:.6f} {seg.label}\n")
+
+
+def sniff(text: str) -> str | None:
+    """A master label file's header (refused by the reader, with a line saying why), or a first
+    row `NUMBER NUMBER LABEL...`."""
+    if content_head(text).startswith("#!MLF!#"):
+        return HEADER
+    fields = first_row(text)
+    if fields and is_number(fields[0]) and len(fields) >= 3 and is_number(fields[1]):
+        return ROW
+    return None
+
+
+FORMAT = TimingFormat("htk", "HTK", parse, sniff,
+                      {".rec": None, ".mlf": None, ".htk": None, ".lab": None})
+#: TIMIT `.phn`: HTK-shaped rows in 16 kHz samples, told apart by its extension only.
+PHN = TimingFormat("phn", "TIMIT .phn", parse_phn, None, {".phn": None}, listed=False)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 
 from animatronic.segments import Segment
-from animatronic.timings.base import data_lines, fail, finish, number, read_text, shown
+from animatronic.timings.base import ROW, TimingFormat, data_lines, fail, finish, first_row, is_number, number, read_text, shown
 
 
 def parse(text: str, path: str) -> list[Segment]:
@@ -53,3 +53,14 @@ def write(segments: list[Segment], f) -> None:
     f.write("; written by animatronic\n")
     for seg in segments:
         f.write(f"{seg.label} {(seg.end - seg.start) * 1000:.4f} 50 120\n")
+
+
+def sniff(text: str) -> str | None:
+    """A first row `LABEL NUMBER...`."""
+    fields = first_row(text)
+    if fields and not is_number(fields[0]) and len(fields) >= 2 and is_number(fields[1]):
+        return ROW
+    return None
+
+
+FORMAT = TimingFormat("pho", "MBROLA .pho", parse, sniff, {".pho": None})

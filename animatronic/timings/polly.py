@@ -16,7 +16,8 @@ import math
 import os
 
 from animatronic.segments import Segment
-from animatronic.timings.base import data_lines, fail, finish, read_text, refuse_json_constant, shown
+from animatronic.timings.base import (HEADER, TimingFormat, content_head, data_lines, fail, finish, read_text,
+                                      refuse_json_constant, shown)
 
 LAST_VISEME_S = 0.1
 MARK_TYPES = ("sentence", "word", "viseme", "ssml")
@@ -80,3 +81,16 @@ def write(segments: list[Segment], f) -> None:
         f.write(json.dumps({"time": round(seg.start * 1000, 6), "type": "viseme", "value": seg.label}) + "\n")
     if segments:
         f.write(json.dumps({"time": round(segments[-1].end * 1000, 6), "type": "viseme", "value": "sil"}) + "\n")
+
+
+def sniff(text: str) -> str | None:
+    """JSON lines whose first object has Polly's `time` and `type` keys (any other JSON is not
+    speech marks: it is left to the format that knows it, or refused as unknown)."""
+    head = content_head(text)
+    first = head.split("\n", 1)[0]
+    if head.startswith("{") and '"time"' in first and '"type"' in first:
+        return HEADER
+    return None
+
+
+FORMAT = TimingFormat("polly", "Polly speech marks", parse, sniff, {".marks": None, ".jsonl": None})

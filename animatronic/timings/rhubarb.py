@@ -13,7 +13,8 @@ import math
 import os
 
 from animatronic.segments import Segment
-from animatronic.timings.base import (data_lines, fail, finish, number, read_text, refuse_json_constant,
+from animatronic.timings.base import (HEADER, ROW, TimingFormat, content_head, data_lines, fail, finish,
+                                      first_row, is_number, number, read_text, refuse_json_constant,
                                       shown)
 
 SHAPES = ("A", "B", "C", "D", "E", "F", "G", "H", "X")
@@ -93,3 +94,21 @@ def write(segments: list[Segment], f) -> None:
 def write_json(segments: list[Segment], f) -> None:
     cues = [{"start": s.start, "end": s.end, "value": s.label} for s in segments]
     json.dump({"metadata": {"soundFile": ""}, "mouthCues": cues}, f, indent=2)
+
+
+def sniff(text: str) -> str | None:
+    """JSON with `mouthCues`, or a first row `NUMBER SHAPE`."""
+    head = content_head(text)
+    if head.startswith("{"):
+        return HEADER if '"mouthCues"' in head else None
+    fields = first_row(text)
+    if fields and len(fields) == 2 and is_number(fields[0]) and fields[1] in SHAPES:
+        return ROW
+    return None
+
+
+def _is_rhubarb_json(text: str) -> bool:
+    return "mouthCues" in text
+
+
+FORMAT = TimingFormat("rhubarb", "Rhubarb", parse, sniff, {".tsv": None, ".json": _is_rhubarb_json})

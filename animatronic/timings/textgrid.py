@@ -19,7 +19,7 @@ import os
 import re
 
 from animatronic.segments import Segment
-from animatronic.timings.base import fail, finish, number, read_text, shown
+from animatronic.timings.base import HEADER, TimingFormat, content_head, fail, finish, number, read_text, shown
 
 PHONE_TIER_NAMES = ("phones", "phone", "segments")
 
@@ -169,3 +169,13 @@ def write(segments: list[Segment], f, short: bool = False) -> None:
     for i, (a, b, label) in enumerate(intervals, start=1):
         f.write(f"        intervals [{i}]:\n            xmin = {a!r} \n            xmax = {b!r} \n"
                 f"            text = {q(label)} \n")
+
+
+def sniff(text: str) -> str | None:
+    head = content_head(text)
+    if head.startswith(("File type", '"Praat chronological')) or '"ooTextFile' in head[:200]:
+        return HEADER
+    return None
+
+
+FORMAT = TimingFormat("textgrid", "Praat TextGrid", parse, sniff, {".textgrid": None})

@@ -12,7 +12,7 @@ from __future__ import annotations
 import os
 
 from animatronic.segments import Segment
-from animatronic.timings.base import data_lines, fail, finish, number, read_text, shown
+from animatronic.timings.base import HEADER, TimingFormat, data_lines, fail, finish, is_number, number, read_text, shown
 
 
 def parse(text: str, path: str) -> list[Segment]:
@@ -66,3 +66,26 @@ def write(segments: list[Segment], f, gap_label: str = "#") -> None:
             f.write(f"{seg.start:.6f} 100 {gap_label}\n")
         f.write(f"{seg.end:.6f} 100 {seg.label}\n")
         t = seg.end
+
+
+_ESPS_HEADER_WORDS = ("signal", "type", "color", "colour", "font", "separator", "nfields",
+                      "comment", "file")
+
+
+def sniff(text: str) -> str | None:
+    """A `#` line, preceded only by ESPS header lines, followed by a row starting with a number."""
+    lines = data_lines(text)
+    for i, (_, content) in enumerate(lines):
+        if content == "#":
+            after = lines[i + 1][1].split() if i + 1 < len(lines) else []
+            return HEADER if not after or is_number(after[0]) else None
+        if content.split()[0].lower() not in _ESPS_HEADER_WORDS:
+            return None
+    return None
+
+
+def _has_hash_line(text: str) -> bool:
+    return any(c == "#" for _, c in data_lines(text))
+
+
+FORMAT = TimingFormat("xlabel", "xlabel", parse, sniff, {".segs": None, ".lab": _has_hash_line})
