@@ -44,7 +44,7 @@ def synthetic_trajectory(seconds: float, rate: float, channels):
 
 def bench_rates(seconds: float, rates=(50.0, 100.0, 200.0)) -> list[dict]:
     from animatronic.paths import shipped
-    from animatronic.stream.session import RobotSession
+    from animatronic.stream.session import RobotSession, unshaped
     from animatronic.simbus import open_robot_bus
     from calib.robot import load_robot
     from calib.transmission import Calibration
@@ -58,7 +58,8 @@ def bench_rates(seconds: float, rates=(50.0, 100.0, 200.0)) -> list[dict]:
         baseline = clock_alone(seconds, rate)          # same run, same rate, just before the stream
         with RobotSession(robot, cal, opener=open_robot_bus, port="sim", log=lambda s: None) as session:
             cpu0 = time.process_time()
-            result = session.stream(traj, status=False)
+            # The plan as it is (no shaping): the stream itself is what is measured.
+            result = session.stream(unshaped(traj, cal, robot), status=False)
             process_cpu = time.process_time() - cpu0
         s = result.stats
         t = np.asarray(s.send_times)

@@ -271,7 +271,7 @@ def test_an_ax12_head_streams_over_protocol_1_and_ends_safely(tmp_path, faults):
     import numpy as np
 
     from animatronic.errors import FaultError
-    from animatronic.stream.session import RobotSession
+    from animatronic.stream.session import RobotSession, unshaped
     from animatronic.simbus import open_robot_bus
     from animatronic.trajectory import Trajectory
     from calib.robot import load_robot
@@ -288,7 +288,7 @@ def test_an_ax12_head_streams_over_protocol_1_and_ends_safely(tmp_path, faults):
                            sim_start={1: 530, 2: 500})
     try:
         with session:
-            session.stream(Trajectory(t, values, robot.channels), status=False)
+            session.stream(unshaped(Trajectory(t, values, robot.channels), cal, robot), status=False)
         assert faults is None
     except FaultError as e:
         assert faults and str(e).startswith("servo 'lips' (id 2): stopped answering")

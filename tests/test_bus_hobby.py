@@ -14,7 +14,7 @@ from animatronic.bus.ssc32 import SSC32Bus
 from animatronic.errors import FaultError
 from animatronic.engine.params import load_default_params
 from animatronic.paths import shipped
-from animatronic.stream.session import RobotSession
+from animatronic.stream.session import RobotSession, unshaped
 from animatronic.simbus import open_robot_bus
 from animatronic.trajectory import Trajectory
 from calib.robot import load_robot
@@ -73,7 +73,7 @@ def hobby_run(name: str, faults: str | None, tmp_path):
     error = None
     try:
         with session:
-            session.stream(Trajectory(t, values, params.channels), status=False)
+            session.stream(unshaped(Trajectory(t, values, params.channels), cal, robot), status=False)
     except FaultError as e:
         error = e
     with open(trace, newline="") as f:

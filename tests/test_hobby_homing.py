@@ -13,7 +13,7 @@ import pytest
 from animatronic.simbus import open_robot_bus
 from animatronic.engine.params import load_default_params
 from animatronic.paths import shipped
-from animatronic.stream.session import RobotSession
+from animatronic.stream.session import RobotSession, unshaped
 from animatronic.trajectory import Trajectory
 from calib.robot import load_robot
 from calib.transmission import Calibration
@@ -30,7 +30,7 @@ def approach_motion(robot_file: str, start: int, tmp_path):
     trace = tmp_path / "trace.csv"
     with RobotSession(robot, cal, opener=open_robot_bus, port="sim", trace_path=str(trace),
                       sim_start={i: start for i in cal.ids}, log=lambda s: None) as session:
-        session.stream(rest, status=False)
+        session.stream(unshaped(rest, cal, robot), status=False)
     with open(trace, newline="") as f:
         rows = [(float(a), int(b), c, int(float(d))) for a, b, c, d in list(csv.reader(f))[1:]]
     voice = next(t for t, _, c, _ in rows if c == "voice_start")

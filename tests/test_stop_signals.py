@@ -341,7 +341,7 @@ def interrupted_open_mouth(tmp_path, patch=None):
     import _thread
     from animatronic.simbus import open_robot_bus
     from animatronic.engine.params import load_default_params
-    from animatronic.stream.session import RobotSession
+    from animatronic.stream.session import RobotSession, unshaped
     from animatronic.trajectory import Trajectory
     from calib.transmission import Calibration
     from animatronic.tracefile import read_trace_csv
@@ -360,7 +360,7 @@ def interrupted_open_mouth(tmp_path, patch=None):
             if patch is not None:
                 patch(session.bus)
             timer.start()
-            session.stream(Trajectory(t, values, params.channels), status=False)
+            session.stream(unshaped(Trajectory(t, values, params.channels), cal, robot), status=False)
     timer.join()
     return read_trace_csv(trace), session
 

@@ -19,7 +19,7 @@ from animatronic.engine.model import plan
 from animatronic.engine.params import load_default_params
 from animatronic.paths import shipped
 from animatronic.segments import Segment
-from animatronic.stream.session import RobotSession
+from animatronic.stream.session import RobotSession, unshaped
 from animatronic.simbus import open_robot_bus
 from calib.robot import load_robot
 from calib.transmission import Calibration
@@ -52,7 +52,7 @@ def run(setup, faults: str):
     result = None
     try:
         with session:
-            result = session.stream(traj, status=False)
+            result = session.stream(unshaped(traj, cal, robot), status=False)
     except FaultError as e:
         error = e
     assert threads_now() <= before, "a thread outlived the session"
@@ -131,7 +131,7 @@ def test_ctrl_c_mid_sentence_ends_at_neutral_and_propagates(setup):
     with pytest.raises(KeyboardInterrupt):
         with session:
             timer.start()
-            session.stream(traj, status=False)
+            session.stream(unshaped(traj, cal, robot), status=False)
     timer.join()
     assert threads_now() <= before
     assert_safe_pose(session, cal)
@@ -151,7 +151,7 @@ def test_a_port_that_vanishes_mid_sentence_is_a_fault_naming_the_bus(setup):
     with pytest.raises(BusFault) as err:
         with session:
             unplug.start()
-            session.stream(traj, status=False)
+            session.stream(unshaped(traj, cal, robot), status=False)
     unplug.join()
     assert str(err.value).startswith(f"bus {port}: input/output failed: ")
     assert err.value.servo_id is None and not err.value.answering

@@ -54,7 +54,7 @@ def test_a_slow_servo_still_moves_one_unit_per_frame():
 
 import json  # noqa: E402
 
-from animatronic.stream.session import RobotSession, frame_targets  # noqa: E402
+from animatronic.stream.session import RobotSession, frame_targets, unshaped  # noqa: E402
 from animatronic.simbus import open_robot_bus
 from animatronic.trajectory import Trajectory  # noqa: E402
 from calib.robot import load_robot
@@ -167,7 +167,7 @@ def test_on_the_simulator_every_goal_received_is_within_limits_and_speed(tmp_pat
     cal = Calibration(robot, channels=traj.channels)
     trace = tmp_path_factory.mktemp("trace") / "trace.csv"
     with RobotSession(robot, cal, opener=open_robot_bus, port="sim", trace_path=str(trace), log=lambda s: None) as session:
-        session.stream(traj, status=False)
+        session.stream(unshaped(traj, cal, robot), status=False)
     with open(trace, newline="") as f:
         everything = list(csv.DictReader(f))
     rows = [r for r in everything if r["command"] == "goal"]

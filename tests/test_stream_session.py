@@ -20,7 +20,7 @@ from animatronic.engine.model import plan
 from animatronic.engine.params import load_default_params
 from animatronic.paths import shipped
 from animatronic.segments import Segment
-from animatronic.stream.session import RobotSession
+from animatronic.stream.session import RobotSession, unshaped
 from animatronic.simbus import open_robot_bus
 from calib.robot import load_robot
 from calib.transmission import Calibration
@@ -80,7 +80,7 @@ def test_streamed_phrase_trace_matches_the_calibrated_plan_at_t_plus_lead(tmp_pa
     start = {i: n + 60 for i, n in zip(cal.ids, cal.neutral)}
     with RobotSession(robot, cal, opener=open_robot_bus, port="sim", trace_path=str(trace), sim_start=start,
                       log=lambda s: None) as session:
-        result = session.stream(traj, status=False)
+        result = session.stream(unshaped(traj, cal, robot), status=False)
         sim = session.sim
     stats = result.stats
     n_plan = len(traj.times)
@@ -127,7 +127,7 @@ def test_speed_limit_is_applied_last_even_against_a_step_in_the_plan(tmp_path, p
     traj = Trajectory(t, values, params.channels)
     trace = tmp_path / "trace.csv"
     with RobotSession(robot, cal, opener=open_robot_bus, port="sim", trace_path=str(trace), log=lambda s: None) as s:
-        result = s.stream(traj, status=False)
+        result = s.stream(unshaped(traj, cal, robot), status=False)
     jaw = [v for _, v in goals_by_servo(read_trace(trace), [1])[1]]
     streamed = jaw[result.writes_before:result.writes_before + result.stats.frames_sent]
     assert max(streamed) == 2560              # the calibration's last point (clamped beyond it)
@@ -140,7 +140,7 @@ def test_release_on_exit_goes_limp_only_at_neutral(tmp_path, params, traj):
     cal = Calibration(robot, channels=traj.channels)
     trace = tmp_path / "trace.csv"
     with RobotSession(robot, cal, opener=open_robot_bus, port="sim", trace_path=str(trace), log=lambda s: None) as s:
-        s.stream(traj, status=False)
+        s.stream(unshaped(traj, cal, robot), status=False)
         sim = s.sim
     rows = read_trace(trace)
     for i, n in zip(cal.ids, cal.neutral):
@@ -159,7 +159,7 @@ def test_on_a_real_port_the_driver_records_what_it_sent(tmp_path, params, traj):
     with start_sim("dynamixel", [SimServoSpec(id=i, position=int(n)) for i, n in zip(cal.ids, cal.neutral)],
                    protocol=2, baud=1_000_000) as sim:
         with RobotSession(robot, cal, opener=open_robot_bus, port=sim.port, trace_path=str(trace), log=lambda s: None) as s:
-            result = s.stream(traj, status=False)
+            result = s.stream(unshaped(traj, cal, robot), status=False)
         received = [(int(servo), int(v)) for _, servo, c, v in sim.trace_rows() if c == "goal"]
     sent = [(s_, v) for _, s_, c, v in read_trace(trace) if c == "goal"]
     assert sent == received                      # every goal the driver sent arrived, in order

@@ -84,7 +84,7 @@ def test_driver_trace_on_hardware_marks_the_voice(tmp_path):
     from animatronic.bus import open_bus
     from animatronic.engine.model import plan
     from animatronic.engine.params import load_default_params
-    from animatronic.stream.session import RobotSession
+    from animatronic.stream.session import RobotSession, unshaped
     from animatronic.timings import read_timings
     from calib.robot import load_robot
     from calib.transmission import Calibration
@@ -99,7 +99,7 @@ def test_driver_trace_on_hardware_marks_the_voice(tmp_path):
     with start_sim("dynamixel", specs, baud=robot.bus.baud) as sim:
         with RobotSession(robot, cal, port=sim.port, trace_path=str(trace), opener=open_bus,
                           log=lambda _: None) as session:
-            session.stream(traj, audio=False, status=False)
+            session.stream(unshaped(traj, cal, robot), audio=False, status=False)
         assert not [r for r in sim.trace_rows() if r[2] == "voice_start"]   # nobody told it
     rows = read_trace_csv(trace)
     voice = voice_time(rows)

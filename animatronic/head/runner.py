@@ -2,7 +2,8 @@
 
 The session (opened and homed once) owns the bus, the `Pose` and the `SafetyStage`; every frame of
 every utterance goes through `SafetyStage.apply` (limits, then speed, last), exactly as in
-`RobotSession.stream`. What is added for a head that stays on:
+`RobotSession.stream`: both run `stream.session.send_frames`, the one frame loop. What is added
+for a head that stays on:
 
 - utterances follow each other on one clock: when the next one is ready as the last frame of the
   previous one is sent, its time zero is the previous one's next frame deadline (no added gap, the
@@ -24,7 +25,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from animatronic.stream.scheduler import StreamStats, run_frames, wait_until
+from animatronic.stream.scheduler import StreamStats, wait_until
+from animatronic.stream.session import send_frames
 
 if TYPE_CHECKING:
     from animatronic.head.prepare import Prepared
@@ -52,8 +54,8 @@ class Runner:
               on_first_frame: Callable[[float], None]) -> tuple[StreamStats, bool]:
         """Stream one utterance; (stats, cut). `on_first_frame(monotonic)` after frame 0 is sent."""
         session = self.session
-        bus, pose, stage = session.bus, session.pose, session.stage
-        assert bus is not None and pose is not None, "speak() on a closed session"
+        bus = session.bus
+        assert bus is not None and session.pose is not None, "speak() on a closed session"
         goals = prepared.goals
         stats = StreamStats(session.rate_hz)
         if cancel.is_set():
@@ -65,16 +67,17 @@ class Runner:
         prepared.open_player(audio)
         player = prepared.player
         assert player is not None
-        first = [True]
 
-        def frame(k: int, budget: float) -> None:
+        def before() -> None:
             if cancel.is_set():
                 raise Cut
-            pose.send(bus, stage.apply(goals[k], pose.goal))
-            if first[0]:
-                first[0] = False
+
+        first: list[int] = []
+
+        def sent(k: int, goal: np.ndarray) -> None:
+            if not first:
+                first.append(k)
                 on_first_frame(time.monotonic())
-            pose.service(bus, k, budget)
 
         if self.next_deadline is not None:
             # Chained to the previous utterance: its next frame slot is this one's frame 0.
@@ -85,7 +88,7 @@ class Runner:
         t0 = player.start()
         bus.mark_voice_start(t0)           # the trace's voice_start row of this utterance
         try:
-            run_frames(len(goals), session.rate_hz, frame, t0=t0, stats=stats)
+            send_frames(session, goals, t0, stats, before=before, sent=sent)
         except Cut:
             player.stop()
             self.next_deadline = None
@@ -111,11 +114,9 @@ class Runner:
         target = stage.clamp(session.neutral)
         steps = np.where(np.isfinite(stage.max_step), stage.max_step, np.inf)
 
-        def frame(k: int, budget: float) -> None:
+        def before() -> None:
             if interrupt():
                 raise Cut
-            pose.send(bus, stage.apply(target, pose.goal))
-            pose.service(bus, k, budget)
 
         # Frames the clock skips (a loaded machine) are steps not taken: go on until there.
         while np.any(pose.goal != target):
@@ -123,7 +124,8 @@ class Runner:
             t0 = time.monotonic() if self.next_deadline is None else max(self.next_deadline, time.monotonic())
             stats = StreamStats(session.rate_hz)
             try:
-                run_frames(n, session.rate_hz, frame, t0=t0, stats=stats)
+                # Every frame aims at neutral; the stage's speed limit makes it a gentle way there.
+                send_frames(session, np.broadcast_to(target, (n, len(target))), t0, stats, before=before)
             except Cut:
                 self.next_deadline = t0 + (stats.sent_frames[-1] + 1 if stats.sent_frames else 0) * self.period
                 return False

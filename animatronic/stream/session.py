@@ -6,8 +6,10 @@
 
 Frame k is sent at `t0 + k / rate` (t0: the audio's first sample, marked in the trace as
 `voice_start`) and carries `motion.goals[k]` (animatronic.shaping: already
-lag-advanced per servo), through `SafetyStage` (limits, then speed), always last. A bare
-`Trajectory` is streamed unshaped: the calibrated plan at `k / rate + lead_s`. Any `BusFault` (and
+lag-advanced per servo), through `SafetyStage` (limits, then speed), always last, in
+`send_frames`: the one frame loop, which the head's runner (head/runner.py) runs too. A plan to
+stream as it is becomes a motion by `unshaped(traj, cal, robot)`: the calibrated plan at
+`k / rate + lead_s`. Any `BusFault` (and
 Ctrl-C, SIGTERM, SIGHUP) while the session is open
 ends in `safe_shutdown` before the exception leaves the `with` block; the fault's message names the
 servo, and the CLI prints it as the `error: ` line (exit 1; 130 for Ctrl-C, 143 for SIGTERM, 129
@@ -42,6 +44,41 @@ if TYPE_CHECKING:
 
 #: How long a servo may stay silent at first contact before the session refuses to start.
 FIRST_CONTACT_S = 0.5
+
+
+def unshaped(traj: Trajectory, cal: "Calibration", robot: "Robot") -> ShapedMotion:
+    """The calibrated plan as it is, as a motion to stream: frame k carries the plan at
+    k / rate + lead_s (frame_targets), with no servo-aware shaping (what a test or benchmark of
+    the stream itself sends; `--shaping off` also limits the goals to the servos' dynamics)."""
+    rate = float(robot.rate_hz)
+    times, goals = frame_targets(traj, cal.to_device, rate, robot.lead_s)
+    units = goals.astype(float)
+    return ShapedMotion(rate, times, goals, units, units, tuple(cal.servo_names),
+                        channels=tuple(cal.channels), cal=cal, shaped=False)
+
+
+def send_frames(session: "RobotSession", goals: np.ndarray, t0: float, stats: StreamStats, *,
+                before: Callable[[], None] | None = None,
+                sent: Callable[[int, np.ndarray], None] | None = None,
+                status: StatusLine | None = None) -> None:
+    """The one frame loop every stream runs (an utterance, the head's, the way to rest): frame k
+    at `t0 + k / rate` is `goals[k]` through the session's SafetyStage (limits, then speed, from
+    the last goal sent: always last), sent, then the driver's between-frame service (telemetry,
+    fault checks) within what is left of the period. `before()` runs first each frame (it may raise
+    to stop the loop: a cut utterance); `sent(k, goal)` after each send."""
+    bus, pose, stage = session.bus, session.pose, session.stage
+    assert bus is not None and pose is not None, "frames outside the session"
+
+    def frame(k: int, budget: float) -> None:
+        if before is not None:
+            before()
+        goal = stage.apply(goals[k], pose.goal)
+        pose.send(bus, goal)
+        if sent is not None:
+            sent(k, goal)
+        pose.service(bus, k, budget)
+
+    run_frames(len(goals), session.rate_hz, frame, t0=t0, status=status, stats=stats)
 
 
 def frame_targets(traj: Trajectory, to_device: Callable[[np.ndarray], np.ndarray], rate_hz: float,
@@ -182,20 +219,17 @@ class RobotSession:
         bus.set_speed(self.ids, None)            # the software speed limit governs from now on
 
     # ---- the stream ------------------------------------------------------------------------
-    def stream(self, motion: ShapedMotion | Trajectory, wav: str | None = None, audio: bool = True,
+    def stream(self, motion: ShapedMotion, wav: str | None = None, audio: bool = True,
                status: bool | None = None, player: AudioPlayer | None = None) -> StreamResult:
-        """Stream `motion` (its goals; a Trajectory: the calibrated plan, unshaped) in time with
+        """Stream `motion` (its goals; `unshaped(traj, ...)` for a plan as it is) in time with
         `wav` (or with `player`, an AudioPlayer made earlier so the sound device was opening
         meanwhile; the player is stopped here either way)."""
         assert self.bus is not None and self.pose is not None, "stream() outside the session"
-        bus, pose, stage = self.bus, self.pose, self.stage
-        if isinstance(motion, ShapedMotion):
-            if motion.goals.shape[1:] != (len(self.ids),) or motion.rate_hz != self.rate_hz:
-                raise ValueError(f"the motion has {motion.goals.shape[1:]} servos at {motion.rate_hz} Hz; "
-                                 f"the robot {len(self.ids)} at {self.rate_hz} Hz")
-            targets = np.asarray(motion.goals, dtype=np.int64)
-        else:
-            _, targets = frame_targets(motion, self.cal.to_device, self.rate_hz, self.robot.lead_s)
+        bus, pose = self.bus, self.pose
+        if motion.goals.shape[1:] != (len(self.ids),) or motion.rate_hz != self.rate_hz:
+            raise ValueError(f"the motion has {motion.goals.shape[1:]} servos at {motion.rate_hz} Hz; "
+                             f"the robot {len(self.ids)} at {self.rate_hz} Hz")
+        targets = np.asarray(motion.goals, dtype=np.int64)
         if player is None:
             player = AudioPlayer(wav, enabled=audio)
         if player.wav is not None:
@@ -206,19 +240,16 @@ class RobotSession:
         result.targets = targets
         result.writes_before = pose.writes
 
-        def frame(k: int, budget: float) -> None:
-            goal = stage.apply(targets[k], pose.goal)
-            pose.send(bus, goal)
+        def sent(k: int, goal: np.ndarray) -> None:
             result.goals.append(goal)
             if result.first_frame_at is None:
                 result.first_frame_at = time.monotonic()
-            pose.service(bus, k, budget)
 
         try:
             t0 = player.start()
             bus.mark_voice_start(t0)       # the trace's voice_start row: time zero of the timings
-            run_frames(len(targets), self.rate_hz, frame, t0=t0,
-                       status=StatusLine(len(targets), self.rate_hz, status), stats=result.stats)
+            send_frames(self, targets, t0, result.stats, sent=sent,
+                        status=StatusLine(len(targets), self.rate_hz, status))
             player.wait(timeout=2.0)
         finally:
             player.stop()
