@@ -52,7 +52,7 @@ def timings(text: str, lang: str, speeds: list[float]) -> dict[float, list]:
 
 def measure(head: str, lang: str, speed: float, segments, shaping: bool, repeat: int) -> dict:
     """Best of `repeat` streams through the simulator (most bilabials closed)."""
-    from animatronic.commands.simrun import run_on_sim
+    from animatronic.simrun import run_on_sim
     from animatronic.engine.params import load_default_params
     from animatronic.errors import FaultError
     from calib.robot import load_robot
@@ -107,7 +107,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--solve-only", action="store_true",
                     help="time the shaping stage only (no streams: a minute instead of ten)")
     args = ap.parse_args(argv)
-    from animatronic.commands.simrun import TEXTS
+    from animatronic.simrun import TEXTS
 
     heads = args.heads.split(",")
     speeds = [float(s) for s in args.speeds.split(",")]

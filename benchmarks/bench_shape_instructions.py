@@ -75,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
         print("error: valgrind is not installed (apt install valgrind)", file=sys.stderr)
         return 2
     from benchmarks.bench_closure import timings
-    from animatronic.commands.simrun import TEXTS
+    from animatronic.simrun import TEXTS
 
     heads, speeds = args.heads.split(","), [float(s) for s in args.speeds.split(",")]
     cases = []

@@ -93,7 +93,7 @@ def test_closure_verdicts_inside_the_acoustic_segment_only():
 def test_simulated_servos_hold_the_plan_in_mm_on_the_voice_clock():
     """A held jaw step on the simulator: the achieved JO settles where the plan holds it and starts
     moving where the stream's lead says, on the voice clock."""
-    from animatronic.commands.simrun import run_on_sim
+    from animatronic.simrun import run_on_sim
     robot, cal = head()
     segments = [Segment("#", 0.0, 0.6), Segment("a", 0.6, 2.6), Segment("#", 2.6, 3.2)]
     run = run_on_sim(robot, PARAMS, segments, shaping=False)

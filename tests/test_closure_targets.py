@@ -26,7 +26,7 @@ from pathlib import Path
 
 import pytest
 
-from animatronic.commands.simrun import TEXTS, run_on_sim
+from animatronic.simrun import TEXTS, run_on_sim
 from animatronic.engine.params import load_default_params
 from calib.robot import load_robot
 

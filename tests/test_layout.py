@@ -125,7 +125,7 @@ def test_only_the_command_line_imports_the_commands():
 def test_every_stage_is_placed():
     """A new folder must be given its place in the order (else it would escape these checks)."""
     top = {"animatronic", "animatronic.cli", "animatronic.__main__", "animatronic.commands",
-           "animatronic.options"}
+           "animatronic.options", "animatronic.simrun"}
     assert set(GRAPH) - set(ALLOWED) - COMMON - top == set()
     assert set(ALLOWED) <= set(GRAPH), "every stage imports at least the errors: the reader found too little"
 
@@ -137,3 +137,37 @@ def test_the_checks_see_a_violation():
         "animatronic.stream", "animatronic.stream.session", "firmware_sim.simulator"}
     assert stage_of("animatronic.stream.session") == "animatronic.stream"
     assert stage_of("animatronic.fap.fapu") == "animatronic.fap.fapu"     # shared, not the FAP stage
+
+
+def private_imports(source: str) -> list[str]:
+    """`from PACKAGE.x import _name`: a private name taken from another module."""
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.ImportFrom) and (node.module or "").split(".")[0] in PACKAGES:
+            found += [f"{node.module}.{a.name}" for a in node.names
+                      if a.name.startswith("_") and not a.name.startswith("__")]
+    return found
+
+
+def test_no_private_name_is_imported_across_modules():
+    wrong = {}
+    for pkg in PACKAGES:
+        for path in (ROOT / pkg).rglob("*.py"):
+            names = private_imports(path.read_text(encoding="utf-8"))
+            if names:
+                wrong[str(path.relative_to(ROOT))] = names
+    assert not wrong, wrong
+    assert private_imports("from animatronic.engine.plot import _labels\n") == ["animatronic.engine.plot._labels"]
+
+
+def test_an_utterance_knows_nothing_of_the_head():
+    """head.py uses the utterance handle; the handle must not import head.py back (a circle)."""
+    source = (ROOT / "animatronic" / "head" / "utterance.py").read_text(encoding="utf-8")
+    assert not any(m.startswith("animatronic.head.head") for m in imported(source, "animatronic.head.utterance"))
+
+
+def test_the_commands_folder_holds_only_commands():
+    from animatronic.cli import COMMANDS
+    modules = {spec[0].rsplit(".", 1)[1] for spec in COMMANDS.values()}
+    present = {p.stem for p in (ROOT / "animatronic" / "commands").glob("*.py")} - {"__init__"}
+    assert present == modules, f"helpers in commands/: {sorted(present - modules)}"

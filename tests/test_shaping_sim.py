@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from animatronic.commands.simrun import run_on_sim
+from animatronic.simrun import run_on_sim
 from animatronic.engine.params import load_default_params
 from animatronic.paths import shipped
 from animatronic.segments import Segment

@@ -59,7 +59,7 @@ def plot_trajectory(traj: Trajectory, segments: Sequence[Segment], path: str | o
         _boundaries(ax, segments)
     if len(series) > 1 or has_la:
         axes[0].legend(loc="upper right", fontsize=7, ncol=3)
-    _labels(axes[-1], segments)
+    phone_labels(axes[-1], segments)
     axes[-1].set_xlabel("time (s)")
     fig.suptitle(title or "articulatory trajectories (mm)", fontsize=10)
     fig.tight_layout(h_pad=0.3)
@@ -79,7 +79,7 @@ def _boundaries(ax, segments: Sequence[Segment]) -> None:
         ax.axvline(s.start, color="0.85", lw=0.5, zorder=0)
 
 
-def _labels(ax, segments: Sequence[Segment]) -> None:
+def phone_labels(ax, segments: Sequence[Segment]) -> None:
     ax.set_yticks([])
     for side in ("left", "right", "top"):
         ax.spines[side].set_visible(False)

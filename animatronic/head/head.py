@@ -166,7 +166,7 @@ class Head:
         if not isinstance(text, str) or not text.strip():
             raise ConfigError("text: nothing to say")
         self.planner.for_lang(lang)          # an unknown language is refused now, not later
-        return self._enqueue(Utterance(self, "say", {"text": text, "lang": lang, "voice": voice,
+        return self._enqueue(Utterance(self.cancel, "say", {"text": text, "lang": lang, "voice": voice,
                                                      "speed": speed, "no_audio": no_audio}, id), wait)
 
     def play(self, timings: str, wav: str | None = None, *, lang: str | None = None,
@@ -174,7 +174,7 @@ class Head:
              id: Any = None) -> Utterance:
         """Speak speech synthesised elsewhere: a timing file (any format `plan` reads) and its wav.
         The file is read and planned now, so a bad one raises here (`TimingError`)."""
-        utterance = Utterance(self, "play", {"timings": timings, "wav": wav, "lang": lang,
+        utterance = Utterance(self.cancel, "play", {"timings": timings, "wav": wav, "lang": lang,
                                              "no_audio": no_audio}, id)
         self._check_open()
         utterance.prepared = self.planner.play(timings, wav, lang=lang, fmt=fmt)
@@ -260,7 +260,8 @@ class Head:
                 raise FaultError(result.message)
         return utterance
 
-    def _cancel(self, utterance: Utterance) -> None:
+    def cancel(self, utterance: Utterance) -> None:
+        """Cut `utterance` if it is speaking, or drop it from the queue (`Utterance.cancel`)."""
         with self._cv:
             if utterance is self._current:
                 utterance.cancelled.set()
@@ -279,7 +280,7 @@ class Head:
     def _end(self, utterance: Utterance, result: UtteranceResult, fields: dict[str, Any]) -> None:
         if result.state in ("error", "fault"):
             fields = {"message": result.message, **fields}
-        utterance._end(result, lambda: self._emit(utterance, result.state, fields))
+        utterance.end(result, lambda: self._emit(utterance, result.state, fields))
 
     def _emit(self, utterance: Utterance, event: str, fields: dict[str, Any]) -> None:
         if self.on_event is not None:

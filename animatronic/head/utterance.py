@@ -3,7 +3,8 @@
 An utterance goes queued -> (preparing -> ready) -> speaking -> finished, or ends early as
 stopped (cancelled, or cut by `Head.stop`), error (it could not be prepared: the message is the
 `error:` line the CLI would print) or fault (the head faulted while it spoke). The head's threads
-move it along; `wait()` blocks the caller until it has ended.
+move it along (`end` marks it ended, once); `wait()` blocks the caller until it has ended. It
+knows nothing of the head: cancelling calls the `canceller` it was made with.
 """
 
 from __future__ import annotations
@@ -11,11 +12,11 @@ from __future__ import annotations
 import itertools
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from animatronic.head.head import Head
     from animatronic.head.prepare import Prepared
 
 #: States after which nothing more happens to an utterance.
@@ -40,8 +41,10 @@ class UtteranceResult:
 class Utterance:
     """A `say` or `play` request on a `Head`. Returned by `Head.say` / `Head.play`."""
 
-    def __init__(self, head: "Head", kind: str, request: dict[str, Any], id: Any = None) -> None:
-        self.head = head
+    def __init__(self, canceller: Callable[["Utterance"], None], kind: str, request: dict[str, Any],
+                 id: Any = None) -> None:
+        # What cancelling asks of whoever queued it (`Head.cancel`): this module knows no head.
+        self._canceller = canceller
         self.kind = kind                  # "say" or "play"
         self.request = request            # what to prepare (text, lang... or timings, wav)
         self.id = next(_ids) if id is None else id
@@ -72,9 +75,9 @@ class Utterance:
     def cancel(self) -> None:
         """Stop it: if it is speaking the audio stops and the mouth goes to neutral within the
         speed limits; if it is still queued it will not be spoken. No effect once it has ended."""
-        self.head._cancel(self)
+        self._canceller(self)
 
-    def _end(self, result: UtteranceResult, announce=None) -> bool:
+    def end(self, result: UtteranceResult, announce: Callable[[], object] | None = None) -> bool:
         """Mark it ended (once), `announce()` its last event, then wake `wait()`; False if it had
         already ended. (The event comes first, so whoever waited has seen every event.)"""
         if self.result is not None:

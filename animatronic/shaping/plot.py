@@ -17,7 +17,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from animatronic.engine.params import ParamSet
-from animatronic.engine.plot import _labels
+from animatronic.engine.plot import phone_labels
 from animatronic.fileio import plot_format
 from animatronic.segments import Segment
 from animatronic.shaping.achieved import CLOSED_MM, closure_report
@@ -82,7 +82,7 @@ def plot_motion(path: str | os.PathLike[str], plan: Trajectory, segments: Sequen
     for ax in (top, jaw):
         ax.grid(axis="y", alpha=0.3)
     top.legend(loc="upper right", fontsize=7, ncol=len(curves), framealpha=0.9)
-    _labels(phones, segments)
+    phone_labels(phones, segments)
     phones.set_xlabel("time on the voice clock (s)")
     counts = ", ".join(f"{s if s != 'achieved' else 'servos'} {report.count(s)[0]}/{total}"
                        for s in ("plan", "predicted", "achieved") if s in curves)

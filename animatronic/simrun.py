@@ -7,7 +7,7 @@
 Plans the segments, shapes the plan (`--shaping on|off`), streams it in real time through
 `--port sim` (the same session, driver and simulator code as `say`; no audio, same clock), and
 reads back what the simulated servos did from the simulator's trace (`animatronic.shaping.achieved`).
-The command layer owns it because it starts the simulator.
+It sits beside the commands (not in a stage) because it starts the simulator.
 """
 
 from __future__ import annotations
