@@ -174,9 +174,11 @@ class Request:
     @classmethod
     def from_args(cls, args: "argparse.Namespace", source: str, kinds: Sequence[str],
                   **overrides: Any) -> "Request":
-        """A request from a command's parsed arguments (options it does not declare keep their defaults)."""
+        """A request from a command's parsed arguments (options it does not declare keep their
+        defaults). `robot` is the caller's to give (an override): a command's `--robot` may mean
+        "no robot" (plan, preview) or "the shipped head" (stream) when absent."""
         values = {f.name: getattr(args, f.name) for f in dataclasses.fields(cls)
-                  if f.name not in ("source", "kinds", "named") and hasattr(args, f.name)}
+                  if f.name not in ("source", "kinds", "named", "robot") and hasattr(args, f.name)}
         values.update(overrides)
         return cls(source, tuple(kinds), **values)
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from selenium.webdriver.support.ui import WebDriverWait
 
-from animatronic.preview.browser import PreviewBrowser, opening_rows, skin_fraction
+from animatronic.preview.browser import PreviewBrowser, opening_rows, pixels, skin_fraction
 from animatronic.preview.mouth import mouth_paths, profile_paths
 from animatronic.preview.page import SCALE_PX_PER_MM
 from preview_support import PAPA, aperture, cli, closed_frame, open_frame, papa_plan, write_wav
@@ -275,3 +275,45 @@ def test_the_side_view_shows_protrusion(browser, papa):
 
     moved = lip_front(k_out) - lip_front(k_back)
     assert abs(moved - (ulp[k_out] - ulp[k_back]) * SCALE_PX_PER_MM) <= 2.5
+
+
+def test_a_long_utterances_phone_timeline_stays_readable(browser, tmp_path):
+    """25 s of speech (about 300 phones) used to be squeezed into the 900 px view, 3 px a phone,
+    every label drawn over its neighbours. The timeline now keeps a readable scale and scrolls,
+    following the cursor; a label that would not fit its phone is left out. Checked on the page
+    Chromium renders: the labels' own boxes, and the screenshot of what is in view."""
+    from animatronic.timings import csvfmt
+    from animatronic.segments import Segment
+    from animatronic.timings import read_timings
+    papa = read_timings(str(PAPA))
+    length = papa[-1].end
+    segments = [Segment(s.label, s.start + k * length, s.end + k * length)
+                for k in range(11) for s in papa]
+    assert segments[-1].end > 25.0 and len(segments) > 250
+    timings, page = tmp_path / "long.csv", tmp_path / "long.html"
+    with open(timings, "w", encoding="utf-8", newline="") as f:
+        csvfmt.write(segments, f)
+    proc = cli("preview", str(timings), "-o", str(page))
+    assert proc.returncode == 0, proc.stderr
+    browser.load(page)
+    browser.seek(12.5)
+    shown = browser.script("""
+        const box = document.getElementById('timeline-box').getBoundingClientRect();
+        return Array.from(document.querySelectorAll('#timeline text.label')).map(e => {
+            const r = e.getBoundingClientRect();
+            return [r.left, r.right, e.textContent, r.left >= box.left && r.right <= box.right];
+        });""")
+    in_view = sorted((l, r, text) for l, r, text, visible in shown if visible)
+    assert len(in_view) >= 20                                   # a readable stretch of phones
+    for (l0, r0, a), (l1, r1, b) in zip(in_view, in_view[1:]):
+        assert l1 >= r0, f"label {b!r} overlaps {a!r}"
+    # The cursor (12.5 s, in the middle of the utterance) was scrolled into view...
+    box = browser.driver.find_element("id", "timeline-box")
+    rgb = pixels(box.screenshot_as_png)
+    cursor = (np.abs(rgb.astype(int) - (0, 0x50, 0xC8)).sum(axis=2) < 60).any(axis=0)
+    assert cursor.any()
+    # ... and the labels are ink on the screenshot all along the view, not one smudge.
+    ink = (rgb.sum(axis=2) < 200).any(axis=0)
+    columns = np.array_split(ink, 9)
+    assert all(c.any() for c in columns)
+    assert ink.mean() < 0.6

@@ -107,8 +107,9 @@ def build_page(faces: list[Face], segments: list[Segment], closures: dict[str, s
     return Template(_asset("page.html")).substitute(
         title=_escape(title), note=_escape(note), scale=f"{SCALE_PX_PER_MM:g}",
         faces="\n".join(_face_svg(i, f.caption) for i, f in enumerate(faces)),
-        duration=f"{duration:.6f}", timeline_width=_timeline_width(len(faces)),
-        segments=_timeline(segments, closures, duration), closures="; ".join(kinds) or "none in this utterance",
+        duration=f"{duration:.6f}", view_width=_timeline_width(len(faces)),
+        timeline_width=timeline_px(duration, _timeline_width(len(faces))),
+        segments=_timeline(segments, closures, duration, timeline_px(duration, _timeline_width(len(faces)))), closures="; ".join(kinds) or "none in this utterance",
         audio=audio, data=payload, script=_asset("preview.js"))
 
 
@@ -148,9 +149,29 @@ def _timeline_width(n_faces: int) -> int:
     return max(900, int(math.ceil(n_faces * face_px + (n_faces - 1) * 16)))
 
 
-def _timeline(segments: list[Segment], closures: dict[str, str], duration: float) -> str:
+#: The timeline's scale at the least: an utterance longer than the view fits scrolls (the page
+#: keeps the cursor in sight) instead of squeezing 300 phones into 900 px, where labels overlap.
+TIMELINE_PX_PER_S = 300.0
+#: A label's width estimate at the timeline's 12 px font (DejaVu Sans, widest common glyphs), and
+#: the margin kept inside its phone's box: a label that would not fit is left out (its box keeps
+#: the tooltip), so no two labels ever overlap.
+LABEL_CHAR_PX = 8.0
+LABEL_MARGIN_PX = 2.0
+
+
+def timeline_px(duration: float, view_px: int) -> int:
+    """The timeline's width in px: the view's, or longer at TIMELINE_PX_PER_S for a long utterance."""
+    return max(view_px, int(math.ceil(duration * TIMELINE_PX_PER_S)))
+
+
+def label_fits(label: str, box_px: float) -> bool:
+    return len(label) * LABEL_CHAR_PX + 2 * LABEL_MARGIN_PX <= box_px
+
+
+def _timeline(segments: list[Segment], closures: dict[str, str], duration: float,
+              width_px: float) -> str:
     """One rectangle per phone (closure phones filled: bilabial red, labiodental orange) with its
-    label, in % of the width."""
+    label where it fits, in % of the width."""
     parts = []
     for s in segments:
         x, width = 100.0 * s.start / duration, 100.0 * (s.end - s.start) / duration
@@ -158,8 +179,9 @@ def _timeline(segments: list[Segment], closures: dict[str, str], duration: float
         cls = f" closure {kind}" if kind else ""
         tip = f"{s.label} {s.start:.3f}-{s.end:.3f} s" + (f" ({kind} closure)" if kind else "")
         parts.append(f'<rect class="seg{cls}" x="{x:.4f}%" y="4" width="{width:.4f}%" height="36">'
-                     f'<title>{_escape(tip)}</title></rect>'
-                     f'<text class="label{cls}" x="{x + width / 2:.4f}%" y="27">{_escape(s.label)}</text>')
+                     f'<title>{_escape(tip)}</title></rect>')
+        if label_fits(s.label, width / 100.0 * width_px):
+            parts.append(f'<text class="label{cls}" x="{x + width / 2:.4f}%" y="27">{_escape(s.label)}</text>')
     return "\n".join(parts)
 
 

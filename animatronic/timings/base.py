@@ -147,13 +147,16 @@ def read_text(path: str | os.PathLike[str]) -> str:
                                "save the file as UTF-8") from None
 
 
-def finish(segments: Iterable[Segment], path: str, last_line: int | None = None) -> list[Segment]:
-    """Check the segment-list rules and return the list; zero-length segments are dropped.
+def finish(segments: Iterable[Segment], path: str, last_line: int | None = None,
+           droppable: Callable[[Segment], bool] | None = None) -> list[Segment]:
+    """Check the segment-list rules and return the list.
 
-    A zero-length segment (end == start) carries no interval to place a target in; aligners
-    emit them for skipped optional pauses (HTK `sp`) and ESPS files open with a `0 ... ` row,
-    so they are dropped rather than refused. Negative durations, times going backwards and
-    overlaps are errors.
+    A zero-length segment (end == start) carries no interval to place a target in: it is an error
+    (docs/cli.md, "Timing files": each `start < end`), named by its line, unless `droppable(seg)`
+    says the format marks nothing by it: an HTK aligner's skipped optional pause (`sp`, a tee
+    model), espeak-ng's own zero-length pause events. (An ESPS file's opening `0` row is skipped by
+    the xlabel reader before it gets here.) Negative durations, times going backwards and overlaps
+    are errors.
     """
     result: list[Segment] = []
     previous: Segment | None = None
@@ -179,7 +182,10 @@ def finish(segments: Iterable[Segment], path: str, last_line: int | None = None)
             if seg.start < previous.end:  # within rounding: make it exactly contiguous
                 seg = replace(seg, start=previous.end)
         if seg.end - seg.start <= TIME_EPSILON:
-            continue
+            if droppable is not None and droppable(seg):
+                continue
+            raise fail(path, seg.line, f"segment {shown(seg.label)} has no duration (it starts and "
+                                       f"ends at {seg.start:g} s): each segment must end after it starts")
         result.append(seg)
         previous = seg
     if not result:

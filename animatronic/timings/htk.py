@@ -40,7 +40,7 @@ def parse(text: str, path: str) -> list[Segment]:
         scale = HTK_UNIT_S if last_end > _SECONDS_MAX else 1.0
     segments = [Segment(label, _seconds(start, scale), _seconds(end, scale), path, line_no)
                 for line_no, start, end, label in rows]
-    return finish(segments, path, last_line)
+    return finish(segments, path, last_line, droppable=_skipped_pause)
 
 
 def parse_phn(text: str, path: str, rate_hz: int = TIMIT_RATE_HZ) -> list[Segment]:
@@ -55,7 +55,7 @@ def parse_phn(text: str, path: str, rate_hz: int = TIMIT_RATE_HZ) -> list[Segmen
                                           "is not a whole number")
     segments = [Segment(label, int(start) / rate_hz, int(end) / rate_hz, path, line_no)
                 for line_no, start, end, label in rows]
-    return finish(segments, path, last_line)
+    return finish(segments, path, last_line, droppable=_skipped_pause)
 
 
 def _rows(text: str, path: str) -> tuple[list[tuple[int, str, str, str]], int]:
@@ -108,6 +108,14 @@ def write_seconds(segments: list[Segment], f) -> None:
     """The MOCHA-TIMIT layout: seconds with a decimal point."""
     for seg in segments:
         f.write(f"{seg.start:.6f} {seg.end:.6f} {seg.label}\n")
+
+
+#: HTK's short pause is a tee model: an aligner that skips it writes it with no duration.
+SKIPPABLE_PAUSES = ("sp",)
+
+
+def _skipped_pause(seg: Segment) -> bool:
+    return seg.label in SKIPPABLE_PAUSES
 
 
 def sniff(text: str) -> str | None:

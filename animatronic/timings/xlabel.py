@@ -41,7 +41,8 @@ def parse(text: str, path: str) -> list[Segment]:
         segments.append(Segment(label, start, end, path, line_no))
         start = end
         last_line = line_no
-    return finish(segments, path, last_line)
+    # A row ending at 0 marks where the file starts (ESPS), not a segment.
+    return finish(segments, path, last_line, droppable=lambda seg: seg.end == 0.0)
 
 
 def _is_zero(token: str) -> bool:

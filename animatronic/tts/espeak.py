@@ -264,4 +264,5 @@ def _segments(events: list[tuple[int, str]], total: int, rate: int,
         if relabel is not None:
             label = relabel(i, label)
         segments.append(Segment(label, start / rate, max(end, start) / rate, source, i + 1))
-    return finish(segments, source)
+    # espeak-ng reports pauses it does not make (a phrase edge) as zero-length events.
+    return finish(segments, source, droppable=lambda seg: True)

@@ -131,6 +131,15 @@
   }
 
   const cursor = document.getElementById("cursor");
+  const timelineBox = document.getElementById("timeline-box");
+  // A timeline longer than the view scrolls: keep the cursor in sight, a third in from the left.
+  function follow(fraction) {
+    const box = timelineBox;
+    if (!box || box.scrollWidth <= box.clientWidth) return;
+    const px = fraction * box.scrollWidth, margin = box.clientWidth / 10;
+    if (px < box.scrollLeft + margin || px > box.scrollLeft + box.clientWidth - margin)
+      box.scrollLeft = Math.max(0, px - box.clientWidth / 3);
+  }
   const scrub = document.getElementById("scrub");
   const clock = document.getElementById("clock");
   const phone = document.getElementById("phone");
@@ -152,6 +161,7 @@
     }
     const x = (t / D.duration) * 100;
     cursor.setAttribute("x1", x + "%"); cursor.setAttribute("x2", x + "%");
+    follow(x / 100);
     clock.textContent = t.toFixed(2) + " / " + D.duration.toFixed(2) + " s";
     const s = segmentAt(t);
     phone.textContent = s ? ("/" + s.label + "/" + (s.closure ? "  " + s.closure + " closure" : "")) : "";
