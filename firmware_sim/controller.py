@@ -8,8 +8,12 @@ long as it takes, as the boards do), both own an array of output channels that t
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
-from firmware_sim.servo import SimContext
+from animatronic.errors import ConfigError
+from firmware_sim.family import SimFirmware
+from firmware_sim.hobby import HOBBY_MODELS, HobbyServo, canonical_model
+from firmware_sim.servo import SimContext, SimServo, SimServoSpec
 from firmware_sim.wire import Wire
 
 
@@ -35,3 +39,41 @@ class HobbyController:
 
     def drop_partial(self) -> None:
         """Nothing to drop (see `partial_deadline`)."""
+
+
+class HobbySim(SimFirmware):
+    """A hobby-servo controller as a family's simulated device: `controller(ctx, wire, starts)`
+    is the board, `units_per_us` its position unit, `start_us` where a channel starts when the
+    spec gives no position (None: the board's own start-up pulse, `home`)."""
+
+    zero_is_off = True
+    units_per_us: float = 1.0
+    home: int = 0
+
+    def controller(self, ctx: SimContext, wire: Wire, starts: dict[int, int]) -> HobbyController:
+        raise NotImplementedError
+
+    def check(self, specs: Sequence[SimServoSpec], protocol: int | None, baud: int) -> int:
+        for spec in specs:
+            if canonical_model(spec.model) is None:
+                raise ConfigError(f"channel {spec.id}: unknown hobby servo model '{spec.model}' "
+                                  f"(known: {', '.join(HOBBY_MODELS)}, maestro-channel, ssc32-channel)")
+        return 0
+
+    def reach(self, spec: SimServoSpec) -> tuple[int, int] | None:
+        """The 500-2500 us pulse range (0, pulses off, is allowed as well: `zero_is_off`)."""
+        scale = int(self.units_per_us)
+        return 500 * scale, 2500 * scale
+
+    def build(self, ctx: SimContext, wire: Wire, specs: Sequence[SimServoSpec], baud: int,
+              protocol: int) -> tuple[Any, dict[int, SimServo]]:
+        starts = {s.id: (self.home if s.position is None else s.position) for s in specs}
+        device = self.controller(ctx, wire, starts)
+        servos: dict[int, SimServo] = {}
+        for spec in specs:
+            servos[spec.id] = HobbyServo(ctx, spec, device.channels[spec.id], self.units_per_us)
+        device.servos = servos
+        return device, servos
+
+    def brownout(self, device: Any, servos: dict[int, SimServo], ctx: SimContext, now: float) -> None:
+        device.reset()

@@ -17,7 +17,7 @@ interrupting byte starts the next command, so the parser always resynchronises.
 
 from __future__ import annotations
 
-from firmware_sim.controller import HobbyController
+from firmware_sim.controller import HobbyController, HobbySim
 from firmware_sim.physics import Motion
 from firmware_sim.servo import SimContext
 from firmware_sim.wire import Wire
@@ -220,3 +220,13 @@ class MaestroFirmware(HobbyController):
 
     def _reply(self, data: bytes, now: float) -> None:
         self.wire.reply(data, now, 0.0)
+
+
+class MaestroSim(HobbySim):
+    """The Maestro as the `maestro` family's simulated device (channels start at 1500 us)."""
+
+    units_per_us = 4.0
+    home = 6000
+
+    def controller(self, ctx: SimContext, wire: Wire, starts: dict[int, int]) -> MaestroFirmware:
+        return MaestroFirmware(ctx, wire, starts)

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import re
 
-from firmware_sim.controller import HobbyController
+from firmware_sim.controller import HobbyController, HobbySim
 from firmware_sim.servo import SimContext
 from firmware_sim.wire import Wire
 
@@ -169,3 +169,13 @@ class Ssc32Firmware(HobbyController):
         if time_ms is not None:
             for ch in targets:
                 self.ctx.trace.record(now, ch, "time_ms", time_ms)
+
+
+class Ssc32Sim(HobbySim):
+    """The SSC-32 as the `ssc32` family's simulated device (channels start at 1500 us)."""
+
+    units_per_us = 1.0
+    home = 1500
+
+    def controller(self, ctx: SimContext, wire: Wire, starts: dict[int, int]) -> Ssc32Firmware:
+        return Ssc32Firmware(ctx, wire, starts)

@@ -21,9 +21,11 @@ WATCHED = PACKAGES + ("serial", "dynamixel_sdk", "osqp", "selenium")
 
 #: Shared by every stage: errors, files, and the plain data types passed between stages. The FAP
 #: units are one of those: parameter and robot files may carry a face's, and validate it on load.
+#: So are the servo families' records: calib, shaping, the drivers and the simulator all read
+#: them (they name their drivers and firmware by import path, so importing them imports no stage).
 COMMON = {"animatronic.errors", "animatronic.fileio", "animatronic.inputs", "animatronic.paths",
           "animatronic.segments", "animatronic.trajectory", "animatronic.tracefile",
-          "animatronic.signals", "animatronic.fap.fapu"}
+          "animatronic.signals", "animatronic.fap.fapu", "animatronic.families"}
 
 #: stage -> the stages it may import besides COMMON and itself, in the order the data flows.
 ALLOWED = {

@@ -1,8 +1,9 @@
 """Bus drivers: the hardware interfaces. Each only moves values; none knows calibration or timing.
 
 A driver is chosen by the robot file's `bus.kind`, like pyserial's URL handlers: `open_bus(...)`
-imports `animatronic.bus.<kind>` and returns its `Bus`. See `animatronic.bus.base.Bus` for the
-interface. This package imports nothing from the simulator: for port "sim" the command layer starts
+imports the driver the kind's family record names (`animatronic.families.<kind>`: `driver`, by
+import path, e.g. `animatronic.bus.dynamixel:DynamixelBus`) and opens it with its `from_config`.
+See `animatronic.bus.base.Bus` for the interface. This package imports nothing from the simulator: for port "sim" the command layer starts
 it on a pseudo-terminal (`animatronic.simbus`) and the very same driver talks to it, so
 `--port sim` exercises the real code path.
 """
@@ -12,27 +13,19 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+import animatronic.families as families
 from animatronic.bus.base import StreamingBus
 from animatronic.errors import BusError, ConfigError
 
-KINDS = ("dynamixel", "maestro", "ssc32")
+KINDS = families.names()
 
 
-def _driver(kind: str, port: str, baud: int, protocol: int | None, names: dict[int, str],
+def _driver(kind: str, port: str, bus_config: Any, names: dict[int, str],
             trace_path: str | None) -> StreamingBus:
-    if kind == "dynamixel":
-        from animatronic.bus.dynamixel import DynamixelBus
-        return DynamixelBus(port, baud, protocol or 2, names, trace_path=trace_path)
-    if kind == "maestro":
-        from animatronic.bus.maestro import MaestroBus
-        # Set Multiple Targets exists on the Mini Maestro (12/18/24 channels) only; a head that
-        # uses a channel above 5 cannot be on a 6-channel Micro Maestro, so it is a Mini.
-        multiple = any(ch > 5 for ch in names)
-        return MaestroBus(port, baud, names, multiple_targets=multiple, trace_path=trace_path)
-    if kind == "ssc32":
-        from animatronic.bus.ssc32 import SSC32Bus
-        return SSC32Bus(port, baud, names, trace_path=trace_path)
-    raise ConfigError(f"bus.kind: unknown bus kind {kind!r} (one of {', '.join(KINDS)})")
+    family = families.find(kind)
+    if family is None:
+        raise ConfigError(f"bus.kind: unknown bus kind {kind!r} (one of {', '.join(KINDS)})")
+    return family.driver_class().from_config(port, bus_config, names, trace_path)
 
 
 def open_bus(bus_config: Any, servos: Mapping[str, Any], sim_faults: str | None = None,
@@ -54,7 +47,7 @@ def open_bus(bus_config: Any, servos: Mapping[str, Any], sim_faults: str | None 
         raise ConfigError("--sim-faults: only with --port sim (real hardware makes its own faults)")
     names = {s.id: name for name, s in servos.items()}
     try:
-        return _driver(bus_config.kind, port, bus_config.baud, bus_config.protocol, names, trace_path)
+        return _driver(bus_config.kind, port, bus_config, names, trace_path)
     except BusError as e:
         # The drivers name the robot file's key; the user may have typed the port as `--port`.
         origin = getattr(bus_config, "port_from", "bus.port")
@@ -65,12 +58,7 @@ def open_bus(bus_config: Any, servos: Mapping[str, Any], sim_faults: str | None 
 
 def silence_hint(bus_config: Any) -> str:
     """Why no servo at all may answer: the line settings tried, and what else they could be."""
-    line = f"{bus_config.baud} baud"
-    if bus_config.kind == "dynamixel":
-        tried = bus_config.protocol or 2
-        return (f"; tried Dynamixel protocol {tried} at {line}: servos set to protocol {3 - tried} "
-                f"(bus.protocol) or to a different baud (bus.baud) do not answer")
-    return f"; tried {line}: a controller set to a different baud (bus.baud) does not answer"
+    return families.get(bus_config.kind).silence_hint(bus_config)
 
 
 __all__ = ["open_bus", "KINDS", "BusError"]

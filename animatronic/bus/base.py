@@ -10,6 +10,7 @@ import os
 import time
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable, Mapping
+from typing import Any
 
 from animatronic.errors import FaultError
 from animatronic.tracefile import VOICE_START, TraceRecorder, write_trace_csv
@@ -114,6 +115,13 @@ class StreamingBus(Bus):
     ramps_on_device: bool = False
     #: the in-process simulator behind a `--port sim` bus (None on real hardware).
     sim: object | None = None
+
+    @classmethod
+    def from_config(cls, port: str, bus_config: Any, names: dict[int, str],
+                    trace_path: str | None = None) -> "StreamingBus":
+        """Open the bus a robot file's validated `bus:` section describes, on `port` (what
+        `animatronic.bus.open_bus` calls, found through the family record's `driver`)."""
+        return cls(port, bus_config.baud, names, trace_path=trace_path)  # type: ignore[call-arg]
 
     def add_closer(self, fn) -> None:
         """Run `fn` after the port is closed (open_bus uses it to stop the simulator)."""

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterable, Mapping
+from typing import Any
 
 import dynamixel_sdk as sdk
 
@@ -82,6 +83,11 @@ class DynamixelBus(StreamingBus):
                          "watchdog_trips": 0}
         self._write = sdk.GroupSyncWrite(self._port, self._ph, self.table.goal_position,
                                          self.table.goal_size)
+
+    @classmethod
+    def from_config(cls, port: str, bus_config: Any, names: dict[int, str],
+                    trace_path: str | None = None) -> "DynamixelBus":
+        return cls(port, bus_config.baud, bus_config.protocol or 2, names, trace_path=trace_path)
 
     # ---- small transactions -------------------------------------------------------------------
     def _check(self, servo_id: int, result: int, error: int, what: str) -> None:

@@ -10,6 +10,7 @@ the trace and the non-blocking telemetry are `SerialControllerBus`'s.
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
+from typing import Any
 
 from animatronic.bus.base import BusFault
 from animatronic.bus.serial_controller import SerialControllerBus, StreamDesync
@@ -69,6 +70,14 @@ class MaestroBus(SerialControllerBus):
     controller = "Maestro"
     # 64 us is the shortest pulse a channel can be set to; 14 bits of quarter-microseconds the longest.
     pulse_range = (256, 16383)
+
+    @classmethod
+    def from_config(cls, port: str, bus_config: Any, names: dict[int, str],
+                    trace_path: str | None = None) -> "MaestroBus":
+        # Set Multiple Targets exists on the Mini Maestro (12/18/24 channels) only; a head that
+        # uses a channel above 5 cannot be on a 6-channel Micro Maestro, so it is a Mini.
+        multiple = any(ch > 5 for ch in names)
+        return cls(port, bus_config.baud, names, multiple_targets=multiple, trace_path=trace_path)
 
     def __init__(self, port: str, baud: int = 115200, names: Mapping[int, str] | None = None, *,
                  multiple_targets: bool = False, telemetry_hz: float = 10.0, silent_limit: int = 5,
