@@ -32,7 +32,7 @@ def open_robot_bus(bus_config: Any, servos: Mapping[str, Any], sim_faults: str |
                           position=int((sim_start or {}).get(s.id, s.neutral)), hard_stops=None)
              for s in servos.values()]
     try:
-        sim = start_sim(kind=bus_config.kind, servos=specs, protocol=bus_config.protocol or 2,
+        sim = start_sim(kind=bus_config.kind, servos=specs, protocol=bus_config.protocol,
                         baud=bus_config.baud, faults=sim_faults or None, trace_path=trace_path,
                         stream_rate_hz=rate_hz)
     except ConfigError as e:

@@ -7,13 +7,17 @@ a `ConfigError` whose message names the file (and line), the servo and the key, 
 
 Unknown keys are errors too, so a typo (`neutal:`) never passes silently.
 
+What a bus kind accepts (its bauds, ids, models, the keys it adds to `bus:` and their checks)
+and its defaults are its family's record (`animatronic.families.<kind>`); this loader applies them.
+
 Defaults (documented for users in the shipped examples):
-- `bus.port`: "sim"; `bus.baud`: dynamixel 57600 (the X series' factory setting), maestro 115200,
-  ssc32 9600 (the SSC-32U's factory setting); `bus.protocol` (dynamixel only): 2.
+- `bus.port`: "sim"; `bus.baud`: the family's `default_baud` (dynamixel 57600, the X series'
+  factory setting; maestro 115200; ssc32 9600, the SSC-32U's factory setting); the family's own
+  `bus:` keys their defaults (`bus.protocol`, dynamixel only: 2).
 - `rate_hz`: 100 (at most 1000); `lead_s`: 0.0; `on_exit`: hold.
-- `neutral_speed` (device units/s, the gentle move to neutral at start, exit and on faults):
-  dynamixel protocol 2: 400 ticks/s (~35 deg/s), protocol 1 (AX-12A): 120 units/s (~35 deg/s),
-  maestro: 2000 quarter-µs/s, ssc32: 500 µs/s (both 500 µs/s, ~45 deg/s on a 180 deg servo).
+- `neutral_speed` (device units/s, the gentle move to neutral at start, exit and on faults): the
+  family's (dynamixel protocol 2: 400 ticks/s, ~35 deg/s; protocol 1, AX-12A: 120 units/s,
+  ~35 deg/s; maestro: 2000 quarter-µs/s, ssc32: 500 µs/s, both ~45 deg/s on a 180 deg servo).
 - a servo's `neutral`: the calibration curve's units at 0 mm (the rest pose), inside the limits.
 - a servo's `dynamics` (speed, accel, lag_s, deadband; device units and seconds): every key the
   block leaves out, or the whole block, from the model's datasheet table (`calib.models.DYNAMICS`).
@@ -29,6 +33,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import animatronic.families as families
 from animatronic.errors import ConfigError
 from calib import models
 from calib.models import ServoDynamics, ServoModel
@@ -37,13 +42,6 @@ from calib.yamlio import line_of, node_line, read_yaml
 #: The engine's six channels (MODEL.md), used when no parameter set's channels are given.
 DEFAULT_CHANNELS: tuple[str, ...] = ("ULO", "LLO", "ULP", "LLP", "LW", "JO")
 
-#: dynamixel-sdk's PortHandler.setBaudRate accepts only these (HARDWARE.md).
-DYNAMIXEL_BAUDS = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000, 576000, 921600,
-                   1000000, 1152000, 2000000, 2500000, 3000000, 3500000, 4000000)
-SSC32_BAUDS = (2400, 9600, 38400, 115200)
-DEFAULT_BAUD = {"dynamixel": 57600, "maestro": 115200, "ssc32": 9600}
-#: Highest ID / channel number per bus kind (Dynamixel 0-252; Mini Maestro 24 channels; SSC-32 32).
-MAX_ID = {"dynamixel": 252, "maestro": 23, "ssc32": 31}
 ON_EXIT = ("hold", "release")
 
 #: Calibration points are millimetres of a face: anything beyond a metre is a typo, and points
@@ -54,7 +52,8 @@ MIN_MM_SPACING = 1e-6
 MAX_WEIGHT = 1000.0
 
 _TOP_KEYS = {"name", "description", "bus", "rate_hz", "lead_s", "on_exit", "neutral_speed", "servos", "fapu"}
-_BUS_KEYS = {"kind", "port", "baud", "protocol"}
+#: `bus:` keys: the common ones and every family's own (a key of another family gets its own message).
+_BUS_KEYS = {"kind", "port", "baud"} | {k.name for f in families.all_families() for k in f.bus_keys}
 _SERVO_KEYS = {"id", "model", "drive", "calibration", "limits", "neutral", "max_speed", "dynamics"}
 #: Beyond these a dynamics value is a typo (units/s, units/s^2, s); the lag of a servo worth
 #: streaming to is well under a second.
@@ -64,22 +63,22 @@ MAX_DYNAMICS = {"speed": 1e7, "accel": 1e9, "lag_s": 0.5}
 MAX_RATE_HZ = 1000.0
 
 
-def default_neutral_speed(kind: str, protocol: int | None) -> float:
+def default_neutral_speed(bus: "BusConfig") -> float:
     """Device units per second for the gentle move to neutral, when the file does not say."""
-    if kind == "dynamixel":
-        return 120.0 if protocol == 1 else 400.0
-    return 2000.0 if kind == "maestro" else 500.0
+    return families.get(bus.kind).neutral_speed(bus)
 
 
 @dataclass(frozen=True)
 class BusConfig:
     """The `bus:` section of a robot file."""
-    kind: str                 # dynamixel | maestro | ssc32
+    kind: str                 # a family's name (animatronic.families): dynamixel | maestro | ssc32 ...
     port: str                 # a device path or "sim"
-    baud: int
-    protocol: int | None      # 1 or 2 for dynamixel; None for the hobby controllers
+    baud: int                 # bits/s (0 for a family with no line rate)
+    protocol: int | None      # 1 or 2 for dynamixel; None for a family without the `protocol` key
     #: Where `port` came from, for error messages: the file's key, or the option the user typed.
     port_from: str = "bus.port"
+    #: The family's own `bus:` keys (its record's `bus_keys`), validated, defaults filled in.
+    options: dict[str, Any] = field(default_factory=dict, hash=False)
 
 
 @dataclass(frozen=True)
@@ -169,28 +168,35 @@ def _load_bus(w: _Where, doc: Any) -> BusConfig:
         raise w.error("must be a mapping with kind, port, baud", doc, "bus", what="bus")
     _check_keys(w, bus, _BUS_KEYS, None, "bus")
     kind = bus.get("kind")
-    if kind not in models.BUS_KINDS:
-        raise w.error(f"unknown bus kind {kind!r} (expected one of: {', '.join(models.BUS_KINDS)})",
+    family = families.find(kind)
+    if family is None:
+        raise w.error(f"unknown bus kind {kind!r} (expected one of: {', '.join(families.names())})",
                       bus, "kind" if "kind" in bus else None, what="bus: kind")
     port = bus.get("port", "sim")
     if not isinstance(port, str) or not port:
         raise w.error(f"must be a device path or 'sim', not {port!r}", bus, "port", what="bus: port")
-    baud = bus.get("baud", DEFAULT_BAUD[kind])
-    if isinstance(baud, bool) or not isinstance(baud, int) or baud <= 0:
-        raise w.error(f"must be a positive integer, not {baud!r}", bus, "baud", what="bus: baud")
-    allowed = DYNAMIXEL_BAUDS if kind == "dynamixel" else SSC32_BAUDS if kind == "ssc32" else None
-    if allowed is not None and baud not in allowed:
-        raise w.error(f"{baud} is not a {kind} baud rate (one of: {', '.join(map(str, allowed))})",
-                      bus, "baud", what="bus: baud")
-    protocol: int | None = None
-    if kind == "dynamixel":
-        protocol = bus.get("protocol", 2)
-        if protocol not in (1, 2) or isinstance(protocol, bool) or float(protocol) != int(protocol):
-            raise w.error(f"must be 1 or 2, not {protocol!r}", bus, "protocol", what="bus: protocol")
-        protocol = int(protocol)
-    elif "protocol" in bus:
-        raise w.error("only Dynamixel buses have a protocol version", bus, "protocol", what="bus: protocol")
-    return BusConfig(kind=kind, port=port, baud=int(baud), protocol=protocol)
+    if family.default_baud is None:
+        if "baud" in bus:
+            raise w.error(f"a {family.title} bus has no baud rate", bus, "baud", what="bus: baud")
+        baud = 0
+    else:
+        baud = bus.get("baud", family.default_baud)
+        if isinstance(baud, bool) or not isinstance(baud, int) or baud <= 0:
+            raise w.error(f"must be a positive integer, not {baud!r}", bus, "baud", what="bus: baud")
+        if family.bauds is not None and baud not in family.bauds:
+            raise w.error(f"{baud} is not a {kind} baud rate (one of: {', '.join(map(str, family.bauds))})",
+                          bus, "baud", what="bus: baud")
+    options: dict[str, Any] = {}
+    for key in family.bus_keys:
+        try:
+            options[key.name] = key.parse(bus.get(key.name, key.default))
+        except ValueError as e:
+            raise w.error(str(e), bus, key.name, what=f"bus: {key.name}") from None
+    for other in sorted(_BUS_KEYS - {"kind", "port", "baud"} - set(options)):
+        if other in bus:
+            refused = next(k.refused for f in families.all_families() for k in f.bus_keys if k.name == other)
+            raise w.error(refused, bus, other, what=f"bus: {other}")
+    return BusConfig(kind=kind, port=port, baud=int(baud), protocol=options.get("protocol"), options=options)
 
 
 def _positive(w: _Where, doc: Any, key: str, default: float, allow_zero: bool = False) -> float:
@@ -260,9 +266,9 @@ def _load_servo(w: _Where, servos: Any, name: Any, bus: BusConfig,
             raise w.error(f"missing key '{key}'", servos, name, name)
 
     sid = node["id"]
-    if isinstance(sid, bool) or not isinstance(sid, int) or not 0 <= sid <= MAX_ID[bus.kind]:
-        what = "Dynamixel ID" if bus.kind == "dynamixel" else "channel number"
-        raise w.error(f"must be a {what} 0..{MAX_ID[bus.kind]}, not {sid!r}", node, "id", name, "id")
+    ids = families.get(bus.kind).ids
+    if sid not in ids:
+        raise w.error(f"must be a {ids.label} {ids.lo}..{ids.hi}, not {sid!r}", node, "id", name, "id")
 
     spec = models.lookup(bus.kind, str(node["model"]))
     if spec is None:
@@ -378,7 +384,7 @@ def load_robot(path: str | os.PathLike[str], channels: Sequence[str] | None = No
     on_exit = doc.get("on_exit", "hold")
     if on_exit not in ON_EXIT:
         raise w.error(f"must be one of {', '.join(ON_EXIT)}, not {on_exit!r}", doc, "on_exit", what="on_exit")
-    neutral_speed = _positive(w, doc, "neutral_speed", default_neutral_speed(bus.kind, bus.protocol))
+    neutral_speed = _positive(w, doc, "neutral_speed", default_neutral_speed(bus))
 
     servos_node = doc.get("servos")
     if not isinstance(servos_node, dict) or not servos_node:
@@ -388,7 +394,7 @@ def load_robot(path: str | os.PathLike[str], channels: Sequence[str] | None = No
     for sname in servos_node:
         servo = _load_servo(w, servos_node, sname, bus, channels)
         if servo.id in by_id:
-            what = "ID" if bus.kind == "dynamixel" else "channel"
+            what = families.get(bus.kind).ids.word
             raise w.error(f"{what} {servo.id} is already used by servo '{by_id[servo.id]}'",
                           servos_node[sname], "id", sname, "id")
         by_id[servo.id] = sname

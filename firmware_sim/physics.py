@@ -43,7 +43,7 @@ class Motion:
         self.frozen = False              # unplugged: no power, nothing moves it but a hand
         self.stalled = False             # pressed against a hard stop by its own drive
         self.t = t0
-        self._clamp()
+        self.clamp()
 
     # -- commands -------------------------------------------------------------------------------
     def drive(self, goal: float | None) -> None:
@@ -96,9 +96,9 @@ class Motion:
                 error = self.hand.target - self.position
                 move = math.copysign(min(abs(error), self.hand.speed * dt), error)
                 self.position += move
-                if abs(error) <= self.hand.speed * dt or self._clamp():
+                if abs(error) <= self.hand.speed * dt or self.clamp():
                     self.hand = None
-                self._clamp()
+                self.clamp()
             return
         self.hand = None  # a driven servo resists the hand (it holds its goal)
         error = self.goal - self.position
@@ -117,11 +117,11 @@ class Motion:
             new_position = self.goal
             self.velocity = 0.0
         self.position = new_position
-        if self._clamp():
+        if self.clamp():
             self.velocity = 0.0  # stalled against a hard stop until the goal changes
             self.stalled = True
 
-    def _clamp(self) -> bool:
+    def clamp(self) -> bool:
         """Keep the horn inside its hard stops; True if it is touching one."""
         if self.hard_stops is None:
             return False

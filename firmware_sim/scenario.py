@@ -1,7 +1,7 @@
 """Scenario files: the servos on a simulated bus and what happens to them, in YAML.
 
 ```yaml
-kind: dynamixel            # dynamixel | maestro | ssc32 (optional; the CLI's argument wins)
+kind: dynamixel            # a servo family: dynamixel | maestro | ssc32 ... (optional; the CLI's argument wins)
 protocol: 2                # optional
 baud: 1000000              # optional
 faults: "seed=3,drop=0.02" # optional, the --faults grammar
@@ -24,13 +24,12 @@ import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+import animatronic.families as families
 from animatronic.errors import ConfigError
 from firmware_sim.servo import SimServoSpec
 
 EVENT_FAULTS = ("unplug", "replug", "overload", "overheat", "brownout")
-KINDS = ("dynamixel", "maestro", "ssc32")
-#: The model of a servo entry without `model:`, by bus kind (Dynamixel Protocol 1.0: the AX-12A).
-DEFAULT_MODELS = {"dynamixel": "XL330-M288-T", "maestro": "hobby", "ssc32": "hobby"}
+KINDS = families.names()
 
 
 @dataclass
@@ -137,7 +136,8 @@ def load_scenario(path: str | os.PathLike[str], default_model: str | None = None
         sc.baud = _int(str(path), "baud", doc["baud"])
     bus_kind = sc.kind or kind or "dynamixel"
     if default_model is None:
-        default_model = "AX-12A" if bus_kind == "dynamixel" and sc.protocol == 1 else DEFAULT_MODELS[bus_kind]
+        # The family's default (Dynamixel under Protocol 1.0: the AX-12A).
+        default_model = families.get(bus_kind).sim_model(sc.protocol)
     for i, entry in enumerate(_list(path, doc, "servos")):
         where = f"{path}: servos[{i}]"
         if not isinstance(entry, dict) or "id" not in entry:

@@ -135,7 +135,7 @@ class SimServo:
             if stops is not None and stops[0] > stops[1]:
                 raise ValueError("hard stops must be (lo, hi) with lo <= hi")
             self.motion.hard_stops = None if stops is None else (float(stops[0]), float(stops[1]))
-            self.motion._clamp()
+            self.motion.clamp()
 
     def unplug(self) -> None:
         """The cable comes out: no more replies, no more motion (the horn is limp)."""

@@ -16,17 +16,16 @@ import select
 import threading
 from collections.abc import Callable, Sequence
 
+import animatronic.families as families
 from animatronic.errors import ConfigError
 from animatronic.tracefile import VOICE_START, TraceRecorder, TraceRow, write_trace_csv
-from firmware_sim.control_tables import MODELS, baud_code
 from firmware_sim.faults import FaultDice, FaultSpec, parse_faults
-from firmware_sim.hobby import HOBBY_MODELS, HobbyServo, canonical_model
 from firmware_sim.pty import PtyLink
 from firmware_sim.servo import SimContext, SimServo, SimServoSpec
 from firmware_sim.trace import with_voice_mark
 from firmware_sim.wire import Wire
 
-KINDS = ("dynamixel", "maestro", "ssc32")
+KINDS = families.names()
 MAX_SLEEP_S = 0.05
 #: How much later than its timeout a wait may end before the thread counts as starved of CPU.
 STARVED_SLACK_S = 0.002
@@ -40,14 +39,18 @@ class Simulator:
                  trace_path: str | os.PathLike[str] | None = None, stream_rate_hz: float = 100.0,
                  events: Sequence[tuple[float, Callable[["Simulator"], None]]] = (),
                  infer_voice: bool = False) -> None:
-        if kind not in KINDS:
+        family = families.find(kind)
+        if family is None:
             raise ConfigError(f"unknown simulated bus kind '{kind}' (known: {', '.join(KINDS)})")
         if not servos:
             raise ConfigError("the simulated bus needs at least one servo")
         if not (stream_rate_hz > 0 and math.isfinite(stream_rate_hz)):
             raise ConfigError(f"stream rate {stream_rate_hz}: must be a finite number > 0 Hz")
         self.kind = kind
-        self.baud = int({"dynamixel": 1_000_000, "maestro": 115_200, "ssc32": 115_200}[kind] if baud is None else baud)
+        self.family = family
+        #: The family's device (`firmware_sim.family.SimFirmware`), named by its record.
+        self.firmware = family.firmware_class()(family)
+        self.baud = int(family.sim_baud if baud is None else baud)
         if self.baud <= 0:
             raise ConfigError(f"--baud {baud}: must be a positive number of bits per second")
         self.stream_rate_hz = float(stream_rate_hz)
@@ -93,53 +96,24 @@ class Simulator:
 
     # -- construction ---------------------------------------------------------------------------
     def _check_specs(self, servos: Sequence[SimServoSpec], protocol: int | None) -> int:
+        """The checks every family shares; then the firmware's own (models, protocol, baud)."""
         seen: set[int] = set()
-        protocols: set[int] = set()
-        id_max = {"dynamixel": 252, "maestro": 23, "ssc32": 31}[self.kind]
+        ids = self.family.ids
+        what = ids.sim_word
         for spec in servos:
-            what = "channel" if self.kind != "dynamixel" else "servo id"
-            if not isinstance(spec.id, int) or not 0 <= spec.id <= id_max:
-                raise ConfigError(f"{what} {spec.id}: must be an integer 0-{id_max} on a {self.kind} bus")
+            if not isinstance(spec.id, int) or not ids.lo <= spec.id <= ids.hi:
+                raise ConfigError(f"{what} {spec.id}: must be an integer {ids.lo}-{ids.hi} on a {self.kind} bus")
             if spec.id in seen:
                 raise ConfigError(f"{what} {spec.id}: given twice")
             seen.add(spec.id)
             if spec.hard_stops is not None and not spec.hard_stops[0] <= spec.hard_stops[1]:
                 raise ConfigError(f"{what} {spec.id}: hard_stops must be [lo, hi] with lo <= hi")
-            reach = self._reach(spec)
+            reach = self.firmware.reach(spec)
             if spec.position is not None and reach is not None and not (
-                    reach[0] <= spec.position <= reach[1] or (self.kind != "dynamixel" and spec.position == 0)):
+                    reach[0] <= spec.position <= reach[1] or (self.firmware.zero_is_off and spec.position == 0)):
                 raise ConfigError(f"{what} {spec.id}: start position {spec.position} is outside what a "
                                   f"{spec.model} can reach ({reach[0]}..{reach[1]})")
-            if self.kind == "dynamixel":
-                if spec.model not in MODELS:
-                    raise ConfigError(f"servo id {spec.id}: unknown Dynamixel model '{spec.model}' "
-                                      f"(known: {', '.join(MODELS)})")
-                protocols.add(MODELS[spec.model].protocol)
-                if baud_code(spec.model, self.baud) is None:
-                    rates = ", ".join(str(b) for b in MODELS[spec.model].baud_codes.values())
-                    raise ConfigError(f"--baud {self.baud}: {spec.model} cannot run at that rate ({rates})")
-            elif canonical_model(spec.model) is None:
-                raise ConfigError(f"channel {spec.id}: unknown hobby servo model '{spec.model}' "
-                                  f"(known: {', '.join(HOBBY_MODELS)}, maestro-channel, ssc32-channel)")
-        if self.kind != "dynamixel":
-            return 0
-        if protocol is not None and protocol not in (1, 2):
-            raise ConfigError(f"--protocol {protocol}: must be 1 or 2")
-        if len(protocols) > 1:
-            raise ConfigError("the servos mix Protocol 1.0 and 2.0 models on one bus")
-        model_protocol = protocols.pop()
-        if protocol is not None and protocol != model_protocol:
-            raise ConfigError(f"--protocol {protocol}: the models given speak Protocol {model_protocol}.0")
-        return model_protocol
-
-    def _reach(self, spec: SimServoSpec) -> tuple[int, int] | None:
-        """The positions a servo of this spec can physically start at, in device units (None: unknown model).
-
-        Hobby servos: the 500-2500 us pulse range (0, pulses off, is allowed as well)."""
-        if self.kind == "dynamixel":
-            return (0, MODELS[spec.model].position_max) if spec.model in MODELS else None
-        scale = 4 if self.kind == "maestro" else 1
-        return 500 * scale, 2500 * scale
+        return self.firmware.check(servos, protocol, self.baud)
 
     def _check_faults(self, servos: Sequence[SimServoSpec]) -> None:
         ids = {s.id for s in servos}
@@ -147,31 +121,12 @@ class Simulator:
             if fault.servo is not None and fault.servo not in ids:
                 raise ConfigError(f"--faults: {fault.kind}={fault.servo}@{fault.at_s:g}: no servo {fault.servo} "
                                   f"on the bus (ids: {','.join(map(str, sorted(ids)))})")
-            if fault.kind in ("overload", "overheat") and self.kind != "dynamixel":
+            if fault.kind in ("overload", "overheat") and not self.firmware.hardware_errors:
                 raise ConfigError(f"--faults: {fault.kind}: hobby servos on a {self.kind} report no hardware "
                                   "errors (use unplug= or brownout=)")
 
     def _build_device(self, servos: Sequence[SimServoSpec]):
-        if self.kind == "dynamixel":
-            from firmware_sim.dynamixel.protocol1 import Protocol1Bus
-            from firmware_sim.dynamixel.protocol2 import Protocol2Bus
-            from firmware_sim.dynamixel.servo import DynamixelServo
-            built = [DynamixelServo(self.ctx, spec, self.baud) for spec in servos]
-            self._servos = {s.spec.id: s for s in built}
-            return (Protocol2Bus if self.protocol == 2 else Protocol1Bus)(built, self.wire)
-        if self.kind == "maestro":
-            from firmware_sim.maestro import MaestroFirmware
-            homes = {s.id: (6000 if s.position is None else s.position) for s in servos}
-            device = MaestroFirmware(self.ctx, self.wire, homes)
-            units = 4.0
-        else:
-            from firmware_sim.ssc32 import Ssc32Firmware
-            starts = {s.id: (1500 if s.position is None else s.position) for s in servos}
-            device = Ssc32Firmware(self.ctx, self.wire, starts)
-            units = 1.0
-        for spec in servos:
-            self._servos[spec.id] = HobbyServo(self.ctx, spec, device.channels[spec.id], units)
-        device.servos = self._servos
+        device, self._servos = self.firmware.build(self.ctx, self.wire, servos, self.baud, self.protocol)
         return device
 
     # -- API ------------------------------------------------------------------------------------
@@ -233,13 +188,7 @@ class Simulator:
             now = self.now()
             for s in self._servos.values():
                 s.advance(now)
-            if self.kind == "dynamixel":
-                for s in self._servos.values():
-                    if not s.unplugged:
-                        s.reset()
-                self.trace.record(now, -1, "brownout", 0)
-            else:
-                self.device.reset()
+            self.firmware.brownout(self.device, self._servos, self.ctx, now)
 
     def stop(self) -> None:
         """Stop serving, close the pty, write the trace file (atomically) if one was asked for."""
@@ -330,6 +279,9 @@ def start_sim(kind: str = "dynamixel", servos: Sequence[SimServoSpec] | None = N
     Without `servos`, one servo with id 1 (channel 0 on a Maestro/SSC-32) of the default model.
     """
     if servos is None:
-        servos = [SimServoSpec(id=1)] if kind == "dynamixel" else [SimServoSpec(id=0, model="hobby")]
+        family = families.find(kind)
+        if family is None:
+            raise ConfigError(f"unknown simulated bus kind '{kind}' (known: {', '.join(KINDS)})")
+        servos = [SimServoSpec(id=family.sim_id, model=family.sim_model(None))]
     return Simulator(kind, servos, protocol=protocol, baud=baud, faults=faults, trace_path=trace_path,
                      stream_rate_hz=stream_rate_hz, events=events, infer_voice=infer_voice)

@@ -184,6 +184,25 @@ class DynamixelBus(StreamingBus):
                 out[i] = _signed(value, self.table.present_size)
         return out
 
+    def read_position_limits(self, ids: Iterable[int]) -> dict[int, tuple[int, int]] | None:
+        """Min/Max Position Limit per id (X series; None on Protocol 1.0), each read tried
+        `RETRIES` times: a reply lost on a busy bus must not pass for "nothing to compare"."""
+        if self.table.position_limits is None:
+            return None
+        self._finish_pending()
+        out: dict[int, tuple[int, int]] = {}
+        for i in ids:
+            values = []
+            for address in self.table.position_limits:
+                for _ in range(RETRIES):
+                    value, result, _ = self._ph.read4ByteTxRx(self._port, i, address)
+                    if result == sdk.COMM_SUCCESS:
+                        values.append(int(value))
+                        break
+            if len(values) == 2:
+                out[i] = (values[0], values[1])
+        return out
+
     def set_torque(self, ids: Iterable[int], on: bool) -> None:
         for i in ids:
             self._write_item(i, self.table.torque_enable, 1, 1 if on else 0, "torque", "torque")

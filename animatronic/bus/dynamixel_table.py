@@ -25,10 +25,13 @@ class ControlTable:
     units_per_speed_unit: float  # position ticks per second for one speed unit
     hardware_error: int | None   # Hardware Error Status (X); AX reports errors in every status
     bus_watchdog: int | None
+    #: (Min Position Limit, Max Position Limit), 4 bytes each (X); None: the driver does not read
+    #: them (the AX-12A's angle limits are another item, not checked against a robot file).
+    position_limits: tuple[int, int] | None = None
 
 
 # X-series (XL330, XL430, XM430 share these; HARDWARE.md). 0.229 rpm x 4096 ticks / 60 s.
-X_SERIES = ControlTable(9, 64, 116, 4, 132, 4, 112, 4, 0.229 * 4096 / 60, 70, 98)
+X_SERIES = ControlTable(9, 64, 116, 4, 132, 4, 112, 4, 0.229 * 4096 / 60, 70, 98, position_limits=(52, 48))
 # AX-12A: 0.111 rpm per Moving Speed unit, 1024 ticks over 300 degrees (1228.8 per revolution).
 AX_SERIES = ControlTable(5, 24, 30, 2, 36, 2, 32, 2, 0.111 * 1228.8 / 60, None, None)
 

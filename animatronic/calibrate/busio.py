@@ -2,8 +2,8 @@
 
 Bus drivers live in `animatronic.bus`; the bus is opened through the command layer's
 `open_robot_bus` (which starts the simulator for port "sim"). This module only adds what
-`check` and `calibrate` need on top: a context manager, and the Dynamixel control-table position
-limits (Min/Max Position Limit, addresses 52/48 on the X series), read where the driver can.
+`check` and `calibrate` need on top: a context manager, and the position limits the servos
+themselves hold (Dynamixel's Min/Max Position Limit), read through the driver.
 
 The bus it yields is a `WholeTransactions` view: a stop signal (Ctrl-C, SIGTERM, SIGHUP) that
 arrives during a bus call is held until the call is over and raised then (issue 15.2: an
@@ -19,9 +19,6 @@ from typing import Any
 
 from animatronic.signals import deferred
 from calib.robot import BusConfig, Robot
-
-# X-series control table (HARDWARE.md): Max Position Limit 48, Min Position Limit 52, 4 bytes each.
-_MAX_POSITION_LIMIT, _MIN_POSITION_LIMIT = 48, 52
 
 
 #: The `Bus` calls that talk to the devices: each runs whole, whatever signal comes meanwhile.
@@ -61,32 +58,9 @@ def open_robot_bus(robot: Robot, bus_cfg: BusConfig | None = None) -> Iterator[A
         bus.close()
 
 
-#: Tries per control-table read: a reply lost on a busy bus must not pass for "nothing to compare".
-READ_TRIES = 5
-
-
-def read_position_limits(bus: object, robot: Robot, ids: list[int]) -> dict[int, tuple[int, int]] | None:
-    """Control-table position limits per id on a protocol-2 Dynamixel bus (an id missing: unreadable);
-    None where the bus has no such limits."""
-    if robot.bus.kind != "dynamixel" or robot.bus.protocol != 2:
-        return None
-    reader = getattr(bus, "read_position_limits", None)
-    if callable(reader):
-        return dict(reader(ids))
-    # The driver exposes its dynamixel-sdk handlers; read the two EEPROM items directly.
-    ph, port = getattr(bus, "_ph", None), getattr(bus, "_port", None)
-    if ph is None or port is None:
-        return None
-    out: dict[int, tuple[int, int]] = {}
-    for i in ids:
-        values = []
-        for address in (_MIN_POSITION_LIMIT, _MAX_POSITION_LIMIT):
-            for _ in range(READ_TRIES):
-                with deferred():
-                    value, result, _ = ph.read4ByteTxRx(port, i, address)
-                if result == 0:
-                    values.append(int(value))
-                    break
-        if len(values) == 2:
-            out[i] = (values[0], values[1])
-    return out
+def read_position_limits(bus: Any, robot: Robot, ids: list[int]) -> dict[int, tuple[int, int]] | None:
+    """The position limits the servos hold, per id (an id missing: unreadable); None where the bus
+    has no such limits (`animatronic.bus.base.StreamingBus.read_position_limits`). `robot` is
+    the file the bus was opened from (kept for the callers' signature)."""
+    limits = bus.read_position_limits(ids)
+    return None if limits is None else dict(limits)

@@ -9,22 +9,39 @@ from __future__ import annotations
 import argparse
 
 HELP = "the simulated servo bus on a pseudo-terminal"
-DEFAULT_MODEL = {"dynamixel": "XL330-M288-T", "maestro": "hobby", "ssc32": "hobby"}
-DEFAULT_IDS = {"dynamixel": "1", "maestro": "0", "ssc32": "0"}
+
+
+def _grouped(families: tuple, text) -> dict[str, list[str]]:
+    """{text(family): the names of the families that give it}: help lines name families with the
+    same default together ("1000000 for dynamixel, 115200 for maestro/ssc32")."""
+    groups: dict[str, list[str]] = {}
+    for f in families:
+        groups.setdefault(text(f), []).append(f.name)
+    return groups
+
+
+def _model_help(families: tuple) -> str:
+    def models(f) -> str:
+        protocols = sorted({p for m in f.models for p in m.protocols})
+        default = f.sim_model(None)
+        others = "".join(f"; {f.sim_model(p)} with --protocol {p}" for p in protocols if f.sim_model(p) != default)
+        return f"{', '.join(m.name for m in f.models)} on {{kinds}} (default {default}{others})"
+    return "; ".join(t.format(kinds="/".join(k)) for t, k in _grouped(families, models).items())
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("kind", nargs="?", choices=("dynamixel", "maestro", "ssc32"),
+    import animatronic.families as families
+    every = families.all_families()
+    parser.add_argument("kind", nargs="?", choices=families.names(),
                         help="which firmware to simulate (default: the robot file's bus kind)")
     parser.add_argument("--robot", metavar="ROBOT.yaml", help="simulate the servos this robot file lists")
     parser.add_argument("--ids", metavar="1,2,3", help="servo ids (Maestro/SSC-32: channels)")
-    from calib.models import models_for
-    # The one list of supported models (calib.models), as robot files accept them.
-    parser.add_argument("--model", help=f"servo model: {', '.join(models_for('dynamixel'))} on dynamixel "
-                        f"(default {DEFAULT_MODEL['dynamixel']}; AX-12A with --protocol 1); "
-                        f"{', '.join(models_for('maestro'))} on maestro/ssc32 (default {DEFAULT_MODEL['maestro']})")
-    parser.add_argument("--protocol", type=int, choices=(1, 2), help="Dynamixel protocol (default: the model's)")
-    parser.add_argument("--baud", type=int, help="line rate for byte timing (default: 1000000 for dynamixel, 115200 for maestro/ssc32)")
+    # The one list of supported models (the families' records), as robot files accept them.
+    parser.add_argument("--model", help=f"servo model: {_model_help(every)}")
+    parser.add_argument("--protocol", type=int, choices=sorted({p for f in every for m in f.models for p in m.protocols}),
+                        help="Dynamixel protocol (default: the model's)")
+    bauds = ", ".join(f"{b} for {'/'.join(k)}" for b, k in _grouped(every, lambda f: str(f.sim_baud)).items())
+    parser.add_argument("--baud", type=int, help=f"line rate for byte timing (default: {bauds})")
     parser.add_argument("--position", type=int, help="start position of every servo, device units")
     parser.add_argument("--trace", metavar="TRACE.csv", help="write everything the servos received")
     parser.add_argument("--faults", metavar="SPEC", help="e.g. seed=1,drop=0.05,unplug=2@3.5 (docs/cli.md)")
@@ -47,6 +64,7 @@ def _parse_ids(text: str) -> list[int]:
 
 def _specs(args: argparse.Namespace):
     """(kind, protocol, baud, specs, events, faults) from the robot file, scenario and options."""
+    import animatronic.families as families
     from animatronic.errors import ConfigError
     from firmware_sim import SimServoSpec
 
@@ -75,11 +93,14 @@ def _specs(args: argparse.Namespace):
         if scenario.servos:
             specs = scenario.servos
     if kind is None:
-        raise ConfigError("sim: say which bus to simulate: dynamixel, maestro or ssc32 (or give --robot)")
+        names = families.names()
+        raise ConfigError(f"sim: say which bus to simulate: {', '.join(names[:-1])} or {names[-1]} "
+                          "(or give --robot)")
+    family = families.get(kind)
     if args.ids is not None or not specs:
-        model = args.model or ("AX-12A" if kind == "dynamixel" and protocol == 1 else DEFAULT_MODEL[kind])
+        model = args.model or family.sim_model(protocol)
         specs = [SimServoSpec(id=i, model=model, position=args.position)
-                 for i in _parse_ids(args.ids or DEFAULT_IDS[kind])]
+                 for i in _parse_ids(args.ids or str(family.sim_id))]
     elif args.model or args.position is not None:
         specs = [SimServoSpec(id=s.id, model=args.model or s.model,
                               position=s.position if args.position is None else args.position,

@@ -50,6 +50,7 @@ The record (`Family`), field by field:
   than agreeing with it by construction.
 - `sim_baud` (int, bits/s): the simulator's default line rate, for its byte timing.
 - `sim_model` (protocol | None -> str): the model of a simulated servo that names none.
+- `sim_id` (int, default 0): the id of the one servo a simulator started without a list has.
 - `doc` (str): a paragraph on the family (its module's docstring).
 """
 

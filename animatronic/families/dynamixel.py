@@ -88,5 +88,6 @@ FAMILY = Family(
     dynamics={m.name: _dynamics(m) for m in MODELS},
     sim_baud=1_000_000,
     sim_model=lambda protocol: "AX-12A" if protocol == 1 else "XL330-M288-T",
+    sim_id=1,
     doc=__doc__ or "",
 )

@@ -102,6 +102,7 @@ class Family:
     dynamics: Mapping[str, ServoDynamics]
     sim_baud: int
     sim_model: Callable[[int | None], str]
+    sim_id: int = 0
     doc: str = field(default="", compare=False)
 
     def model(self, name: str) -> ServoModel | None:

@@ -1,13 +1,14 @@
 """The planner's model of each servo with its controller, and the prediction it makes.
 
 A goal sent at time t reaches the horn `delay_s` later: the servo's own response lag (`lag_s` of its
-dynamics) plus what the controller does with a frame:
+dynamics) plus what the controller does with a frame, its family record's `hold_frames` (frames)
+and `pulse_wait_s` (animatronic/families):
 
 - Dynamixel: the goal is taken at once and held until the next frame: on average half a frame late
   against the straight line through the goals the planner works with;
 - Pololu Maestro (speed 0 while streaming, as the driver sets it): the target jumps and is held for
   the frame (half a frame, like a Dynamixel), and goes out with the channel's next pulse, one every
-  `PULSE_PERIOD_S` (half of one on average);
+  20 ms (half of one on average);
 - SSC-32: each frame is a group move with T = the frame period, a linear ramp from the last pulse to
   the new one over one period, which its pulses sample as they go: exactly one frame late.
 
@@ -26,22 +27,18 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+import animatronic.families as families
+
 if TYPE_CHECKING:
     from calib.robot import Robot
     from calib.transmission import Calibration
 
-#: The controller's share of the delay, in frames (see the module docstring).
-HOLD_FRAMES = {"dynamixel": 0.5, "maestro": 0.5, "ssc32": 1.0}
 #: The prediction integrates each horn's motion in steps of at most this (s), and at least this many
 #: per frame: 5 ms at 100 Hz, 6.7 ms at 50 Hz. With the braking speed exact for the step (below),
 #: that is as close to the continuous motion (0.06-0.14 mm RMS on the shipped heads' shaped
 #: paragraph) as steps of 2.5 and 4 ms were with sqrt(2 a d), in half the steps.
 SUBSTEP_S = 0.007
 MIN_SUBSTEPS = 2
-#: Hobby servo pulses repeat every 20 ms (the Maestro's default period; analog servos expect 50 Hz).
-PULSE_PERIOD_S = 0.020
-#: ... and the share of that period a new target waits for its pulse, on average, per controller.
-PULSE_WAIT = {"dynamixel": 0.0, "maestro": 0.5, "ssc32": 0.0}
 
 
 @dataclass(frozen=True)
@@ -72,7 +69,8 @@ class Plant:
 
 def plants(robot: "Robot", cal: "Calibration", rate_hz: float) -> list[Plant]:
     """The servos of `cal` (in its order) as plants streamed at `rate_hz`."""
-    hold = HOLD_FRAMES[robot.bus.kind] / rate_hz + PULSE_WAIT[robot.bus.kind] * PULSE_PERIOD_S
+    family = families.get(robot.bus.kind)
+    hold = family.hold_frames / rate_hz + family.pulse_wait_s
     out = []
     for i, name in enumerate(cal.servo_names):
         s = robot.servos[name]
