@@ -37,6 +37,26 @@ def test_streaming_settings_return_delay_zero_and_watchdog_armed_then_disarmed(x
     assert all(sim.servo(i).get("Bus Watchdog") == 0 for i in NAMES)
 
 
+@pytest.mark.parametrize("protocol, model", [(2, "XL330-M288-T"), (1, "AX-12A")])
+def test_a_servo_already_at_return_delay_zero_keeps_its_torque(protocol, model):
+    """Return Delay Time is EEPROM (writable with torque off only): a servo that already has 0
+    must not go limp at every start (a held head would sag); one that has another value must."""
+    with start_sim("dynamixel", [SimServoSpec(id=i, model=model, position=512) for i in NAMES],
+                   protocol=protocol, baud=1_000_000) as sim:
+        bus = DynamixelBus(sim.port, 1_000_000, protocol, NAMES)
+        try:
+            bus.prepare_streaming(NAMES, 100.0)                  # first start: 250 -> 0, torque off
+            assert [sim.servo(i).get("Torque Enable") for i in NAMES] == [0, 0, 0]
+            assert [sim.servo(i).get("Return Delay Time") for i in NAMES] == [0, 0, 0]
+            bus.set_torque(NAMES, True)
+            sim.servo(2).set("Return Delay Time", 250)           # e.g. changed by another tool
+            bus.prepare_streaming(NAMES, 100.0)
+            assert [sim.servo(i).get("Torque Enable") for i in NAMES] == [1, 0, 1]
+            assert [sim.servo(i).get("Return Delay Time") for i in NAMES] == [0, 0, 0]
+        finally:
+            bus.close()
+
+
 def test_one_sync_write_per_frame_sets_every_goal(xbus):
     sim, bus = xbus
     bus.set_torque(NAMES, True)

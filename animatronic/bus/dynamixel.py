@@ -1,9 +1,10 @@
 """Dynamixel bus driver (Protocol 2.0 X-series, Protocol 1.0 AX-series) over `dynamixel-sdk`.
 
 Owns: one sync write of every goal per frame,
-present-position telemetry by sync read at a lower rate where the bus has time (HARDWARE.md), the
-streaming settings (Return Delay Time 0, Bus Watchdog armed so a dead host stops the servos), and
-turning silence, alert bits and Hardware Error Status into a `BusFault` that names the servo.
+present-position telemetry by sync read (the schedule, the silence counting and the held goals are
+`packet_bus.PacketBus`'s, shared with any packet protocol), the streaming settings (Return Delay
+Time 0, Bus Watchdog armed so a dead host stops the servos), and turning alert bits and Hardware
+Error Status into a `BusFault` that names the servo.
 Values are device ticks; clamping and calibration happen before values reach this module. The
 control-table addresses and error bits are `dynamixel_table`'s, the SDK port's timing `dynamixel_port`'s.
 """
@@ -16,29 +17,20 @@ from typing import Any
 
 import dynamixel_sdk as sdk
 
-from animatronic.bus.base import BusFault, StreamingBus, DriverTrace, port_error
+from animatronic.bus.base import BusFault, DriverTrace, port_error
 from animatronic.bus.dynamixel_port import PortHandler, default_latency_ms
 from animatronic.bus.dynamixel_table import (ALERT_BIT, AX_SERIES, P1_ERROR_BITS,
                                              WATCHDOG_UNIT_S, X_SERIES, describe_hardware_error)
+from animatronic.bus.packet_bus import MAX_TELEMETRY_GAP_S, RETRIES, SILENT_MIN_S, PacketBus
 from animatronic.errors import BusError
 
-#: Longest time without telemetry (fault detection) even when the bus never has time for it.
-MAX_TELEMETRY_GAP_S = 0.5
-#: A servo is declared gone after `silent_limit` missed reads spanning at least this long, from
-#: the first of them (longer than a reboot: a servo that resets is caught by its torque being off
-#: instead; and longer than a USB hiccup or a scheduler stall, which are not an unplugged servo).
-SILENT_MIN_S = 0.25
-#: Setup transactions (ping, writes with a status reply) are retried: a lost reply is not a fault.
-RETRIES = 5
+__all__ = ["DynamixelBus", "MAX_TELEMETRY_GAP_S", "RETRIES", "SILENT_MIN_S"]
 COMM_NAMES = {sdk.COMM_RX_TIMEOUT: "no reply", sdk.COMM_RX_CORRUPT: "corrupted reply",
               sdk.COMM_TX_FAIL: "write failed", sdk.COMM_PORT_BUSY: "port busy"}
 
 
-class DynamixelBus(StreamingBus):
+class DynamixelBus(PacketBus):
     """One Dynamixel bus. `names` maps id -> servo name for messages."""
-
-    has_feedback = True
-    can_release = True
 
     def __init__(self, port: str, baud: int = 1_000_000, protocol: int = 2,
                  names: Mapping[int, str] | None = None, *, latency_ms: float | None = None,
@@ -48,7 +40,7 @@ class DynamixelBus(StreamingBus):
             raise BusError(f"bus.protocol: {protocol} is not a Dynamixel protocol (1 or 2)")
         self.protocol = protocol
         self.table = X_SERIES if protocol == 2 else AX_SERIES
-        self.names = dict(names or {})
+        self.telemetry_size = self.table.present_size
         self.port_name = port
         self.baud = int(baud)
         self._port = PortHandler(port)
@@ -65,22 +57,13 @@ class DynamixelBus(StreamingBus):
         # Telemetry: 10 Hz where a sync read takes ~1 ms (1 Mbaud and up), 2 Hz on slow buses.
         if telemetry_hz is None:
             telemetry_hz = 10.0 if self.baud >= 1_000_000 else 2.0
-        self.telemetry_hz = float(telemetry_hz)
+        super().__init__(names, telemetry_hz=telemetry_hz, silent_limit=silent_limit)
         self.watchdog_s = float(watchdog_s)
-        self.silent_limit = int(silent_limit)
-        self._ids: list[int] = []
-        self._rate_hz = 100.0
-        self._silent: dict[int, int] = {}        # consecutive telemetry reads without a reply
-        self._first_miss: dict[int, float] = {}   # when each silent servo's silence was noticed
-        self._telemetry_count = 0
         self._last_write = 0.0
         self._armed: list[int] = []      # ids whose Bus Watchdog is armed
-        self._last_read = time.monotonic()
         self._pending: tuple[list[int], int, object] | None = None   # a sync read in flight
         self._collected: tuple[object, dict[int, tuple[int, int]]] | None = None
-        self._held: dict[int, int] = {}          # where re-armed servos hold (see held_goals)
-        self.counters = {"telemetry_reads": 0, "missing_replies": 0, "corrupt_replies": 0,
-                         "watchdog_trips": 0}
+        self.counters["watchdog_trips"] = 0
         self._write = sdk.GroupSyncWrite(self._port, self._ph, self.table.goal_position,
                                          self.table.goal_size)
 
@@ -214,12 +197,18 @@ class DynamixelBus(StreamingBus):
 
     # ---- streaming hooks ----------------------------------------------------------------------
     def prepare_streaming(self, ids: Iterable[int], rate_hz: float) -> None:
-        self._ids = list(ids)
-        self._rate_hz = float(rate_hz)
-        self._silent = {i: 0 for i in self._ids}
-        self._first_miss = {}
-        self.set_torque(self._ids, False)    # EEPROM is writable only with torque off
-        for i in self._ids:
+        """Return Delay Time 0 on every servo that has another value. It is EEPROM, writable
+        only with torque off: a servo already at 0 (every start after the first) keeps its
+        torque, so a head holding its pose does not sag while streaming starts."""
+        self.start_streaming(ids, rate_hz)
+        delays = self._read_block(self.streaming_ids, self.table.return_delay, 1)
+        for i, (_, error) in delays.items():
+            self._check_error_byte(i, error)
+        todo = [i for i in self.streaming_ids if delays.get(i, (None, 0))[0] != 0]
+        if not todo:
+            return
+        self.set_torque(todo, False)    # EEPROM is writable only with torque off
+        for i in todo:
             self._write_item(i, self.table.return_delay, 1, 0, "return delay", "return_delay_time")
 
     def begin_frames(self, ids: Iterable[int], *, watchdog: bool = True) -> None:
@@ -259,11 +248,7 @@ class DynamixelBus(StreamingBus):
         self._armed = armed
         for i, (value, _) in self._read_block(ids, self.table.present_position,
                                               self.table.present_size).items():
-            self._held[i] = _signed(value, self.table.present_size)
-
-    def held_goals(self) -> dict[int, int]:
-        held, self._held = self._held, {}
-        return held
+            self.hold_at(i, _signed(value, self.table.present_size))
 
     def recover(self) -> None:
         # An exception inside an SDK transaction leaves the port marked busy (every later
@@ -293,49 +278,38 @@ class DynamixelBus(StreamingBus):
         nbytes = 14 + n + n * (11 + size)
         return nbytes * self._port.tx_time_per_byte / 1000 + self._port.latency_ms / 1000
 
-    def service(self, frame: int, budget_s: float = float("inf")) -> dict[int, int] | None:
-        """Telemetry without blocking the frame (Protocol 2.0): the sync read requested after
-        frame k's write is collected just before frame k+1's, when its replies have long arrived,
-        and checked here. Protocol 1.0 has no sync read: it reads each servo now."""
-        if not self._ids or self.telemetry_hz <= 0:
-            return None
-        positions = None
+    def collect_telemetry(self) -> dict[int, int] | None:
+        """Protocol 2.0: the sync read requested after frame k's write is collected just before
+        frame k+1's, when its replies have long arrived, and checked here."""
         if self._pending is not None:
             self._finish_pending()
-        if self._collected is not None:
-            (item, size), replies = self._collected
-            self._collected = None
-            positions = self._check_replies(replies, item, size)
-        every = max(1, round(self._rate_hz / self.telemetry_hz))
-        suspect = any(self._silent.values())
-        if frame % every and not suspect:
-            return positions
-        overdue = time.monotonic() - self._last_read > MAX_TELEMETRY_GAP_S
-        if (self.read_estimate_s(len(self._ids), self.table.present_size) > budget_s
-                and not suspect and not overdue):
-            return positions  # the bus has no time this frame; telemetry waits for the next slot
-        # (When it never has time, e.g. a 16 ms USB latency timer at 100 Hz, a read is forced
-        # every MAX_TELEMETRY_GAP_S: a late frame now and then beats a dead servo unnoticed.)
-        self._last_read = time.monotonic()
-        self._telemetry_count += 1
+        if self._collected is None:
+            return None
+        (item, size), replies = self._collected
+        self._collected = None
+        return self._check_replies(replies, item, size)
+
+    def request_telemetry(self) -> dict[int, int] | None:
+        """Protocol 2.0: request a sync read (collected before the next write); Protocol 1.0 has
+        no sync read: it reads each servo now."""
         item = self._telemetry_item()
         address, size = {"position": (self.table.present_position, self.table.present_size),
                          "torque": (self.table.torque_enable, 1),
                          "watchdog": (self.table.bus_watchdog, 1)}[item]
         if self.protocol == 1:
             self.counters["telemetry_reads"] += 1
-            return self._check_replies(self._read_each(self._ids, address, size), item, size)
-        self._request(self._ids, address, size, (item, size))
-        return positions
+            return self._check_replies(self._read_each(self.streaming_ids, address, size), item, size)
+        self._request(self.streaming_ids, address, size, (item, size))
+        return None
 
     def _telemetry_item(self) -> str:
         """What this telemetry read asks: present positions, and every 5th read the servos' health.
         While every servo's watchdog is armed, health is the Bus Watchdog itself: armed, it reads
         the value written; tripped, 0xFF (goals refused: the servo froze); after a reset, 0 (RAM
         cleared, so torque is off too). Otherwise health is Torque Enable (0 after a reset)."""
-        if self._telemetry_count % 5:
+        if self.telemetry_count % 5:
             return "position"
-        armed = self.table.bus_watchdog is not None and set(self._ids) <= set(self._armed)
+        armed = self.table.bus_watchdog is not None and set(self.streaming_ids) <= set(self._armed)
         return "watchdog" if armed else "torque"
 
     def _check_replies(self, replies: dict[int, tuple[int, int]], item: str,
@@ -344,19 +318,11 @@ class DynamixelBus(StreamingBus):
         it read them."""
         positions: dict[int, int] = {}
         tripped: list[int] = []
-        for i in self._ids:
+        for i in self.streaming_ids:
             if i not in replies:
-                self._silent[i] += 1
-                # Timed from the first missed read, not the last reply (up to a telemetry
-                # period earlier): a 50 ms stall right after a read is not 150 ms of silence.
-                quiet_s = time.monotonic() - self._first_miss.setdefault(i, time.monotonic())
-                if self._silent[i] >= self.silent_limit and quiet_s >= SILENT_MIN_S:
-                    raise BusFault(f"{self.who(i)}: stopped answering "
-                                   f"({self._silent[i]} telemetry reads without a reply)",
-                                   i, "silent", answering=False)
+                self.missed(i)
                 continue
-            self._silent[i] = 0
-            self._first_miss.pop(i, None)
+            self.answered(i)
             value, error = replies[i]
             self._check_error_byte(i, error)
             if item != "position" and value == 0:
@@ -440,10 +406,6 @@ class DynamixelBus(StreamingBus):
                 if result == sdk.COMM_RX_CORRUPT:
                     self.counters["corrupt_replies"] += 1
         return got
-
-    def telemetry_stats(self) -> dict[str, int]:
-        return dict(self.counters)
-
 
 def _signed(value: int, size: int) -> int:
     bits = 8 * size
