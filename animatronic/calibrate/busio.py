@@ -6,7 +6,7 @@ Bus drivers live in `animatronic.bus`; the bus is opened through the command lay
 themselves hold (Dynamixel's Min/Max Position Limit), read through the driver.
 
 The bus it yields is a `WholeTransactions` view: a stop signal (Ctrl-C, SIGTERM, SIGHUP) that
-arrives during a bus call is held until the call is over and raised then (issue 15.2: an
+arrives during a bus call is held until the call is over and raised then (an
 interrupt inside a dynamixel-sdk transaction left the port "busy", and the way back to rest failed).
 """
 

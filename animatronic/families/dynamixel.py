@@ -48,7 +48,7 @@ def _dynamics(m: ServoModel) -> ServoDynamics:
     return ServoDynamics(speed=speed, accel=speed / RISE_S, lag_s=LAG_S[m.name], deadband=DEADBAND[m.name])
 
 
-#: dynamixel-sdk's PortHandler.setBaudRate accepts only these (docs/hardware.md).
+#: dynamixel-sdk's PortHandler.setBaudRate accepts only these (its source; docs/hardware.md).
 BAUDS = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000, 576000, 921600,
          1000000, 1152000, 2000000, 2500000, 3000000, 3500000, 4000000)
 
