@@ -31,7 +31,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-audio", action="store_true", help="never play audio (same clock)")
     options.add_shaping_argument(p)
     p.add_argument("--trace", metavar="TRACE.csv", help="record every value the servos received")
-    p.add_argument("--sim-faults", metavar="SPEC", help="faults to inject with --port sim (docs/cli.md)")
+    p.add_argument("--sim-faults", metavar="SPEC", help="faults to inject with --port sim (docs/cli.md, sim)")
 
 
 def run(args: argparse.Namespace) -> int:
