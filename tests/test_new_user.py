@@ -79,6 +79,15 @@ def test_stream_without_robot_uses_the_shipped_head_as_say_and_serve_do():
     assert "stream: first frame" in proc.stderr
 
 
+def test_stream_reads_a_foreign_phone_set_as_plan_and_preview_do(tmp_path):
+    """stream alone skipped the phone-set guess: MOCHA labels were an unknown-label error there."""
+    lab = tmp_path / "mocha.lab"  # MOCHA-TIMIT labels, seconds
+    lab.write_text("0 0.25 sil\n0.25 0.35 dh\n0.35 0.42 i\n0.42 0.5 s\n0.5 0.6 @\n0.6 0.8 sil\n")
+    proc = cli("stream", str(lab), "--lang", "en", "--port", "sim", "--no-audio")
+    assert proc.returncode == 0, proc.stderr
+    assert "labels read as phone set mocha" in proc.stderr
+
+
 def test_speed_has_one_range_and_one_message():
     low, tiny = cli("say", "Ciao", "--speed", "0"), cli("say", "Ciao", "--speed", "0.1")
     assert error_line(low) == "error: --speed: 0 is outside 0.25..4 (the speech rate factors festival speaks; 1 is its normal rate)"
