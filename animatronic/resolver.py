@@ -300,7 +300,10 @@ def _check_text(request: Request) -> Request:
 def _read_text(request: Request, ctx: Context) -> Resolved:
     from animatronic.tts import synthesizer
     synthesize = ctx.synthesize or synthesizer(request.tts)
-    kwargs = {"voice": request.voice} if request.voice else {}
+    kwargs: dict[str, Any] = {"voice": request.voice} if request.voice else {}
+    if request.tts == "espeak" and request.fallback is not None:
+        # espeak-ng's phonemes are mapped by a phone set, whose error suggests a fallback.
+        kwargs["fallback"] = request.fallback
     segments = synthesize(request.source, lang=request.lang, speed=request.speed,
                           wav_path=ctx.audio_path, timeout=30.0, **kwargs)
     return Resolved("text", request.source, request.source.strip(), list(segments),

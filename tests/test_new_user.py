@@ -198,3 +198,19 @@ def test_help_cites_no_file_the_repository_lacks(command):
     cited |= {name for name in re.findall(r"\b[A-Z_0-9]+\.md\b", proc.stdout) if name != "REPORT.md"}
     missing = [c for c in cited if not (ROOT / c).exists()]
     assert not missing, f"{command} --help cites {missing}"
+
+
+def test_fallback_reaches_espeaks_phone_set_mapping(tmp_path, monkeypatch):
+    """espeak-ng's phonemes go through a phone set whose error says "give a fallback": --fallback
+    (preview, say) now reaches that mapping instead of only the planner."""
+    from animatronic.errors import TimingError
+    from animatronic.resolver import Request, resolve
+    from animatronic.tts import espeak
+    shipped = ROOT / "config" / "phonesets" / "espeak-it.yaml"
+    lacking = tmp_path / "espeak-it-without-a.yaml"
+    lacking.write_text(shipped.read_text(encoding="utf-8").replace("\n  a: a\n", "\n"), encoding="utf-8")
+    monkeypatch.setitem(espeak.PHONESET_FOR_LANG, "it", str(lacking))
+    with pytest.raises(TimingError, match="give a fallback"):
+        resolve(Request("papà", ("text",), tts="espeak"))
+    got = resolve(Request("papà", ("text",), tts="espeak", fallback="e"))
+    assert "e" in {s.label for s in got.segments} and "a" not in {s.label for s in got.segments}

@@ -79,8 +79,10 @@ def phoneset_for(lang: str) -> str:
 
 def synthesize(text: str, lang: str = "it", speed: float = 1.0,
                wav_path: str | os.PathLike[str] | None = None, voice: str | None = None,
-               timeout: float | None = None, raw: bool = False) -> list[Segment]:
-    """Speak `text`; write the WAV (22050 Hz) to `wav_path` if given; return mapped segments."""
+               timeout: float | None = None, raw: bool = False,
+               fallback: str | None = None) -> list[Segment]:
+    """Speak `text`; write the WAV (22050 Hz) to `wav_path` if given; return mapped segments
+    (`fallback`: the label for a phoneme the phone set does not map, instead of an error)."""
     if lang not in PHONESET_FOR_LANG:
         raise ConfigError(f"--lang: the espeak-ng phone maps cover {', '.join(PHONESET_FOR_LANG)}, "
                           f"not {lang!r}")
@@ -108,7 +110,7 @@ def synthesize(text: str, lang: str = "it", speed: float = 1.0,
     if raw:
         return segments
     from animatronic.timings.phonesets import map_labels
-    return map_labels(segments, phoneset=PHONESET_FOR_LANG[lang])
+    return map_labels(segments, phoneset=PHONESET_FOR_LANG[lang], fallback=fallback)
 
 
 def _split_language_switches(events: list[tuple[int, str]], voice: str):
