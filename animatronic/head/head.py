@@ -25,6 +25,7 @@ from typing import Any
 
 from animatronic.bus.base import BusFault
 from animatronic.errors import AnimatronicError, ConfigError, FaultError
+from animatronic.languages import DEFAULT_LANGUAGE
 from animatronic.head.prepare import Planner, Prepared
 from animatronic.head.runner import Runner
 from animatronic.head.utterance import Utterance, UtteranceResult
@@ -76,7 +77,7 @@ class Head:
 
     # ---- opening and closing ---------------------------------------------------------------
     @classmethod
-    def open(cls, robot: str | None = None, port: str | None = None, *, lang: str = "it",
+    def open(cls, robot: str | None = None, port: str | None = None, *, lang: str = DEFAULT_LANGUAGE,
              params: str | None = None, tts: str = "festival", audio: bool = True,
              shaping: bool = True, trace: str | None = None, sim_faults: str | None = None,
              on_event: EventFn | None = None,
@@ -84,14 +85,13 @@ class Head:
         """Load the robot file (default: the shipped Dynamixel head), open its bus (`port`, else
         the file's; "sim" starts the simulator), bring every servo gently to neutral. `shaping`
         False streams the calibrated plan unshaped (`--shaping off`)."""
-        from animatronic.paths import shipped
-        from animatronic.pipeline import load_param_set
-        from calib.robot import load_robot
-        if tts not in ("festival", "espeak"):
-            raise ConfigError(f"tts: {tts!r} is not one of festival, espeak")
-        param_set = load_param_set(params, lang)
-        robot_file = load_robot(robot or shipped("robots", "dynamixel-head.yaml"),
-                                channels=param_set.channels)
+        from animatronic.languages import check_language
+        from animatronic.resolver import Request, load_params, load_robot
+        from animatronic.tts import check_tts
+        check_tts(tts, "tts")
+        param_set = load_params(Request("", lang=check_language(lang, "lang"), params=params,
+                                        named="field"))
+        robot_file = load_robot(robot, param_set.channels)
         planner = Planner(robot_file, param_set, params, lang, shaping=shaping, note=log)
         head = cls(planner, {"port": port, "trace_path": trace, "sim_faults": sim_faults},
                    tts=tts, audio=audio, on_event=on_event, log=log)
@@ -166,7 +166,7 @@ class Head:
         if not isinstance(text, str) or not text.strip():
             raise ConfigError("text: nothing to say")
         self.planner.for_lang(lang)          # an unknown language is refused now, not later
-        return self._enqueue(Utterance(self, "say", {"text": text, "lang": lang, "voice": voice,
+        return self._enqueue(Utterance(self.cancel, "say", {"text": text, "lang": lang, "voice": voice,
                                                      "speed": speed, "no_audio": no_audio}, id), wait)
 
     def play(self, timings: str, wav: str | None = None, *, lang: str | None = None,
@@ -174,7 +174,7 @@ class Head:
              id: Any = None) -> Utterance:
         """Speak speech synthesised elsewhere: a timing file (any format `plan` reads) and its wav.
         The file is read and planned now, so a bad one raises here (`TimingError`)."""
-        utterance = Utterance(self, "play", {"timings": timings, "wav": wav, "lang": lang,
+        utterance = Utterance(self.cancel, "play", {"timings": timings, "wav": wav, "lang": lang,
                                              "no_audio": no_audio}, id)
         self._check_open()
         utterance.prepared = self.planner.play(timings, wav, lang=lang, fmt=fmt)
@@ -260,7 +260,8 @@ class Head:
                 raise FaultError(result.message)
         return utterance
 
-    def _cancel(self, utterance: Utterance) -> None:
+    def cancel(self, utterance: Utterance) -> None:
+        """Cut `utterance` if it is speaking, or drop it from the queue (`Utterance.cancel`)."""
         with self._cv:
             if utterance is self._current:
                 utterance.cancelled.set()
@@ -279,7 +280,7 @@ class Head:
     def _end(self, utterance: Utterance, result: UtteranceResult, fields: dict[str, Any]) -> None:
         if result.state in ("error", "fault"):
             fields = {"message": result.message, **fields}
-        utterance._end(result, lambda: self._emit(utterance, result.state, fields))
+        utterance.end(result, lambda: self._emit(utterance, result.state, fields))
 
     def _emit(self, utterance: Utterance, event: str, fields: dict[str, Any]) -> None:
         if self.on_event is not None:

@@ -91,6 +91,18 @@ def parse_listen(spec: str, token: bool) -> tuple[str, int]:
     return host, port
 
 
+def bind(listen: tuple[str, int]) -> socket.socket:
+    """The listening TCP socket for `listen`, bound now: a port that is taken (or an address this
+    machine does not have) is refused before the head is opened and its servos move."""
+    host, port = listen
+    try:
+        infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)
+        family, _, _, _, address = infos[0]
+        return socket.create_server(address, family=family)
+    except OSError as e:
+        raise ConfigError(f"--listen {host}:{port}: cannot listen there: {e.strerror or e}") from None
+
+
 def is_loopback(host: str) -> bool:
     if host == "localhost":
         return True
@@ -367,12 +379,16 @@ class Server:
         detail = f": {error.__class__.__name__}: {error}" if error is not None else ""
         self.log(f"serve: {context.get('message', 'connection error')}{detail}\n")
 
-    async def run(self, listen: tuple[str, int] | None, socket_path: str | None) -> None:
+    async def run(self, listen: tuple[str, int] | None, socket_path: str | None,
+                  sock: socket.socket | None = None) -> None:
+        """Serve until quit; `sock`: the socket `bind(listen)` made (bound before the head opened)."""
         self.stop_event = asyncio.Event()
         self.loop.set_exception_handler(self.on_loop_error)
         servers = []
         if listen is not None:
-            server = await asyncio.start_server(self.serve_stream, listen[0], listen[1],
+            if sock is None:
+                sock = bind(listen)
+            server = await asyncio.start_server(self.serve_stream, sock=sock,
                                                 limit=self.limits.max_line, ssl=self.tls,
                                                 ssl_handshake_timeout=self.limits.hello_timeout
                                                 if self.tls is not None else None)
