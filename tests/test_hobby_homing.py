@@ -1,4 +1,4 @@
-"""Maestro and SSC-32 heads are homed gently (issue 15.3): a simulator started away from neutral,
+"""Maestro and SSC-32 heads are homed gently (docs/robot.md, Safety): a simulator started away from neutral,
 then the simulated horn's own motion before the first streamed frame is never faster than the
 robot's neutral speed. (These boards report the pulse they generate; turning it off at start-up,
 as the session once did for every bus, made the next pulse jump and the servo race to neutral.)"""
@@ -13,7 +13,7 @@ import pytest
 from animatronic.simbus import open_robot_bus
 from animatronic.engine.params import load_default_params
 from animatronic.paths import shipped
-from animatronic.stream.session import RobotSession
+from animatronic.stream.session import RobotSession, unshaped
 from animatronic.trajectory import Trajectory
 from calib.robot import load_robot
 from calib.transmission import Calibration
@@ -30,7 +30,7 @@ def approach_motion(robot_file: str, start: int, tmp_path):
     trace = tmp_path / "trace.csv"
     with RobotSession(robot, cal, opener=open_robot_bus, port="sim", trace_path=str(trace),
                       sim_start={i: start for i in cal.ids}, log=lambda s: None) as session:
-        session.stream(rest, status=False)
+        session.stream(unshaped(rest, cal, robot), status=False)
     with open(trace, newline="") as f:
         rows = [(float(a), int(b), c, int(float(d))) for a, b, c, d in list(csv.reader(f))[1:]]
     voice = next(t for t, _, c, _ in rows if c == "voice_start")

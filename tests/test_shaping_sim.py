@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from animatronic.commands.simrun import run_on_sim
+from animatronic.simrun import run_on_sim
 from animatronic.engine.params import load_default_params
 from animatronic.paths import shipped
 from animatronic.segments import Segment
@@ -25,7 +25,7 @@ def papa(speed: float) -> list[Segment]:
 
 
 def closing_run(robot, segs, shaping: bool = True, tries: int = 2):
-    """The run (of up to `tries`, as issue 10 measures: best of two) that closed the most
+    """The run (of up to `tries`, as the closure benchmark measures: best of two) that closed the most
     bilabials: a loaded machine skips late frames, and a skipped frame can cost a closure."""
     best = None
     for _ in range(tries):

@@ -1,8 +1,8 @@
-"""Parameter files (MODEL.md "The parameter file"): loading, validation, lookup, writing back.
+"""Parameter files (docs/model.md, docs/cli.md "Parameter file"): loading, validation, lookup, writing back.
 
 A file is validated once, here, into a `ParamSet` whose coefficients are one dense table
 `table[coefficient, phoneme, channel]`, resolved through the lookup chain
-channel level -> phoneme level -> `defaults` -> MODEL.md's default column.
+channel level -> phoneme level -> `defaults` -> docs/model.md's default column.
 Every error names the file, the phoneme and the key.
 """
 
@@ -19,6 +19,7 @@ import numpy as np
 import yaml
 
 from animatronic.errors import ConfigError
+from animatronic.languages import DEFAULT_LANGUAGE, LANGUAGES, check_language
 from animatronic.fileio import atomic_write
 from animatronic.paths import shipped
 
@@ -27,7 +28,7 @@ COEFFICIENTS: tuple[str, ...] = (
     "target", "alpha", "theta_bw", "theta_fw", "c_bw", "c_fw", "resistance",
     "beta_bw", "beta_fw", "p_bw", "p_fw", "anchor",
 )
-#: MODEL.md's default column (target has none: it is required).
+#: docs/model.md's default column (target has none: it is required).
 DEFAULTS: dict[str, float] = {
     "alpha": 1.0, "theta_bw": 15.0, "theta_fw": 15.0, "c_bw": 1.0, "c_fw": 1.0,
     "resistance": 0.97, "beta_bw": 0.0, "beta_fw": 0.0, "p_bw": 1.0, "p_fw": 1.0, "anchor": 0.5,
@@ -126,19 +127,17 @@ class _Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # libyaml's parse
 
 
 def default_params_path(lang: str) -> Path:
-    if lang not in ("it", "en"):
-        raise ConfigError(f"--lang: {lang!r} is not one of it, en")
-    return shipped("params", f"{lang}.yaml")
+    return shipped("params", f"{check_language(lang)}.yaml")
 
 
-def load_default_params(lang: str = "it") -> ParamSet:
+def load_default_params(lang: str = DEFAULT_LANGUAGE) -> ParamSet:
     return load_params(default_params_path(lang))
 
 
 def shipped_set_knowing(labels: Iterable[str]) -> str | None:
     """The language of a shipped set that knows every one of `labels` (for an error's hint), if any."""
     wanted = list(labels)
-    for lang in ("it", "en"):
+    for lang in LANGUAGES:
         try:
             known = load_default_params(lang)
         except ConfigError:  # a damaged installation: no hint rather than a second error
@@ -254,7 +253,7 @@ def _number(value: Any, name: str, where: str, key: str) -> float:
     return v
 
 
-#: Upper bounds beyond MODEL.md's validity rules, far outside any face: they keep every term of
+#: Upper bounds beyond docs/model.md's validity rules, far outside any face: they keep every term of
 #: F finite (|tau|^c, (tau/g)^p, T * S) for any input the engine accepts, so no output is NaN or inf.
 MAX_EXPONENT = 20.0
 MAX_MAGNITUDE = 1e6

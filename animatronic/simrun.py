@@ -7,7 +7,7 @@
 Plans the segments, shapes the plan (`--shaping on|off`), streams it in real time through
 `--port sim` (the same session, driver and simulator code as `say`; no audio, same clock), and
 reads back what the simulated servos did from the simulator's trace (`animatronic.shaping.achieved`).
-The command layer owns it because it starts the simulator.
+It sits beside the commands (not in a stage) because it starts the simulator.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from animatronic.trajectory import Trajectory
 from calib.robot import Robot
 from calib.transmission import Calibration
 
-#: Issue 10's Italian paragraph (29 bilabials in Festival's Italian timing).
+#: The closure benchmark's Italian paragraph, dense in /p b m/ (29 bilabials in Festival's Italian timing).
 ITALIAN_TEXT = ("Mamma mia, il babbo porta pane e burro. Bevo una bibita fresca prima di partire. "
                 "Mi piace molto il pomodoro maturo. Ho comprato un ombrello blu per Paola.")
 #: An English text for the same targets, as dense in /p b m/ (Festival's English timing).
