@@ -3,7 +3,6 @@ offsets, gains and targets on synthetic speakers made with the engine, the prior
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
