@@ -8,11 +8,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import articulatory
-from animatronic.engine.params import load_default_params, load_params
-from animatronic.fit.english import SENTENCE_FIT, fit, judged, load_recording
+from animatronic.engine.params import IDX, load_default_params, load_params
+from animatronic.fit.english import (CHANNELS, JAW_BOX, SENTENCE_FIT, fit, informs_targets, judged, load_recording,
+                                     phone_class, plausible_start, target_boxes)
 
 SHARED = ("haskins/F01_B01_S01_R01_N.mat", "mocha/fsew0_001.ema", "xrmb/jw11_tp005.txy")
 BEFORE = Path(__file__).resolve().parents[1] / "docs" / "fit" / "en-mapped.yaml"
@@ -46,26 +48,96 @@ def test_sensor_distances_are_millimetres(recordings):
 
 
 @needs_all
-def test_haskins_lips_held_out(recordings, held_out):
-    """F01 planned by the fit of MOCHA and the X-ray microbeam only: the lips reach r >= 0.75, and
-    both lips and jaw follow the speaker better than the Italian-mapped start."""
+def test_haskins_held_out(recordings, held_out):
+    """F01 planned by the fit of MOCHA alone (the X-ray microbeam informs no target): measured
+    lips 0.74, jaw 0.58 (docs/performance.md); both far above the Italian-mapped start (0.61, 0.23)."""
     before = judged(recordings["haskins"], load_params(BEFORE))
     lips, jaw = held_out["haskins"]
-    assert lips >= 0.75 and lips > before[0] + 0.1
-    assert jaw > before[1] + 0.05
+    assert lips >= 0.72 and lips > before[0] + 0.1
+    assert jaw >= 0.55 and jaw > before[1] + 0.3
 
 
 @needs_all
-def test_no_recording_loses_lip_r_held_out(recordings, held_out):
+def test_no_recording_loses_r_held_out(recordings, held_out):
+    """Held out, every recording's lips and jaw follow at least as well as with the mapped set, and
+    the mean is what docs/performance.md reports (lips 0.762, jaw 0.610)."""
     before = load_params(BEFORE)
     for name, rec in recordings.items():
-        assert held_out[name][0] >= judged(rec, before)[0] - 0.02, name
+        b = judged(rec, before)
+        assert held_out[name][0] >= b[0] and held_out[name][1] >= b[1], (name, b, held_out[name])
+    assert np.mean([h[0] for h in held_out.values()]) >= 0.75
+    assert np.mean([h[1] for h in held_out.values()]) >= 0.60
+
+
+@needs_all
+def test_normalisation_stays_physical(recordings):
+    """Each speaker's gain inside 0.5-2 and offset within 2 mm of its tightest posture: the fit of
+    all three (the shipped file's) on every channel."""
+    out = fit(list(recordings.values()), load_params(BEFORE))
+    norm = out.solution.normalisation
+    assert set(norm.speakers) == {"F01", "fsew0"}       # the /sa/ series informs nothing
+    lo, hi = SENTENCE_FIT.gain_range
+    assert np.all(norm.gain >= lo - 1e-9) and np.all(norm.gain <= hi + 1e-9)
+    for s, sp in enumerate(norm.speakers):
+        y = np.concatenate([t.y for t in out.fit_tokens if t.name.startswith(sp)])
+        tight = np.percentile(y, 2, axis=0)
+        assert np.all(np.abs(norm.offset[s] - tight) <= SENTENCE_FIT.offset_margin + 1e-9), sp
+
+
+@needs_all
+def test_two_phone_series_informs_no_target(recordings):
+    before = load_params(BEFORE)
+    assert not informs_targets(recordings["xrmb"])
+    assert informs_targets(recordings["haskins"]) and informs_targets(recordings["mocha"])
+    with_sa = fit(list(recordings.values()), before).fitted
+    without = fit([recordings["haskins"], recordings["mocha"]], before).fitted
+    assert np.array_equal(with_sa.table, without.table)
+
+
+@needs_all
+def test_shipped_file_is_the_fit(recordings):
+    """config/params/en.yaml is the fit of the three (to its two decimals), and a phone seen in fewer
+    than min_frames frames (/w/: 3 in MOCHA) keeps its plausible start."""
+    before = load_params(BEFORE)
+    fitted, shipped = fit(list(recordings.values()), before).fitted, load_default_params("en")
+    start = plausible_start(before)
+    t = IDX["target"]
+    for ch in CHANNELS:
+        c, cs = fitted.channels.index(ch), shipped.channels.index(ch)
+        for ph in shipped.phonemes:
+            assert abs(shipped.table[t, shipped.phonemes.index(ph), cs]
+                       - fitted.table[t, fitted.phonemes.index(ph), c]) <= 0.0051, (ph, ch)
+        w = start.phonemes.index("w")
+        assert shipped.table[t, shipped.phonemes.index("w"), cs] == pytest.approx(start.table[t, w, c], abs=0.0051)
+
+
+def test_shipped_targets_are_plausible():
+    """Without data: every target of the shipped file in its class's box; every open vowel's jaw
+    above every mid vowel's, close vowel's and consonant's but the mid vowels at the boxes' shared
+    14 mm; mid vowels' jaw on average above close vowels' and consonants'."""
+    ps = load_default_params("en")
+    t = IDX["target"]
+    for ph, ch, lo, hi in target_boxes(ps):
+        if ch != "JO" and ph in ps.closures:
+            continue
+        v = ps.table[t, ps.phonemes.index(ph), ps.channels.index(ch)]
+        assert lo - 0.0051 <= v <= hi + 0.0051, (ph, ch, v)
+    jo = ps.channels.index("JO")
+    by_class: dict[str, list[float]] = {}
+    for p, ph in enumerate(ps.phonemes):
+        if ph != ps.silence:
+            by_class.setdefault(phone_class(ph), []).append(float(ps.table[t, p, jo]))
+    assert min(by_class["open"]) > max(by_class["close"] + by_class["consonant"]) + 1.0
+    assert min(by_class["open"]) >= max(by_class["mid"])
+    assert np.mean(by_class["mid"]) > np.mean(by_class["close"]) + 2.0
+    assert np.mean(by_class["mid"]) > np.mean(by_class["consonant"]) + 2.0
+    assert JAW_BOX["open"][0] >= JAW_BOX["consonant"][1]
 
 
 @needs_all
 def test_shipped_set_follows_its_recordings(recordings):
-    """config/params/en.yaml, fitted on all three: in-sample, every recording's lips and jaw
-    follow better than with the mapped set."""
+    """config/params/en.yaml, fitted on F01 and MOCHA: in-sample, every recording's lips and jaw
+    follow better than with the mapped set (the /sa/ series too, which it was not fitted on)."""
     before, shipped = load_params(BEFORE), load_default_params("en")
     for name, rec in recordings.items():
         b, s = judged(rec, before), judged(rec, shipped)

@@ -29,22 +29,83 @@ from animatronic.fit.pipeline import Options, pearson
 from animatronic.fit.solve import FitToken
 from animatronic.engine.params import ParamSet
 
+#: Phone classes of the English (Festival "radio") set, by how far the jaw opens for them. Diphthongs
+#: by their onset, glides with the vowel they glide from, /hh hv/ (shaped by their neighbours) with
+#: the consonants; every phoneme not named here but the silence is a consonant.
+OPEN_VOWELS = ("aa", "ae", "ao", "aw", "ay", "oy")
+MID_VOWELS = ("ah", "eh", "ey", "ax", "axr", "er", "ow")
+CLOSE_VOWELS = ("ih", "iy", "uh", "uw", "y", "w")
+#: Jaw targets (JO, mm of the parameter file) per class: open vowels at least the mapped /aa/
+#: (14.05, the least open of the mapped open vowels) and at most 24 (a fifth beyond the widest
+#: mapped vowel, /ae/'s 19.85); mid vowels 9 to 14; close vowels and consonants at most the mapped
+#: /iy/'s 12.3 (the most open close vowel). So no consonant's or close vowel's jaw is above an
+#: open vowel's, whatever the data say (docs/fit.md, "Plausible targets").
+JAW_BOX = {"open": (14.0, 24.0), "mid": (9.0, 14.0), "close": (0.0, 12.3), "consonant": (0.0, 12.3)}
+#: Lip heights (ULO, LLO) of every phoneme but the closures: from contact (only a closure presses the
+#: lips together) to the mapped set's largest (ULO 5.92, LLO 10.52 mm: /ae eh/) for close vowels and
+#: consonants, whose lips part as the jaw lets them, and 1.5 times that for open and mid vowels,
+#: which part them at least about half as far as the mapped set's least open such vowel does
+#: (ULO 1.5, LLO 3 mm), since no one says /a/ with the lips together.
+LIP_BOX = {"ULO": (0.0, 5.92), "LLO": (0.0, 10.52)}
+VOWEL_LIP_BOX = {"ULO": (1.5, 8.9), "LLO": (3.0, 15.8)}
+
+
+def phone_class(ph: str) -> str:
+    return ("open" if ph in OPEN_VOWELS else "mid" if ph in MID_VOWELS
+            else "close" if ph in CLOSE_VOWELS else "consonant")
+
+
+def target_boxes(ps: ParamSet) -> tuple[tuple[str, str, float, float], ...]:
+    """(phoneme, channel, lo, hi) of every phoneme of `ps` but the silence: JAW_BOX by class, LIP_BOX."""
+    out = []
+    for ph in ps.phonemes:
+        if ph == ps.silence:
+            continue
+        out.append((ph, "JO", *JAW_BOX[phone_class(ph)]))
+        lips = VOWEL_LIP_BOX if phone_class(ph) in ("open", "mid") else LIP_BOX
+        out += [(ph, ch, lo, hi) for ch, (lo, hi) in lips.items()]
+    return tuple(out)
+
+
+def plausible_start(ps: ParamSet) -> ParamSet:
+    """`ps` with every target of CHANNELS clipped into its box (target_boxes), closures' lips as they
+    are: the start of the fit, and the value of every phoneme the fit does not move. The mapped
+    set has consonants above the open vowels (/l/ 18.08, /k g n ng/ 13.56 against /aa/ 14.05)."""
+    from animatronic.engine.params import IDX
+
+    closures = set(ps.closures)
+    table = ps.table.copy()
+    for ph, ch, lo, hi in target_boxes(ps):
+        if ch != "JO" and ph in closures:
+            continue
+        p, c = ps.phonemes.index(ph), ps.channels.index(ch)
+        table[IDX["target"], p, c] = np.clip(table[IDX["target"], p, c], lo, hi)
+    return ps.with_table(table)
+
+
 #: The options of the shipped English fit (`animatronic fit --channels ULO,LLO,JO --normalise
-#: --prior 0.003 --lead 0.01 --keep-closures --speech-only --free target --bound target=0:
-#: --max-evaluations 300`): per-phone targets of the lips' heights and the jaw, none below
-#: contact and rest (a phone that is not a closure does not press the lips together, and with each
-#: speaker's offset free nothing else tells a recording without a bilabial where contact is),
-#: each speaker's offset and gain, the closure phones' dominance and lip targets kept (Table 2),
-#: pauses out of the fit, the movement 10 ms ahead of the phone timings. The prior's weight (of
-#: 3e-4 to 3e-2) and the lead (of 0 to 40 ms) are those with the best mean of the
-#: leave-one-recording-out r of lips and jaw (docs/performance.md). Freeing the dominance (theta)
-#: or the anchor instead of a lead, or tying the phones of one initial class, scored lower held out.
-SENTENCE_FIT = Options(free="target", normalise=True, prior=3e-3, keep_closures=True, speech_only=True,
-                       max_evaluations=300, lead=0.01, bounds=("target=0:",))
+#: --prior 0.01 --lead 0.01 --keep-closures --speech-only --free target --bound target=0:
+#: --max-evaluations 300`, with the guards below, which only this module sets): per-phone targets
+#: of the lips' heights and the jaw inside their class's box (target_boxes), each speaker's offset
+#: within 4 mm of its tightest posture and gain within 0.5-2 (speakers.py, "Bounds"), a phoneme
+#: with fewer than 10 frames (0.1 s) of evidence kept at its start, and the prior of one seen in n
+#: frames sqrt(1 + 30/n) times the others'; the closure phones' dominance and lip targets kept
+#: (Table 2), pauses out of the fit, the movement 10 ms ahead of the phone timings. The prior's
+#: weight, the lead and the guards' numbers are those with the best mean of the
+#: leave-one-recording-out r of lips and jaw (docs/performance.md).
+SENTENCE_FIT = Options(free="target", normalise=True, prior=1e-2, keep_closures=True, speech_only=True,
+                       max_evaluations=300, lead=0.01, bounds=("target=0:",), min_frames=5, thin_frames=30.0,
+                       gain_range=(0.5, 2.0), offset_margin=2.0)
+#: Why the normalisation's bounds (SENTENCE_FIT.gain_range, offset_margin), as en.yaml's header says it.
+GAIN_NOTE = ("adult speakers' lip and jaw movements differ in size by well under a factor of two; "
+             "the model's contact and rest are the tightest posture of every speaker")
 #: The channels fitted: the lips' heights and the jaw. The lips' protrusion (ULP, LLP) is recorded
 #: too, but its real range is many times the mapped set's (the speakers' gains ran to their bounds,
 #: x0.02 to x50): a scale the normalisation cannot tell from the targets, so it stays as mapped.
 CHANNELS = ["ULO", "LLO", "JO"]
+#: A recording informs the targets only if it speaks at least this many phones: the X-ray microbeam
+#: /sa/ series has two, which its speaker's offset and gain alone fit whatever the two targets are.
+MIN_PHONES = 4
 
 KINDS = {".mat": "haskins", ".ema": "mocha", ".txy": "xrmb"}
 
@@ -105,9 +166,26 @@ def fit_tokens(recordings: list[Recording], init: ParamSet, options: Options = S
     return prepare([r.token for r in recordings], init, CHANNELS, options.speech_only)
 
 
-def fit(recordings: list[Recording], init: ParamSet, options: Options = SENTENCE_FIT, progress=None):
-    """The FitOutcome of the sentence fit on these recordings (the fitted set has options.lead)."""
+def informs_targets(rec: Recording) -> bool:
+    """Whether the recording speaks MIN_PHONES phones (not counting the silence)."""
+    labels = {s.label for s in rec.token.segments} - {"pau", "sp", "sil", "h#", "#", "_", "SIL", "brth"}
+    return len(labels) >= MIN_PHONES
+
+
+def fit(recordings: list[Recording], init: ParamSet, options: Options = SENTENCE_FIT, progress=None,
+        plausible: bool = True):
+    """The FitOutcome of the sentence fit on these recordings (the fitted set has options.lead); with
+    `plausible`, from init's plausible_start, every target inside its box (target_boxes).
+    Recordings that do not inform targets (informs_targets) are left out of it."""
+    from dataclasses import replace
+
     from animatronic.fit.pipeline import fit_prepared, with_lead
 
     init = with_lead(init, options.lead)
-    return fit_prepared(init, CHANNELS, fit_tokens(recordings, init, options), [], options, [], progress)
+    if plausible:
+        init = plausible_start(init)
+        options = replace(options, target_boxes=target_boxes(init))
+    used = [r for r in recordings if informs_targets(r)]
+    if not used:
+        raise ConfigError("no recording speaks enough phones to fit targets on")
+    return fit_prepared(init, CHANNELS, fit_tokens(used, init, options), [], options, [], progress)

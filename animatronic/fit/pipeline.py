@@ -41,6 +41,12 @@ class Options:
     speech_only: bool = False               # score and fit the frames inside speech segments only
     leave_out: bool = False                 # also fit once per recording left out, and score on it
     lead: float | None = None               # s: the fitted file's lead (docs/model.md); None: INIT's
+    # Guards of a fit of few recordings (docs/fit.md, "Plausible targets"), all off by default:
+    min_frames: int = 0                     # a phoneme with fewer frames inside its segments stays as INIT has it
+    thin_frames: float = 0.0                # prior of a phoneme seen in n frames x sqrt(1 + thin_frames / n)
+    gain_range: tuple[float, float] | None = None   # each speaker's gain inside it (--normalise)
+    offset_margin: float | None = None      # mm: each offset within this of the speaker's tightest posture
+    target_boxes: Sequence[tuple[str, str, float, float]] = ()   # (phoneme, channel, lo, hi) of its target
 
 
 @dataclass
@@ -248,6 +254,12 @@ def fit_prepared(init: ParamSet, channels: list[str], fit_tokens: list[FitToken]
     ps = init.select_channels(channels)
     free = parse_free(options.free)
     phonemes = choose_phonemes(fit_tokens, ps, options.phonemes)
+    frames = phoneme_frames(fit_tokens, len(ps.phonemes))
+    if options.min_frames:
+        thin = [ps.phonemes[p] for p in phonemes if frames[p] < options.min_frames]
+        if thin:
+            notes.append(f"fewer than {options.min_frames} frames, kept as {init.path} has them: {', '.join(thin)}")
+        phonemes = [p for p in phonemes if frames[p] >= options.min_frames]
     ties = parse_ties(options.ties, free, ps)
     if options.tie_classes:
         from animatronic.fit.problem import identical_classes
@@ -269,11 +281,17 @@ def fit_prepared(init: ParamSet, channels: list[str], fit_tokens: list[FitToken]
     if options.keep_closures:
         from animatronic.fit.problem import keep_closures
         problem = keep_closures(problem)
+    if options.target_boxes:
+        problem = box_targets(problem, options.target_boxes)
     if options.normalise:
         from animatronic.fit.speakers import solve_normalised
+        # A phoneme seen in few frames is pulled harder towards its start (its evidence is thin).
+        factor = np.array([np.sqrt(1.0 + options.thin_frames / max(float(sum(frames[p] for p in fp.phonemes)), 1.0))
+                           for fp in problem.free])
         solution = solve_normalised(problem, fit_tokens, prior_weight=options.prior,
                                     max_evaluations=options.max_evaluations, ftol=options.ftol,
-                                    progress=progress)
+                                    progress=progress, prior_factor=factor,
+                                    gain_range=options.gain_range, offset_margin=options.offset_margin)
         norm = solution.normalisation
         # Before the fit, each speaker is seen through its best offset and gain for the initial set.
         before = score(fit_tokens, ps, _EMPTY)
@@ -294,6 +312,35 @@ def fit_prepared(init: ParamSet, channels: list[str], fit_tokens: list[FitToken]
         held_after=score(held_tokens, solution.params, held_norm) if held_tokens else None,
         notes=notes,
     )
+
+
+def phoneme_frames(tokens: Sequence[FitToken], n_phonemes: int) -> np.ndarray:
+    """Per phoneme index, the tokens' frames inside its segments: the evidence a fit has of it."""
+    out = np.zeros(n_phonemes, int)
+    for t in tokens:
+        seg = np.clip(np.searchsorted(t.timeline.start, t.times, side="right") - 1, 0, len(t.timeline) - 1)
+        np.add.at(out, t.timeline.phoneme[seg], 1)
+    return out
+
+
+def box_targets(problem: Problem, boxes: Sequence[tuple[str, str, float, float]]) -> Problem:
+    """The problem with each named phoneme's free target on a channel held inside [lo, hi] (a tied
+    class inside every member's box); the start is clipped into the box as well."""
+    from dataclasses import replace
+
+    ps = problem.params
+    box = {(ph, ch): (lo, hi) for ph, ch, lo, hi in boxes}
+    lower, upper = problem.lower.copy(), problem.upper.copy()
+    for j, fp in enumerate(problem.free):
+        if fp.coef != "target":
+            continue
+        for p in fp.phonemes:
+            lo, hi = box.get((ps.phonemes[p], ps.channels[fp.channel]), (-np.inf, np.inf))
+            lower[j], upper[j] = max(lower[j], lo), min(upper[j], hi)
+        if lower[j] > upper[j]:
+            raise ConfigError(f"{fp.label(ps)}: its boxes do not overlap")
+    x0 = np.clip(problem.x0, lower, upper)
+    return replace(problem, lower=lower, upper=upper, x0=x0)
 
 
 class _Empty:

@@ -50,6 +50,11 @@ PRIOR_SCALE: dict[str, float | tuple[str, float, float]] = {
 }
 
 
+#: The gains' default box: wide enough for any scale mismatch (the fit's own --normalise); a fit
+#: of real speakers narrows it (Options.gain_range).
+GAIN_RANGE = (0.02, 50.0)
+
+
 def speaker_of(name: str) -> str:
     """The speaker of a token: its name up to the first `_` (module docstring)."""
     return name.split("_", 1)[0] or name
@@ -102,7 +107,9 @@ class NormalisedResiduals:
 
     x = [model parameters (problem.free), offsets (speakers x channels), log-gains (same)]."""
 
-    def __init__(self, problem: Problem, tokens: Sequence[FitToken], prior_weight: float):
+    def __init__(self, problem: Problem, tokens: Sequence[FitToken], prior_weight: float,
+                 prior_factor: np.ndarray | None = None, gain_range: tuple[float, float] | None = None,
+                 offset_margin: float | None = None):
         self.problem = problem
         self.tokens = list(tokens)
         # The inner residuals on zero recordings are F itself, with the engine's analytic Jacobian.
@@ -126,6 +133,14 @@ class NormalisedResiduals:
         self.scale = prior_scale(problem)
         # n_data / channels: the weight is per channel, so fitting fewer channels does not change it.
         self.prior = float(np.sqrt(max(prior_weight, 0.0) * self.n_data / max(self.n_ch, 1))) / self.scale
+        if prior_factor is not None:
+            self.prior = self.prior * np.asarray(prior_factor, float)
+        self.gain_range = gain_range or GAIN_RANGE
+        # Each speaker's tightest posture per channel (2nd percentile of its frames): where the model's
+        # contact and rest land, whatever the importer's zero (module docstring, "Bounds").
+        self.tightest = np.array([np.percentile(self.y[self.norm_index == k], 2) if (self.norm_index == k).any()
+                                  else 0.0 for k in range(n_norm)])
+        self.offset_margin = offset_margin
 
     def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         n = len(self.speakers) * self.n_ch
@@ -152,8 +167,12 @@ class NormalisedResiduals:
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         n = len(self.speakers) * self.n_ch
-        lo = np.concatenate([self.problem.lower, np.full(n, -np.inf), np.full(n, np.log(0.02))])
-        hi = np.concatenate([self.problem.upper, np.full(n, np.inf), np.full(n, np.log(50.0))])
+        m = self.offset_margin
+        off_lo = np.full(n, -np.inf) if m is None else self.tightest - m
+        off_hi = np.full(n, np.inf) if m is None else self.tightest + m
+        g_lo, g_hi = self.gain_range
+        lo = np.concatenate([self.problem.lower, off_lo, np.full(n, np.log(g_lo))])
+        hi = np.concatenate([self.problem.upper, off_hi, np.full(n, np.log(g_hi))])
         return lo, hi
 
     def residual(self, x: np.ndarray) -> np.ndarray:
@@ -205,11 +224,15 @@ class NormalisedSolution:
 
 def solve_normalised(problem: Problem, tokens: Sequence[FitToken], *, prior_weight: float,
                      max_evaluations: int = 100, ftol: float = 1e-4,
-                     progress: Progress | None = None) -> NormalisedSolution:
-    """Least squares of the model with a normalisation per speaker (scipy `least_squares`, `trf`)."""
+                     progress: Progress | None = None, prior_factor: np.ndarray | None = None,
+                     gain_range: tuple[float, float] | None = None,
+                     offset_margin: float | None = None) -> NormalisedSolution:
+    """Least squares of the model with a normalisation per speaker (scipy `least_squares`, `trf`);
+    prior_factor multiplies each free parameter's prior row, gain_range and offset_margin bound the
+    normalisation (NormalisedResiduals)."""
     from scipy.optimize import least_squares
 
-    res = NormalisedResiduals(problem, tokens, prior_weight)
+    res = NormalisedResiduals(problem, tokens, prior_weight, prior_factor, gain_range, offset_margin)
     started = time.perf_counter()
     counts = {"f": 0, "j": 0}
 

@@ -3,8 +3,9 @@
     python docs/fit/make_lips_figure.py [--data FOLDER]
 
 Haskins F01 ("The birch canoe slid on the smooth planks.") held out: the sentence fit
-(animatronic/fit/english.py) of the two other shared recordings (MOCHA-TIMIT fsew0_001, the X-ray
-microbeam jw11 /sa/ series) plans the sentence from its reference phone timings; plotted against
+(animatronic/fit/english.py) of the two other shared recordings (MOCHA-TIMIT fsew0_001 informs the
+targets; the X-ray microbeam jw11 /sa/ series, two phones, informs none) plans the sentence from its
+reference phone timings; plotted against
 the speaker's lip-sensor distance and jaw-sensor distance from the upper incisor, beside the
 Italian-mapped set it starts from. r is blind to a speaker's size and zero, so each plan is drawn
 through the offset and gain that fit the recording best over the speech (least squares), and the

@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import textwrap
 import sys
 import time
 from pathlib import Path
@@ -30,7 +31,8 @@ sys.path.insert(0, str(ROOT))
 import numpy as np  # noqa: E402
 
 from animatronic.engine.params import COEFFICIENTS, IDX, load_params  # noqa: E402
-from animatronic.fit.english import CHANNELS, SENTENCE_FIT, fit, load_recording  # noqa: E402
+from animatronic.fit.english import (CHANNELS, GAIN_NOTE, JAW_BOX, SENTENCE_FIT, fit, informs_targets,  # noqa: E402
+                                     load_recording, phone_class, plausible_start)
 from animatronic.fit.pipeline import stderr_progress  # noqa: E402
 
 SEED = HERE / "en-mapped.yaml"
@@ -99,8 +101,11 @@ def main() -> int:
         print(f"error: recordings not found: {', '.join(missing)}", file=sys.stderr)
         return 2
     seed = load_params(SEED)
+    start = plausible_start(seed)
+    recordings = [load_recording(p) for p in paths]
+    unused = [SHORT.get(r.name, r.name) for r in recordings if not informs_targets(r)]
     started = time.perf_counter()
-    outcome = fit([load_recording(p) for p in paths], seed, SENTENCE_FIT, progress=stderr_progress)
+    outcome = fit(recordings, seed, SENTENCE_FIT, progress=stderr_progress)
     sys.stderr.write(f"fitted in {time.perf_counter() - started:.1f} s\n")
     fitted = outcome.fitted
     notes = seed_notes()
@@ -108,34 +113,43 @@ def main() -> int:
     fitted_names = {fitted.phonemes[p] for fp in outcome.problem.free for p in fp.phonemes}
     norm = outcome.solution.normalisation
     o = SENTENCE_FIT
+    if unused != ["XRMB jw11"]:
+        raise SystemExit(f"the header says only the X-ray microbeam informs no target; here: {unused}")
     lines = [
         "# English parameter set for the Cosi et al. (2003) coarticulation model: Festival's English",
         "# \"radio\" phone set (voice kal_diphone), including the silence `pau`.",
         "#",
         "# Fitted on real English articulography (written by docs/fit/make_params_en.py; how it is judged:",
-        "# docs/performance.md, \"Lips against real speakers\"): the Haskins IEEE rate-comparison speaker F01",
-        "# (\"The birch canoe slid on the smooth planks.\"), MOCHA-TIMIT fsew0_001 (\"This was easy for us.\")",
-        "# and the X-ray microbeam jw11 /sa/ series, planned from their reference phone timings. Start:",
-        "# docs/fit/en-mapped.yaml, whose targets are the Italian measurements of config/params/it.yaml",
-        "# mapped to the nearest English phone (the set this one replaces). The fit:",
-        f"#   animatronic fit CORPUS --params docs/fit/en-mapped.yaml --channels {','.join(CHANNELS)} --free {o.free}",
+        "# docs/performance.md, \"Lips against real speakers\"; the guards: docs/fit.md, \"Plausible",
+        "# targets\"): the Haskins IEEE rate-comparison speaker F01 (\"The birch canoe slid on the smooth",
+        "# planks.\") and MOCHA-TIMIT fsew0_001 (\"This was easy for us.\"), planned from their reference",
+        "# phone timings. The X-ray microbeam jw11 /sa/ series informs no target (two phones, which its",
+        "# speaker's offset and gain alone would fit): it is only judged. Start: docs/fit/en-mapped.yaml",
+        "# (the Italian measurements of config/params/it.yaml mapped to the nearest English phone, the set",
+        "# this one replaces), each target clipped into its phone class's box. The fit:",
+        f"#   animatronic fit CORPUS --params docs/fit/en-mapped.yaml --channels {','.join(CHANNELS)} --free target",
         f"#     --normalise --prior {o.prior:g} --lead {o.lead:g} --keep-closures --speech-only",
         f"#     {' '.join('--bound ' + b for b in o.bounds)} --max-evaluations {o.max_evaluations}",
-        f"# i.e. least squares of every phone's target on {' '.join(CHANNELS)}, with an offset and a gain per",
-        "# speaker and channel (speakers differ in size; each recording measures from its own zero),",
-        "# every target pulled towards its start by the prior, none below contact (lips) or rest (jaw),",
-        "# since only a closure presses the lips together. The prior's weight was chosen by the",
-        "# leave-one-recording-out score, as was the lead. Speakers' normalisation (offset mm, gain):",
+        "#   with the guards of animatronic/fit/english.py (SENTENCE_FIT; not command-line options):",
+        "#   jaw targets by class (mm): " + ", ".join(f"{k} {lo:g}-{hi:g}" for k, (lo, hi) in JAW_BOX.items()) + ";",
+        "#   lips from contact to the mapped set's largest (1.5 times that for open and mid vowels, at",
+        "#   least 1.5/3 mm); each speaker's gain " + f"{o.gain_range[0]:g}-{o.gain_range[1]:g}" + " and offset within "
+        + f"{o.offset_margin:g} mm of its tightest",
+        *[f"#   {line}" for line in textwrap.wrap("posture (" + GAIN_NOTE + ");", 94)],
+        f"#   a phone needs {o.min_frames} frames inside its segments to move, and one seen in n frames has",
+        f"#   sqrt(1 + {o.thin_frames:g}/n) times the prior. The prior's weight and the lead were chosen by the",
+        "#   leave-one-recording-out score among the plausible sets. Speakers' normalisation (offset mm, gain):",
     ]
     for s, sp in enumerate(norm.speakers):
         lines.append(f"#   {sp}: " + ", ".join(f"{ch} {norm.offset[s, c]:+.2f} x{norm.gain[s, c]:.2f}"
                                                for c, ch in enumerate(norm.channels)))
     lines += [
-        "# Fitted: the targets of the phones the recordings speak (each line names the recordings and",
-        "# their frames inside the phone). Not fitted, kept from the mapped set: LW (no recording measures",
-        "# the mouth corners), ULP and LLP (the real protrusion spans many times the mapped one: a scale",
-        "# the speakers' gains cannot tell from the targets), every dominance coefficient (theta, c:",
-        "# freeing them scored lower held out), and every phone the recordings do not have (on its line).",
+        "# Fitted: the targets of the phones the recordings speak often enough (each line names the",
+        "# recordings and their frames inside the phone). Not fitted, kept from the mapped set (clipped into",
+        "# the class's box where it lies outside, said on the line): LW (no recording measures the mouth",
+        "# corners), ULP and LLP (the real protrusion spans many times the mapped one: a scale the",
+        "# speakers' gains cannot tell from the targets), every dominance coefficient (theta, c: freeing",
+        "# them scored lower held out), and every phone the recordings do not have or have too little of.",
         "# Closures (/p b m f v/): dominance, resistance 1 and lip targets kept (Table 2 for /p b m/: what",
         "# closes the lips at any rate, and how far they press, which sensors cannot see; they pin the",
         "# lips' zero for the other phones); only their jaw is fitted. /hh hv/ keep alpha 0.3.",
@@ -144,8 +158,8 @@ def main() -> int:
         "silence: pau",
         "silence_max: 0.3",
         f"# The movement runs {o.lead * 1000:.0f} ms ahead of the phone timings (docs/model.md, \"Lead\"): real lips",
-        "# lead the acoustic boundaries; the fitted targets and dominance carry most of it, and this lead",
-        "# raised the mean held-out r of lips and jaw by 0.01 (docs/performance.md; 40 ms lowered both).",
+        "# lead the acoustic boundaries; the fitted targets carry most of it, and this lead scored best",
+        "# held out of 0, 10 and 20 ms (docs/performance.md).",
         f"lead: {o.lead:g}",
         "channels: [ULO, LLO, ULP, LLP, LW, JO]",
         "defaults:",
@@ -171,7 +185,15 @@ def main() -> int:
             frames = ", ".join(f"{SHORT.get(k, k)} {n}" for k, n in cover.get(ph, {}).items())
             why = f"fitted ({frames} frames)"
         else:
-            why = f"not in the recordings: the mapped value ({notes.get(ph, 'see en-mapped.yaml')})"
+            n = sum(cover.get(ph, {}).values())
+            src = notes.get(ph, "see en-mapped.yaml")
+            why = (f"too little evidence ({n} frames < {o.min_frames}): the mapped value ({src})" if n
+                   else f"not in the recordings: the mapped value ({src})")
+            p0 = seed.phonemes.index(ph)
+            clipped = [ch for c, ch in enumerate(seed.channels) if ch in CHANNELS and abs(
+                start.table[IDX["target"], p0, c] - seed.table[IDX["target"], p0, c]) > 1e-9]
+            if clipped:
+                why += f", {'/'.join(clipped)} clipped into the {phone_class(ph)} box"
         lines.append(f"  {ph}: {phoneme_line(fitted, p)}   # {why}")
     text = "\n".join(lines) + "\n"
     from animatronic.engine.params import parse_params
