@@ -11,8 +11,11 @@ lips = ULO + LLO against the distance between the lip sensors, jaw = JO against 
 distance from the upper incisor. Three parameter sets:
 
 - `before`: the Italian-mapped English set the fit starts from (docs/fit/en-mapped.yaml);
-- `held out`: the sentence fit (english.SENTENCE_FIT) of all the *other* recordings, from `before`;
-- `shipped`: config/params/en.yaml (fitted on all the shared recordings: in-sample for them).
+- `held out`: the sentence fit (english.SENTENCE_FIT, with its plausibility guards) of all the
+  *other* recordings, from `before` (a recording of fewer than english.MIN_PHONES phones, as the
+  /sa/ series, informs no target: docs/fit.md, "Plausible targets");
+- `shipped`: config/params/en.yaml (fitted on the shared recordings that inform targets: in-sample
+  for them).
 
 `--held-back` recordings (any format, never fitted on) are scored with the fit of all the others.
 With several `--priors` or `--leads`, every combination is run and its mean held-out r printed:
