@@ -23,6 +23,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "say": ("animatronic.commands.say", "text to speech to moving lips"),
     "stream": ("animatronic.commands.stream", "play a planned trajectory or a timing file on a robot"),
     "preview": ("animatronic.commands.preview", "watch the mouth speak: an HTML page (and an MP4 with --video)"),
+    "align": ("animatronic.commands.align", "phone timings from audio + text, or from word timings"),
     "serve": ("animatronic.commands.serve", "a head that stays on: speak requests from stdin, a port or a socket"),
     "sim": ("animatronic.commands.sim", "the simulated servo bus on a pseudo-terminal"),
     "calibrate": ("animatronic.commands.calibrate", "find and save servo ranges interactively"),

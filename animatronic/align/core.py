@@ -1,0 +1,154 @@
+"""What `align` does with each kind of input: audio + text, a word timing file (+ audio), audio alone.
+
+    align_audio(path, text, lang)          forced alignment (English: english.py; others: synthesis.py)
+    align_word_file(path, lang, audio=)    words from a timing file, each word's phones spread over
+                                           its span (spread.py), or aligned in it with the audio
+    recognize_audio(path, lang)            no text: English phone recognition
+
+Every result is one timeline from 0: phones touching end to end, silence (the parameter set's
+own label) wherever no phone is, so it plans as it is.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from animatronic.errors import ConfigError, TimingError
+from animatronic.segments import Segment
+
+SILENCE = {"en": "pau", "it": "#"}
+LANGS = tuple(SILENCE)
+Progress = Callable[[float], None]
+MIN_PHONE = 0.001     # shorter than a millisecond is rounding, not a phone
+#: Audio at least this long reports its progress (shorter takes well under a second).
+LONG_AUDIO = 20.0
+
+
+@dataclass
+class Alignment:
+    """Phone segments (the parameter set's labels, silence included, one timeline from 0) and the
+    words `(start, end, text)` they belong to."""
+
+    phones: list[Segment]
+    words: list[tuple[float, float, str]]
+
+
+def check_lang(lang: str) -> str:
+    if lang not in SILENCE:
+        raise ConfigError(f"--lang: {lang!r} is not one of {', '.join(LANGS)}")
+    return lang
+
+
+def align_audio(audio: str | os.PathLike[str], text: str, lang: str = "en", *,
+                progress: Progress | None = None, **options: object) -> Alignment:
+    """Forced alignment of the recording at `audio` to `text`."""
+    from animatronic.align.audio import load_audio
+    check_lang(lang)
+    name = os.fspath(audio)
+    samples, rate = load_audio(name)
+    return align_samples(samples, rate, text, lang, name, progress=progress, **options)
+
+
+def align_samples(samples: np.ndarray, rate: int, text: str, lang: str, name: str, *,
+                  progress: Progress | None = None, **options: object) -> Alignment:
+    if not text or not any(c.isalnum() for c in text):
+        raise TimingError(f"{name}: the text to align has no words")
+    if len(samples) < LONG_AUDIO * rate:
+        progress = None
+    if lang == "en":
+        from animatronic.align.english import align_english
+        return align_english(samples, rate, text, name, progress=progress, **options)
+    return _by_synthesis(samples, rate, text, lang, name, progress)
+
+
+def _by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, name: str,
+                  progress: Progress | None) -> Alignment:
+    try:
+        from animatronic.align.synthesis import align_by_synthesis
+    except ImportError:
+        raise TimingError(f"{name}: aligning {lang!r} audio needs animatronic.align.synthesis, "
+                          "which this installation lacks") from None
+    phones, words = align_by_synthesis(samples, rate, text, lang, progress=progress)
+    duration = len(samples) / rate
+    return assemble([(s.label, s.start, s.end) for s in phones], list(words), SILENCE[lang], duration)
+
+
+def align_word_file(path: str | os.PathLike[str], lang: str = "en", *,
+                    audio: str | os.PathLike[str] | None = None,
+                    progress: Progress | None = None) -> Alignment:
+    """Phones for the words of a timing file (wordfiles.py reads it): spread over each word's span
+    in the synthesiser's proportions; with `audio`, aligned to the recording inside those spans."""
+    from animatronic.align.wordfiles import read_words
+    check_lang(lang)
+    words = read_words(path)
+    return align_words(words, lang, os.fspath(path), audio=audio, progress=progress)
+
+
+def align_words(words: list[tuple[float, float, str]], lang: str, name: str, *,
+                audio: str | os.PathLike[str] | None = None,
+                progress: Progress | None = None) -> Alignment:
+    from animatronic.align.frontend import pronounce
+    from animatronic.align.spread import spread, word_phones
+    text = " ".join(w for _, _, w in words)
+    pron = pronounce(text, lang)
+    per_word = word_phones(words, pron, lang)
+    if audio is None:
+        phones = spread(words, per_word)
+        end = max(e for _, e, _ in words)
+        return assemble(phones, [(s, e, w) for s, e, w in words], SILENCE[lang], end)
+    from animatronic.align.audio import load_audio
+    from animatronic.align.spans import align_in_spans
+    samples, rate = load_audio(audio)
+    if len(samples) < LONG_AUDIO * rate:
+        progress = None
+    return align_in_spans(samples, rate, words, per_word, lang, os.fspath(audio), progress=progress)
+
+
+def recognize_audio(audio: str | os.PathLike[str], lang: str = "en", *,
+                    progress: Progress | None = None) -> Alignment:
+    """Phones of a recording with no text: English only (pocketsphinx's phone model)."""
+    check_lang(lang)
+    name = os.fspath(audio)
+    if lang != "en":
+        raise ConfigError(f"{name}: there is no {lang!r} phone recogniser: give the words with --text "
+                          "or --text-file")
+    from animatronic.align.audio import load_audio, resampled
+    from animatronic.align.sphinx import RATE, recognize_phones
+    samples, rate = load_audio(name)
+    x = resampled(samples, rate, RATE)
+    phones = recognize_phones(x, name, progress=progress if len(x) >= LONG_AUDIO * RATE else None)
+    return assemble(phones, [], SILENCE[lang], len(x) / RATE)
+
+
+def assemble(phones: list[tuple[str, float, float]], words: list[tuple[float, float, str]],
+             silence: str, duration: float | None = None) -> Alignment:
+    """One timeline from 0: `phones` in time order (one that overlaps the previous starts where that one ends),
+    gaps (and the stretch before the first phone and after the last, up to `duration`) silence,
+    neighbouring silences merged."""
+    out: list[Segment] = []
+
+    def add(label: str, start: float, end: float) -> None:
+        # times to the tenth of a millisecond: finer than any aligner's precision, short to print
+        start, end = round(max(start, out[-1].end if out else 0.0), 4), round(end, 4)
+        if end - start < MIN_PHONE:
+            return
+        if out and out[-1].end < start:
+            add(silence, out[-1].end, start)
+        elif not out and start > 0.0:
+            out.append(Segment(silence, 0.0, start))
+        if out and label == silence and out[-1].label == silence:
+            out[-1] = Segment(silence, out[-1].start, end)
+        else:
+            out.append(Segment(label, start, end))
+
+    for label, start, end in sorted(phones, key=lambda p: p[1]):
+        add(label, float(start), float(end))
+    if duration is not None and out and duration - out[-1].end >= MIN_PHONE:
+        add(silence, out[-1].end, duration)
+    if not any(s.label != silence for s in out):
+        raise TimingError("the alignment produced no phones")
+    return Alignment(out, [(round(float(s), 4), round(float(e), 4), w) for s, e, w in words])

@@ -1,0 +1,68 @@
+"""English audio + text -> phones: the front end's words, pocketsphinx's alignment, then checks.
+
+Boundaries: pocketsphinx reports the first frame of each phone; frame k is computed over the
+25.6 ms window starting at sample k * 10 ms, so it describes the audio around k * 10 + 12.8 ms,
+and the change between frame k-1 and frame k lies half-way between their centres, at
+k * 10 + 7.8 ms. Every boundary is moved there (FRAME_CENTRE): a property of the feature
+analysis, the same for every recording. (Measured in docs/performance.md: this, not any
+per-recording tuning, is what moves the mean signed error towards zero.)
+
+A text that does not match the audio: pocketsphinx finds no path through its words, or places
+them with acoustic scores no spoken word gets (WORD_SCORE_FLOOR: a word of the text that is not
+in the audio scores far below every word that is, docs/performance.md); either is an error, and
+no timing is made up.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from animatronic.align.audio import resampled
+from animatronic.align.core import Alignment, assemble
+from animatronic.align.frontend import Word, pronounce
+from animatronic.align.sphinx import RATE, align_words
+from animatronic.errors import TimingError
+
+SILENCE = "pau"
+FRAME_CENTRE = 0.0078
+#: Per-frame acoustic score below which a placed word is not in the audio (pocketsphinx units).
+#: Words that are there scored -2 to -27 per frame on real and synthetic recordings (20 dB SNR
+#: noise included); a word substituted into the text scored -42 to -68.
+WORD_SCORE_FLOOR = -35.0
+MIN_SCORED_FRAMES = 8
+
+
+def align_english(samples: np.ndarray, rate: int, text: str, name: str, *,
+                  progress: Callable[[float], None] | None = None, **options: object) -> Alignment:
+    words = list(pronounce(text, "en").words)
+    x = resampled(samples, rate, RATE)
+    phones, spans = align_english_words(x, words, name, progress=progress, **options)
+    return assemble(phones, spans, SILENCE, len(x) / RATE)
+
+
+def align_english_words(x: np.ndarray, words: list[Word], name: str, *,
+                        progress: Callable[[float], None] | None = None, **options: object
+                        ) -> tuple[list[tuple[str, float, float]], list[tuple[float, float, str]]]:
+    """Phones `(label, start, end)` and words `(start, end, name)` of the 16 kHz `x` aligned to
+    `words`; TimingError when the words are not in the audio."""
+    aligned = align_words(x, words, name, progress=progress, **options)
+    bad = [(words[i].name, start) for start, end, i, score in aligned.words
+           if score < WORD_SCORE_FLOOR and (end - start) * 100 >= MIN_SCORED_FRAMES]
+    if bad:
+        listed = ", ".join(f"{w!r} (at {t:.2f} s)" for w, t in bad[:5])
+        raise TimingError(f"{name}: the text does not match the audio: {listed} "
+                          f"{'is' if len(bad) == 1 else 'are'} not in it")
+    duration = len(x) / RATE
+    phones = [(label, _shift(start), _shift(end, duration)) for label, start, end in aligned.phones]
+    spans = [(_shift(s), _shift(e, duration), words[i].name) for s, e, i, _ in aligned.words]
+    return phones, spans
+
+
+def _shift(t: float, duration: float | None = None) -> float:
+    """A reported boundary at the frame change it stands for (0 and the end stay where they are)."""
+    if t <= 0.0:
+        return 0.0
+    shifted = t + FRAME_CENTRE
+    return min(shifted, duration) if duration is not None else shifted

@@ -1,0 +1,159 @@
+"""English forced alignment and phone recognition with pocketsphinx (its wheel ships the model).
+
+    phones, words, score = align_words(samples16k, words)
+
+The text's words come from the front end (frontend.py): a word the CMU dictionary knows keeps its
+dictionary pronunciations (pocketsphinx picks among the variants, "was" W AA Z / W AH Z, by the
+audio), any other word is added with the front end's own pronunciation (never an unknown word).
+Pocketsphinx aligns in two passes (words, then phones and states inside them) on 10 ms frames; the
+boundaries it reports are frame starts. The phones come back in ARPAbet and are returned in the
+parameter set's labels (Festival's radio set: the same symbols, lower case; silence `pau`).
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from animatronic.align.frontend import Word
+from animatronic.errors import TimingError
+
+RATE = 16000
+FRAME = 0.01          # seconds per pocketsphinx frame (its default frame rate, 100 per second)
+
+#: Festival radio phones -> ARPAbet (the acoustic model's phones); the others are the same symbol.
+RADIO_TO_ARPABET = {"ax": "AH", "axr": "ER", "dx": "T", "el": "L", "em": "M", "en": "N", "nx": "N",
+                    "hv": "HH", "h#": "SIL", "pau": "SIL", "brth": "SIL"}
+ARPABET = frozenset("AA AE AH AO AW AY B CH D DH EH ER EY F G HH IH IY JH K L M N NG OW OY P R S SH "
+                    "T TH UH UW V W Y Z ZH".split())
+SILENCE = "pau"
+_KEY = re.compile(r"[^a-z0-9'_-]+")
+
+
+@dataclass(frozen=True)
+class Aligned:
+    """Phones `(label, start, end)`; words `(start, end, index into the input words, acoustic
+    score per frame)` (pocketsphinx's score units: log base 1.0001, scaled down)."""
+
+    phones: list[tuple[str, float, float]]
+    words: list[tuple[float, float, int, float]]
+    score_per_frame: float
+    frames: int
+
+
+def decoder(**options: object):
+    """A pocketsphinx decoder for alignment (no language model), logging off."""
+    from pocketsphinx import Decoder
+    return Decoder(lm=None, loglevel="FATAL", **options)
+
+
+def to_pcm16(samples: np.ndarray) -> bytes:
+    return (np.clip(samples, -1.0, 1.0) * 32767.0).astype("<i2").tobytes()
+
+
+def arpabet(phones: tuple[tuple[str, float], ...]) -> list[str]:
+    out = []
+    for label, _ in phones:
+        sym = RADIO_TO_ARPABET.get(label, label.upper())
+        if sym != "SIL" and sym in ARPABET:
+            out.append(sym)
+    return out
+
+
+def align_words(samples: np.ndarray, words: list[Word], name: str,
+                progress: Callable[[float], None] | None = None, **options: object) -> Aligned:
+    """Align the 16 kHz `samples` to `words` (their order). TimingError naming `name` when the
+    alignment does not reach the end of the text. `progress(fraction)` is called as it goes."""
+    dec = decoder(**options)
+    keys = []
+    for i, word in enumerate(words):
+        key = _KEY.sub("", word.name.lower()) or f"w{i}"
+        if dec.lookup_word(key) is None:
+            pron = arpabet(word.phones)
+            if not pron:
+                continue
+            key = f"{key}__{i}"
+            dec.add_word(key, " ".join(pron), update=True)
+        keys.append((key, i))
+    if not keys:
+        raise TimingError(f"{name}: the text has no words to align")
+    pcm = to_pcm16(samples)
+    try:
+        dec.set_align_text(" ".join(k for k, _ in keys))
+        _decode(dec, pcm, progress, 0.0)
+        dec.set_alignment()
+        _decode(dec, pcm, progress, 0.5)
+        alignment = dec.get_alignment()
+    except (RuntimeError, ValueError):
+        # pocketsphinx's only word: "Failed to ..." when no path through the text survives
+        raise TimingError(f"{name}: the text could not be aligned to the audio (no path through "
+                          "its words survives): the text does not match the audio") from None
+    if alignment is None:
+        raise TimingError(f"{name}: the text could not be aligned to the audio")
+    return _read(alignment, keys, dec.n_frames(), name)
+
+
+#: Bytes of 16-bit audio fed per call when progress is reported (10 s): the decoder's result does
+#: not depend on how the audio is cut (it buffers frames), only the progress reports do.
+CHUNK = 2 * RATE * 10
+
+
+def _decode(dec, pcm: bytes, progress: Callable[[float], None] | None, base: float) -> None:
+    dec.start_utt()
+    if progress is None:
+        dec.process_raw(pcm, full_utt=True)
+    else:
+        for i in range(0, len(pcm), CHUNK):
+            dec.process_raw(pcm[i:i + CHUNK], full_utt=False)
+            progress(base + 0.5 * min(1.0, (i + CHUNK) / max(len(pcm), 1)))
+    dec.end_utt()
+
+
+def _read(alignment, keys: list[tuple[str, int]], frames: int, name: str) -> Aligned:
+    phones: list[tuple[str, float, float]] = []
+    words: list[tuple[float, float, int]] = []
+    k = 0
+    score = 0
+    speech_frames = 0
+    for w in alignment:
+        base = re.sub(r"\(\d+\)$", "", w.name)
+        start, end = w.start * FRAME, (w.start + w.duration) * FRAME
+        if k < len(keys) and base == keys[k][0]:
+            words.append((start, end, keys[k][1], w.score / max(w.duration, 1)))
+            k += 1
+            for p in w:
+                label = "pau" if p.name == "SIL" else p.name.lower()
+                phones.append((label, p.start * FRAME, (p.start + p.duration) * FRAME))
+            score += w.score
+            speech_frames += w.duration
+        else:   # silence or a filler the aligner inserted between words
+            phones.append((SILENCE, start, end))
+    if k != len(keys):
+        raise TimingError(f"{name}: the alignment ended before the text did "
+                          f"({k} of {len(keys)} words placed): the text does not match the audio")
+    return Aligned(phones, words, score / max(speech_frames, 1), frames)
+
+
+def recognize_phones(samples: np.ndarray, name: str,
+                     progress: Callable[[float], None] | None = None) -> list[tuple[str, float, float]]:
+    """Phones recognised with the model's phone language model (no text): (label, start, end)."""
+    import os
+
+    from pocketsphinx import get_model_path
+    dec = decoder(allphone=os.path.join(get_model_path(), "en-us", "en-us-phone.lm.bin"), beam=1e-20,
+                  pbeam=1e-20, lw=2.0)
+    _decode(dec, to_pcm16(samples), None if progress is None else (lambda f: progress(2 * f)), 0.0)
+    out = []
+    for seg in dec.seg():
+        label = seg.word
+        start, end = seg.start_frame * FRAME, (seg.end_frame + 1) * FRAME
+        if label in ("SIL", "<sil>", "<s>", "</s>", "+NSN+", "+SPN+") or label.startswith("+"):
+            out.append((SILENCE, start, end))
+        elif label in ARPABET:
+            out.append((label.lower(), start, end))
+    if not out:
+        raise TimingError(f"{name}: no phones were recognised in the audio")
+    return out

@@ -1,0 +1,84 @@
+"""`animatronic align INPUT`: phone timings from a recording and its text, or from word timings.
+
+INPUT is an audio file (with --text / --text-file: forced alignment; without, English phone
+recognition) or a word/character timing file (ElevenLabs, Whisper, WhisperX, CSV start,end,word),
+with --audio to align inside its words' spans. The output (by -o's extension: .TextGrid, .lab,
+.csv; CSV on stdout without -o) is labelled with the parameter set's phones for --lang.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+HELP = "phone timings from audio + text, or from word timings (ElevenLabs, Whisper, CSV)"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("input", metavar="INPUT", help="an audio file (WAV, FLAC, OGG, MP3) or a word timing file")
+    p.add_argument("--audio", metavar="AUDIO", help="with a word timing file: its audio, to align inside the words")
+    text = p.add_mutually_exclusive_group()
+    text.add_argument("--text", metavar="TEXT", help="what the audio says")
+    text.add_argument("--text-file", metavar="FILE", help="what the audio says, from a UTF-8 file ('-': stdin)")
+    p.add_argument("--lang", default="it", choices=("it", "en"), help="language (default it)")
+    p.add_argument("-o", "--output", metavar="OUT", default="-",
+                   help="OUT.TextGrid, OUT.lab or OUT.csv (default: CSV on stdout)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from animatronic.align.core import SILENCE
+    from animatronic.align.output import output_format, write
+    from animatronic.fileio import check_writable
+
+    if args.output != "-":
+        check_writable(args.output, "-o")
+    output_format(args.output)              # refused before any work, not after it
+    result = resolve(args.input, audio=args.audio, text=read_text_option(args.text, args.text_file),
+                     lang=args.lang, progress=stderr_progress(args.input))
+    write(result, args.output, SILENCE[args.lang])
+    return 0
+
+
+def read_text_option(text: str | None, text_file: str | None) -> str | None:
+    if text_file is None:
+        return text
+    from animatronic.errors import ConfigError
+    from animatronic.inputs import read_bytes
+    try:
+        from animatronic.errors import TimingError
+        data = read_bytes(text_file, 16 * 2**20)
+    except TimingError as e:
+        raise ConfigError(f"--text-file {e}") from None
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise ConfigError(f"--text-file {text_file}: not UTF-8 text") from None
+
+
+def resolve(path: str, *, audio: str | None, text: str | None, lang: str, progress=None):
+    """What INPUT is, and its alignment: a word timing file (with optional audio), or audio."""
+    from animatronic.align import align_audio, align_word_file, recognize_audio
+    from animatronic.align.wordfiles import looks_like_words
+    from animatronic.errors import ConfigError
+    if looks_like_words(path):
+        if text is not None:
+            raise ConfigError(f"{path}: a word timing file carries its words: no --text with it")
+        return align_word_file(path, lang, audio=audio, progress=progress)
+    if audio is not None:
+        raise ConfigError(f"--audio {audio}: only with a word timing file ({path} is audio)")
+    if text is None:
+        return recognize_audio(path, lang, progress=progress)
+    return align_audio(path, text, lang, progress=progress)
+
+
+def stderr_progress(name: str):
+    """Progress lines on stderr (`align: NAME 40 %`), at most one per 10 %."""
+    last = [-1]
+
+    def report(fraction: float) -> None:
+        step = int(min(max(fraction, 0.0), 1.0) * 10)
+        if step > last[0]:
+            last[0] = step
+            sys.stderr.write(f"align: {name} {step * 10} %\n")
+            sys.stderr.flush()
+    return report

@@ -1,0 +1,393 @@
+"""Alignment benchmark: phone boundaries of `animatronic align` against reference labels, and its speed.
+
+    python3 benchmarks/bench_align.py [--parts real,words,speed] [--verbose]
+
+Parts:
+
+- `real`: English recordings of real speakers with reference phone labels, read from
+  `../shared/data/articulatory/` (or $ANIMATRONIC_ARTICULATORY; skipped when absent): MOCHA-TIMIT
+  fsew0_001 (the one the aligner was developed on), X-ray microbeam jw11_tp005 and the Haskins
+  F01 sample (held back to verify). Each recording is aligned to its text through
+  `animatronic.align.align_audio`, the labels of both sides mapped to the English parameter set's
+  phones. A reference boundary (between two phones, or a phone and silence; runs of silence and
+  breath are one silence) is compared with the produced boundary between the phones matched to
+  those two (the label sequences matched by edit distance); a reference phone left unmatched counts
+  its boundaries as missed. Reported: the share of boundaries within 20 ms, the median and mean
+  signed error, and the reference /p b m/ whose midpoint lies inside a produced bilabial.
+  The same for pocketsphinx as it comes (one pass of `set_align_text`, its boundaries as they come),
+  the baseline.
+- `words`: word-level inputs with no audio, made from a Festival utterance (whose phone timings are
+  known): its words as an ElevenLabs REST JSON (characters), a WebSocket message stream, a Whisper
+  JSON and a CSV, each read by `align` (the phones spread over each word by the synthesiser's
+  proportions): boundaries against Festival's own, and bilabials found. And the Haskins sample's
+  own word labels as a CSV, with and without its audio.
+- `speed`: `animatronic align REC.wav --text ...` from the command line (a new process: imports
+  and model load included) on about 10 s of speech (the MOCHA recording repeated), seconds of
+  audio per second of wall clock; beside it, the baseline `python -c "import numpy"` start-up.
+
+Markdown tables on stdout (for docs/performance.md), progress on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from animatronic.segments import Segment  # noqa: E402
+
+BILABIALS = {"p", "b", "m", "em"}
+SILENCE = "pau"
+TOLERANCE = 0.020
+
+
+def progress(text: str) -> None:
+    sys.stderr.write(text + "\n")
+    sys.stderr.flush()
+
+
+def data_root() -> Path:
+    env = os.environ.get("ANIMATRONIC_ARTICULATORY")
+    return Path(env) if env else ROOT.parent.parent / "shared" / "data" / "articulatory" \
+        if (ROOT.parent.parent / "shared").is_dir() else ROOT.parent / "shared" / "data" / "articulatory"
+
+
+@dataclass
+class Reference:
+    name: str
+    audio: Path
+    text: str
+    phones: list[Segment]                      # in the English parameter set's labels
+    words: list[tuple[float, float, str]] | None = None
+
+
+def _mapped(segments: list[Segment], phoneset: str) -> list[Segment]:
+    from animatronic.timings.phonesets import map_labels
+    return map_labels(segments, phoneset)
+
+
+def _haskins(path: Path) -> Reference:
+    """The Haskins sample (MVIEW .mat): its audio written to a WAV, ARPAbet phones and words."""
+    import numpy as np
+    import scipy.io
+    import soundfile
+
+    m = scipy.io.loadmat(path, squeeze_me=True, struct_as_record=False)
+    data = m[next(k for k in m if not k.startswith("_"))]
+    audio = next(x for x in data if x.NAME == "AUDIO")
+    wav = Path(tempfile.mkdtemp(prefix="bench-align-")) / "haskins.wav"
+    signal = np.asarray(audio.SIGNAL, dtype=np.float64)
+    soundfile.write(wav, signal / max(1e-9, float(np.max(np.abs(signal)))) * 0.9, int(audio.SRATE))
+    phones = []
+    for p in audio.PHONES:
+        label = "".join(c for c in str(p.LABEL) if not c.isdigit()).lower()
+        phones.append(Segment(SILENCE if label == "sp" else label, float(p.OFFS[0]), float(p.OFFS[1])))
+    words = [(float(w.OFFS[0]), float(w.OFFS[1]), str(w.LABEL).lower()) for w in audio.WORDS
+             if str(w.LABEL) != "sp"]
+    return Reference("haskins F01", wav, str(audio.SENTENCE), phones, words)
+
+
+def references() -> list[Reference]:
+    from animatronic.timings import read_timings
+    root = data_root()
+    out = []
+    mocha = root / "mocha" / "fsew0_001"
+    if mocha.with_suffix(".wav").is_file():
+        out.append(Reference("mocha fsew0", mocha.with_suffix(".wav"), "This was easy for us.",
+                             _mapped(read_timings(mocha.with_suffix(".lab"), "htk"), "mocha")))
+    xrmb = root / "xrmb" / "jw11_tp005"
+    if xrmb.with_suffix(".wav").is_file():
+        segs = read_timings(xrmb.with_suffix(".lab"), "htk")
+        labels = {"sil": SILENCE, "s": "s", "a": "aa"}
+        phones = [Segment(labels[s.label], s.start, s.end) for s in segs]
+        text = " ".join(["sa"] * sum(1 for s in segs if s.label == "a"))
+        out.append(Reference("xrmb jw11", xrmb.with_suffix(".wav"), text, phones))
+    haskins = root / "haskins" / "F01_B01_S01_R01_N.mat"
+    if haskins.is_file():
+        out.append(_haskins(haskins))
+    return out
+
+
+# ---- scoring --------------------------------------------------------------------------------
+def _units(segments: list[Segment]) -> list[Segment]:
+    """Runs of silence merged into one; gaps are silence."""
+    out: list[Segment] = []
+    for s in sorted(segments, key=lambda s: s.start):
+        label = SILENCE if s.label in (SILENCE, "h#", "brth", "sil") else s.label
+        if out and out[-1].end < s.start - 1e-6:
+            out.append(Segment(SILENCE, out[-1].end, s.start))
+        if out and label == SILENCE and out[-1].label == SILENCE:
+            out[-1] = Segment(SILENCE, out[-1].start, s.end)
+        else:
+            out.append(Segment(label, s.start, s.end))
+    return out
+
+
+def _match(ref: list[str], hyp: list[str]) -> dict[int, int]:
+    """Edit-distance alignment of two label sequences: reference index -> produced index for
+    every pair aligned (equal or substituted); silence only pairs with silence."""
+    n, m = len(ref), len(hyp)
+    inf = float("inf")
+    cost = [[inf] * (m + 1) for _ in range(n + 1)]
+    back = [[None] * (m + 1) for _ in range(n + 1)]
+    cost[0][0] = 0.0
+    for i in range(n + 1):
+        for j in range(m + 1):
+            c = cost[i][j]
+            if c == inf:
+                continue
+            if i < n and j < m and (ref[i] == SILENCE) == (hyp[j] == SILENCE):
+                step = c + (0.0 if ref[i] == hyp[j] else 1.0)
+                if step < cost[i + 1][j + 1]:
+                    cost[i + 1][j + 1], back[i + 1][j + 1] = step, (i, j, True)
+            if i < n and c + 1.0 < cost[i + 1][j]:
+                cost[i + 1][j], back[i + 1][j] = c + 1.0, (i, j, False)
+            if j < m and c + 1.0 < cost[i][j + 1]:
+                cost[i][j + 1], back[i][j + 1] = c + 1.0, (i, j, False)
+    pairs: dict[int, int] = {}
+    i, j = n, m
+    while (i, j) != (0, 0):
+        pi, pj, paired = back[i][j]
+        if paired:
+            pairs[pi] = pj
+        i, j = pi, pj
+    return pairs
+
+
+def score(reference: list[Segment], produced: list[Segment]) -> dict:
+    """Boundary errors of `produced` against `reference` (see the module docstring)."""
+    ref, hyp = _units(reference), _units(produced)
+    pairs = _match([s.label for s in ref], [s.label for s in hyp])
+    errors = []
+    for i in range(1, len(ref)):
+        truth = ref[i].start
+        if i in pairs:
+            got = hyp[pairs[i]].start
+        elif i - 1 in pairs:
+            got = hyp[pairs[i - 1]].end
+        else:
+            got = None
+        errors.append((f"{ref[i - 1].label}|{ref[i].label}", truth, got))
+    diffs = [g - t for _, t, g in errors if g is not None]
+    absolute = sorted([abs(d) for d in diffs] + [float("inf")] * sum(1 for e in errors if e[2] is None))
+    bil = [s for s in reference if s.label in BILABIALS]
+    found = sum(1 for s in bil if _label_at(produced, (s.start + s.end) / 2) in BILABIALS)
+    return dict(n=len(errors), within20=sum(a <= TOLERANCE + 1e-9 for a in absolute) / max(1, len(absolute)),
+                within40=sum(a <= 0.040 + 1e-9 for a in absolute) / max(1, len(absolute)),
+                median=statistics.median(absolute) if absolute else float("nan"),
+                mean_signed=statistics.fmean(diffs) if diffs else float("nan"),
+                bilabials=len(bil), bilabials_found=found, errors=errors)
+
+
+def _label_at(segments: list[Segment], t: float) -> str | None:
+    for s in segments:
+        if s.start <= t < s.end:
+            return s.label
+    return None
+
+
+# ---- the aligners -----------------------------------------------------------------------------
+def align_reference(ref: Reference, **options) -> list[Segment]:
+    from animatronic.align import align_audio
+    return align_audio(ref.audio, ref.text, "en", **options).phones
+
+
+def baseline(ref: Reference) -> list[Segment]:
+    """pocketsphinx as it comes: its own dictionary, two passes, boundaries as reported."""
+    from animatronic.align.audio import load_audio, resampled
+    from animatronic.align.sphinx import decoder, to_pcm16
+    samples, rate = load_audio(ref.audio)
+    pcm = to_pcm16(resampled(samples, rate, 16000))
+    dec = decoder()
+    words = [w.strip(".,").lower() for w in ref.text.split()]
+    dec.set_align_text(" ".join(words))
+    for _ in range(2):
+        dec.start_utt()
+        dec.process_raw(pcm, full_utt=True)
+        dec.end_utt()
+        dec.set_alignment()
+    out = []
+    for w in dec.get_alignment():
+        for p in w:
+            label = SILENCE if p.name == "SIL" else p.name.lower()
+            out.append(Segment(label, p.start * 0.01, (p.start + p.duration) * 0.01))
+    return out
+
+
+def part_real(verbose: bool) -> list[str]:
+    rows = ["| recording | aligner | boundaries | within 20 ms | within 40 ms | median | mean signed | /p b m/ found |",
+            "|---|---|---|---|---|---|---|---|"]
+    for ref in references():
+        for name, fn in (("pocketsphinx as it comes", baseline), ("`animatronic align`", align_reference)):
+            progress(f"{ref.name}: {name}")
+            r = score(ref.phones, fn(ref))
+            rows.append(f"| {ref.name} | {name} | {r['n']} | {r['within20']:.0%} | {r['within40']:.0%} | "
+                        f"{r['median'] * 1000:.0f} ms | {r['mean_signed'] * 1000:+.0f} ms | "
+                        f"{r['bilabials_found']} of {r['bilabials']} |")
+            if verbose:
+                for label, truth, got in r["errors"]:
+                    progress(f"    {label:8s} {truth:6.3f} " + ("missed" if got is None else
+                                                              f"{got:6.3f} {1000 * (got - truth):+5.0f} ms"))
+    return rows
+
+
+# ---- word-level inputs -------------------------------------------------------------------------
+WORDS_TEXT = ("Maybe the bright puppy may bump my blue map, but Bob's mother buys a pumpkin pie "
+              "for the 3 members of the camp.")
+
+
+def _festival_words(text: str, tmp: Path):
+    """A Festival utterance: its WAV, its phone segments and its words (start, end, text)."""
+    from animatronic.align.frontend import pronounce
+    from animatronic.tts.festival import synthesize
+    wav = tmp / "festival.wav"
+    segments = synthesize(text, lang="en", wav_path=wav)
+    pron = pronounce(text, "en")
+    speech = [s for s in segments if s.label not in (SILENCE, "h#")]
+    words, k = [], 0
+    by_token: dict[int, list] = {}
+    for w in pron.words:
+        n = len(w.phones)
+        by_token.setdefault(w.token, []).extend(speech[k:k + n])
+        k += n
+    for token, segs in by_token.items():
+        words.append((segs[0].start, segs[-1].end, pron.tokens[token]))
+    return wav, segments, words
+
+
+def word_files(words, tmp: Path) -> dict[str, Path]:
+    """The same words as an ElevenLabs REST JSON, a WebSocket message stream, Whisper JSON, CSV."""
+    chars, starts, ends = [], [], []
+    for i, (s, e, w) in enumerate(words):
+        step = (e - s) / len(w)
+        for k, c in enumerate(w):
+            chars.append(c)
+            starts.append(round(s + k * step, 3))
+            ends.append(round(s + (k + 1) * step, 3))
+        if i + 1 < len(words):
+            chars.append(" ")
+            starts.append(round(e, 3))
+            ends.append(round(words[i + 1][0], 3))
+    files = {}
+    rest = {"audio_base64": "", "alignment": {"characters": chars, "character_start_times_seconds": starts,
+                                              "character_end_times_seconds": ends}}
+    files["ElevenLabs REST"] = tmp / "eleven.json"
+    files["ElevenLabs REST"].write_text(json.dumps(rest))
+    half = len(chars) // 2
+    chunk0 = 0.0
+    chunk1 = starts[half]
+    msgs = []
+    for lo, hi, t0 in ((0, half, chunk0), (half, len(chars), chunk1)):
+        msgs.append({"audio": "", "isFinal": False, "normalizedAlignment": {
+            "chars": chars[lo:hi],
+            "charStartTimesMs": [round((s - t0) * 1000) for s in starts[lo:hi]],
+            "charDurationsMs": [round((e - s) * 1000) for s, e in zip(starts[lo:hi], ends[lo:hi])]}})
+    files["ElevenLabs WebSocket"] = tmp / "eleven-ws.jsonl"
+    files["ElevenLabs WebSocket"].write_text("\n".join(json.dumps(m) for m in msgs) + "\n")
+    whisper = {"text": " ".join(w for _, _, w in words), "segments": [
+        {"start": words[0][0], "end": words[-1][1], "text": "",
+         "words": [{"word": " " + w, "start": round(s, 2), "end": round(e, 2), "probability": 0.9}
+                   for s, e, w in words]}]}
+    files["Whisper JSON"] = tmp / "whisper.json"
+    files["Whisper JSON"].write_text(json.dumps(whisper))
+    files["CSV"] = tmp / "words.csv"
+    files["CSV"].write_text("start,end,word\n" + "".join(f"{s:.3f},{e:.3f},{w}\n" for s, e, w in words))
+    return files
+
+
+def part_words(verbose: bool) -> list[str]:
+    from animatronic.align import align_word_file
+    rows = ["| input | audio | boundaries | within 20 ms | within 40 ms | median | /p b m/ found |",
+            "|---|---|---|---|---|---|---|"]
+    tmp = Path(tempfile.mkdtemp(prefix="bench-align-words-"))
+    wav, segments, words = _festival_words(WORDS_TEXT, tmp)
+    cases = [(f"Festival utterance, {kind}", path, None, segments) for kind, path in word_files(words, tmp).items()]
+    cases.append(("Festival utterance, CSV", tmp / "words.csv", wav, segments))
+    for ref in references():
+        if ref.words:
+            path = tmp / f"{ref.name.replace(' ', '_')}.csv"
+            path.write_text("start,end,word\n" + "".join(f"{s:.3f},{e:.3f},{w}\n" for s, e, w in ref.words))
+            cases += [(f"{ref.name} word labels, CSV", path, None, ref.phones),
+                      (f"{ref.name} word labels, CSV", path, ref.audio, ref.phones)]
+    for name, path, audio, truth in cases:
+        progress(f"{name} {'with' if audio else 'without'} audio")
+        produced = align_word_file(path, "en", audio=audio).phones
+        r = score(truth, produced)
+        rows.append(f"| {name} | {'yes' if audio else 'no'} | {r['n']} | {r['within20']:.0%} | {r['within40']:.0%} | "
+                    f"{r['median'] * 1000:.0f} ms | {r['bilabials_found']} of {r['bilabials']} |")
+        if verbose:
+            for label, t, got in r["errors"]:
+                if got is None or abs(got - t) > TOLERANCE:
+                    progress(f"    {label:8s} {t:6.3f} " + ("missed" if got is None else f"{got:6.3f}"))
+    return rows
+
+
+# ---- speed --------------------------------------------------------------------------------------
+def part_speed(repeat: int = 3) -> list[str]:
+    import numpy as np
+    import soundfile
+    refs = {r.name: r for r in references()}
+    tmp = Path(tempfile.mkdtemp(prefix="bench-align-speed-"))
+    if "mocha fsew0" in refs:
+        ref = refs["mocha fsew0"]
+        x, rate = soundfile.read(ref.audio, dtype="float32")
+        reps = 5
+        text = " ".join([ref.text] * reps)
+        source = "MOCHA fsew0_001 five times"
+    else:   # no recordings: a Festival utterance
+        from animatronic.tts.festival import synthesize
+        text = " ".join([WORDS_TEXT] * 2)
+        synthesize(text, lang="en", wav_path=tmp / "f.wav")
+        x, rate = soundfile.read(tmp / "f.wav", dtype="float32")
+        reps = 1
+        source = "a Festival utterance"
+    audio = np.tile(x, reps)
+    wav = tmp / "long.wav"
+    soundfile.write(wav, audio, rate)
+    seconds = len(audio) / rate
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    cmd = [sys.executable, "-m", "animatronic", "align", str(wav), "--text", text, "-o", str(tmp / "o.csv")]
+    walls, bases = [], []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        subprocess.run(cmd, check=True, env=env, capture_output=True)
+        walls.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        subprocess.run([sys.executable, "-c", "import numpy, scipy.signal"], check=True, env=env)
+        bases.append(time.perf_counter() - t)
+    wall, base = min(walls), min(bases)
+    return ["| audio | seconds | `align` wall clock (best of %d) | real-time factor | baseline: `python -c 'import numpy, scipy.signal'` |" % repeat,
+            "|---|---|---|---|---|",
+            f"| {source} | {seconds:.1f} s | {wall:.2f} s | {seconds / wall:.1f}x | {base:.2f} s |"]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--parts", default="real,words,speed")
+    ap.add_argument("--verbose", action="store_true")
+    args = ap.parse_args()
+    parts = args.parts.split(",")
+    if "real" in parts:
+        if not references():
+            progress(f"no reference recordings under {data_root()}: part `real` skipped")
+        else:
+            print("\n".join(part_real(args.verbose)) + "\n")
+    if "words" in parts:
+        print("\n".join(part_words(args.verbose)) + "\n")
+    if "speed" in parts:
+        print("\n".join(part_speed()) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
