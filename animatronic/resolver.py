@@ -55,7 +55,12 @@ One entry in `KINDS`: `InputKind(name, what, options, claims, read, check=None)`
   `timings.phonesets.map_labels`), on the audio's timeline; `audio` is the wav to play.
 - `check(request) -> Request` (optional): the kind's option checks, run before anything is read.
 A command then accepts it by naming it in its `KINDS` tuple (`say`: text; `stream`: fap,
-trajectory, timings; `preview`: timings, text; `plan`: timings), and the head by a `Planner` method.
+trajectory, audio, words, timings; `preview`: audio, words, timings, text; `plan`: audio, words,
+timings), and the head by a `Planner` method.
+
+`audio` (a recording, with `transcript`: `--text`) and `words` (an ElevenLabs / Whisper /
+WhisperX / CSV word timing file, with an optional `audio` recording) are aligned by
+animatronic.align; what plays in step is the recording (decoded into a WAV when it is not one).
 """
 
 from __future__ import annotations
@@ -136,11 +141,21 @@ OPTIONS: dict[str, Option] = {o.dest: o for o in (
            "espeak-it, mocha); see config/phonesets/", metavar="NAME"),
     Option("wav", "--wav", "the speech to play in step with a file input (preview: to embed)",
            metavar="AUDIO.wav"),
+    Option("transcript", "--text", "what AUDIO says, to align it (English without it: its phones "
+           "are recognised)", metavar="TEXT"),
+    Option("transcript_file", "--text-file", "what AUDIO says, from a UTF-8 file", metavar="FILE"),
+    Option("audio", "--audio", "the recording of a word timing file: aligned inside its words' "
+           "spans and played in step", metavar="AUDIO"),
     Option("fapu", "--fapu", "the face's FAP units in mm (default: the robot file's, the "
            "parameter file's, else adult averages MNS0=22.3,MW0=52.3)", metavar="MNS0=MM,MW0=MM"),
     Option("fap_lower_lip", "--fap-lower-lip", "lower-lip FAPs from the neutral face (absolute, "
            "default) or relative to the jaw", choices=_lower_lip_modes, default="absolute"),
 )}
+
+
+#: Options whose protocol field (serve, Head) is not the option's dest: an audio input's words
+#: are `text` there (as `--text` on the command line).
+FIELD_NAMES = {"transcript": "text", "transcript_file": "text_file"}
 
 
 # ---- a request and what it resolves to ---------------------------------------------------
@@ -162,13 +177,16 @@ class Request:
     wav: str | None = None
     fapu: str | None = None
     fap_lower_lip: str = "absolute"
+    transcript: str | None = None   # --text: the words of an audio source
+    transcript_file: str | None = None
+    audio: str | None = None        # --audio: the recording of a word timing file
     robot: str | None = None        # a robot file to load against the input's channels (None: none)
     named: str = "option"           # messages name "option"s (--speed) or protocol "field"s (speed)
 
     def name(self, dest: str) -> str:
         """How a message names option `dest`: its flag on the command line, else the field."""
         if self.named == "field":
-            return dest
+            return FIELD_NAMES.get(dest, dest)
         return OPTIONS[dest].flag if dest in OPTIONS else "--" + dest.replace("_", "-")
 
     @classmethod
@@ -367,11 +385,114 @@ def _read_trajectory(request: Request, ctx: Context) -> Resolved:
                     plan=traj, audio=_audio(request))
 
 
+def _claims_audio(source: str) -> bool:
+    if not _is_file(source):
+        return False
+    from animatronic.align.audio import looks_like_audio
+    return looks_like_audio(source)
+
+
+def _claims_words(source: str) -> bool:
+    if not _is_file(source):
+        return False
+    from animatronic.align.wordfiles import looks_like_words
+    return looks_like_words(source)
+
+
+def _transcript(request: Request) -> str | None:
+    """`transcript`, or the text of `transcript_file` (both: refused)."""
+    if request.transcript_file is None:
+        return request.transcript
+    if request.transcript is not None:
+        raise ConfigError(f"{request.name('transcript')} and {request.name('transcript_file')}: one or the other")
+    from animatronic.errors import TimingError
+    from animatronic.inputs import read_bytes
+    where = f"{request.name('transcript_file')} {request.transcript_file}"
+    try:
+        data = read_bytes(request.transcript_file, 16 * 2**20)
+    except TimingError as e:
+        raise ConfigError(f"{request.name('transcript_file')} {e}") from None
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise ConfigError(f"{where}: not UTF-8 text") from None
+
+
+def _aligned(request: Request, ctx: Context, kind: str, result, samples, rate, recording: str) -> Resolved:
+    """An alignment as the pipeline takes it: its phones checked against the parameter set, the
+    recording to play (decoded into a 16-bit WAV when the player cannot play the file itself)."""
+    from animatronic.align.audio import playable_wav
+    params = ctx.params()
+    check_fallback(request, params)
+    out = ctx.audio_path or os.path.join(_scratch(), "audio.wav")
+    wav = playable_wav(recording, samples, rate, out)
+    return Resolved(kind, request.source, os.path.basename(request.source), list(result.phones),
+                    params=params, audio=wav)
+
+
+_SCRATCH: list[str] = []
+
+
+def _scratch() -> str:
+    """A private folder for decoded audio, removed when the process exits."""
+    if not _SCRATCH:
+        import atexit
+        import shutil
+        import tempfile
+        _SCRATCH.append(tempfile.mkdtemp(prefix="animatronic-audio-"))
+        atexit.register(shutil.rmtree, _SCRATCH[0], True)
+    return _SCRATCH[0]
+
+
+def _read_audio(request: Request, ctx: Context) -> Resolved:
+    """A recording and its words (`transcript`): force-aligned (animatronic.align); with no words,
+    English phones are recognised, other languages refused."""
+    from animatronic.align.audio import load_audio
+    from animatronic.align.core import align_samples, recognize_samples
+    text = _transcript(request)
+    ctx.params()                       # a bad parameter file is refused before the aligner runs
+    samples, rate = load_audio(request.source)
+    if text is None:
+        result = recognize_samples(samples, rate, request.lang, request.source,
+                                   hint=f"give the words with {request.name('transcript')}")
+    else:
+        result = align_samples(samples, rate, text, request.lang, request.source)
+    return _aligned(request, ctx, "audio", result, samples, rate, request.source)
+
+
+def _read_words(request: Request, ctx: Context) -> Resolved:
+    """A word timing file (ElevenLabs, Whisper, WhisperX, CSV start,end,word): each word's phones
+    spread over its span, or aligned to `audio` inside the spans (`wav` is taken as that audio)."""
+    from animatronic.align.core import align_word_file
+    if request.audio is not None and request.wav is not None:
+        raise ConfigError(f"{request.name('audio')} and {request.name('wav')}: one recording, not two")
+    recording = request.audio or request.wav
+    ctx.params()
+    if recording is None:
+        result = align_word_file(request.source, request.lang)
+        return Resolved("words", request.source, os.path.basename(request.source), list(result.phones),
+                        params=_checked_params(request, ctx))
+    from animatronic.align.audio import load_audio
+    from animatronic.align.core import align_words_samples
+    samples, rate = load_audio(recording)
+    result = align_words_samples(request.source, request.lang, samples, rate, recording)
+    return _aligned(request, ctx, "words", result, samples, rate, recording)
+
+
+def _checked_params(request: Request, ctx: Context) -> "ParamSet":
+    params = ctx.params()
+    check_fallback(request, params)
+    return params
+
+
 #: Every input kind, in the order a source is matched against them (content first, text last).
 KINDS: tuple[InputKind, ...] = (
     InputKind("fap", "FILE.fap", ("lang", "params", "fapu", "fap_lower_lip", "wav"), _claims_fap,
               _read_fap),
     InputKind("trajectory", "TRAJ.csv", ("wav",), is_trajectory_csv, _read_trajectory),
+    InputKind("audio", "AUDIO", ("lang", "params", "fallback", "transcript", "transcript_file"),
+              _claims_audio, _read_audio),
+    InputKind("words", "WORDS", ("lang", "params", "fallback", "audio", "wav"), _claims_words, _read_words),
     InputKind("timings", "TIMINGS", ("lang", "params", "format", "phoneset", "fallback", "wav"),
               _is_file, _read_timings),
     InputKind("text", "TEXT", ("lang", "params", "fallback", "tts", "voice", "speed"),

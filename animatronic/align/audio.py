@@ -100,3 +100,37 @@ def resampled(samples: np.ndarray, rate: int, target: int) -> np.ndarray:
     from scipy.signal import resample_poly
     g = gcd(int(rate), int(target))
     return resample_poly(samples, target // g, rate // g).astype(np.float32)
+
+
+#: How audio files begin: RIFF/RF64 WAVE, FLAC, Ogg, MP3 (an ID3 tag or a frame sync), AIFF,
+#: MP4/M4A (`ftyp` at byte 4), WebM/Matroska. Enough to tell a recording from a timing file.
+def looks_like_audio(path: str | os.PathLike[str]) -> bool:
+    """Whether the file at `path` begins as an audio file does (it may still fail to decode)."""
+    try:
+        head = read_bytes(os.fspath(path), 64)[:64]
+    except TimingError:
+        return False
+    if head[:4] in (b"RIFF", b"RF64") and head[8:12] == b"WAVE":
+        return True
+    if head[:4] in (b"fLaC", b"OggS", b"FORM", b"\x1aE\xdf\xa3") or head[:3] == b"ID3":
+        return True
+    if head[4:8] == b"ftyp":
+        return True
+    return len(head) >= 2 and head[0] == 0xFF and (head[1] & 0xE0) == 0xE0   # MPEG audio frame sync
+
+
+def playable_wav(path: str | os.PathLike[str], samples: np.ndarray, rate: int, out: str | os.PathLike[str]) -> str:
+    """A WAV the player plays (integer PCM, what `aplay` takes) of the audio at `path`: the file
+    itself when it is one, else `samples` written as 16-bit PCM to `out`."""
+    from animatronic.errors import ConfigError
+    from animatronic.tts.wav import wav_info, write_pcm16
+    name = os.fspath(path)
+    try:
+        info = wav_info(name)
+        if info.sample_width in (1, 2, 3, 4) and info.channels in (1, 2):
+            return name
+    except ConfigError:
+        pass
+    pcm = (np.clip(samples, -1.0, 1.0) * 32767.0).astype("<i2").tobytes()
+    write_pcm16(out, pcm, int(rate))
+    return os.fspath(out)

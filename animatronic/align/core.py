@@ -101,11 +101,28 @@ def align_words(words: list[tuple[float, float, str]], lang: str, name: str, *,
         end = max(e for _, e, _ in words)
         return assemble(phones, [(s, e, w) for s, e, w in words], SILENCE[lang], end)
     from animatronic.align.audio import load_audio
-    from animatronic.align.spans import align_in_spans
     samples, rate = load_audio(audio)
+    return _in_spans(words, per_word, lang, samples, rate, os.fspath(audio), progress)
+
+
+def align_words_samples(path: str | os.PathLike[str], lang: str, samples: np.ndarray, rate: int,
+                        name: str, *, progress: Progress | None = None) -> Alignment:
+    """`align_word_file` with the recording already decoded (`name`: where it came from)."""
+    from animatronic.align.frontend import pronounce
+    from animatronic.align.spread import word_phones
+    from animatronic.align.wordfiles import read_words
+    check_lang(lang)
+    words = read_words(path)
+    per_word = word_phones(words, pronounce(" ".join(w for _, _, w in words), lang), lang)
+    return _in_spans(words, per_word, lang, samples, rate, name, progress)
+
+
+def _in_spans(words, per_word, lang: str, samples: np.ndarray, rate: int, name: str,
+              progress: Progress | None) -> Alignment:
+    from animatronic.align.spans import align_in_spans
     if len(samples) < LONG_AUDIO * rate:
         progress = None
-    return align_in_spans(samples, rate, words, per_word, lang, os.fspath(audio), progress=progress)
+    return align_in_spans(samples, rate, words, per_word, lang, name, progress=progress)
 
 
 def recognize_audio(audio: str | os.PathLike[str], lang: str = "en", *,
@@ -113,14 +130,28 @@ def recognize_audio(audio: str | os.PathLike[str], lang: str = "en", *,
     """Phones of a recording with no text: English only (pocketsphinx's phone model)."""
     check_lang(lang)
     name = os.fspath(audio)
-    if lang != "en":
-        raise ConfigError(f"{name}: there is no {lang!r} phone recogniser: give the words with --text "
-                          "or --text-file")
-    from animatronic.align.audio import load_audio, resampled
-    from animatronic.align.sphinx import RATE, recognize_phones
+    _check_recognizer(lang, name, "give the words with --text or --text-file")
+    from animatronic.align.audio import load_audio
     samples, rate = load_audio(name)
+    return recognize_samples(samples, rate, lang, name, progress=progress)
+
+
+def _check_recognizer(lang: str, name: str, hint: str) -> None:
+    if lang != "en":
+        raise ConfigError(f"{name}: there is no {lang!r} phone recogniser (English only): {hint}")
+
+
+def recognize_samples(samples: np.ndarray, rate: int, lang: str, name: str, *,
+                      progress: Progress | None = None,
+                      hint: str = "give the words with --text or --text-file") -> Alignment:
+    _check_recognizer(lang, name, hint)
+    from animatronic.align.audio import resampled
+    from animatronic.align.sphinx import RATE, recognize_phones
+    from animatronic.align.english import FRAME_CENTRE
     x = resampled(samples, rate, RATE)
     phones = recognize_phones(x, name, progress=progress if len(x) >= LONG_AUDIO * RATE else None)
+    # the frame-centre correction of the aligner's boundaries (english.py) holds for these too
+    phones = [(label, s + FRAME_CENTRE if s > 0 else 0.0, e + FRAME_CENTRE) for label, s, e in phones]
     return assemble(phones, [], SILENCE[lang], len(x) / RATE)
 
 

@@ -10,12 +10,13 @@ from __future__ import annotations
 import argparse
 
 HELP = "timings to articulatory trajectories (CSV, plot)"
-KINDS = ("timings",)
+KINDS = ("audio", "words", "timings")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     from animatronic import options
-    p.add_argument("timings", metavar="TIMINGS", help="a timing/label file (format auto-detected)")
+    p.add_argument("timings", metavar="TIMINGS", help="a timing/label file (format auto-detected), a word timing file "
+                   "(ElevenLabs, Whisper, CSV words) or a recording with --text")
     options.add_input_arguments(p, KINDS, skip=("wav",))
     p.add_argument("--rate", type=float, default=100.0, metavar="HZ", help="frames per second (default 100)")
     p.add_argument("--model", choices=("cosi", "cohen-massaro"), help="override the parameter file's model")

@@ -15,7 +15,7 @@ import sys
 import tempfile
 
 HELP = "watch the mouth speak: a self-contained HTML page (and an MP4 with --video)"
-KINDS = ("timings", "text")
+KINDS = ("audio", "words", "timings", "text")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

@@ -16,12 +16,13 @@ import sys
 import time
 
 HELP = "play a planned trajectory or a timing file on a robot"
-KINDS = ("fap", "trajectory", "timings")
+KINDS = ("fap", "trajectory", "audio", "words", "timings")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     from animatronic import options
-    p.add_argument("input", metavar="TRAJ.csv|FILE.fap|TIMINGS", help="trajectory CSV, FAP file or timing file")
+    p.add_argument("input", metavar="TRAJ.csv|FILE.fap|TIMINGS", help="trajectory CSV, FAP file, timing file, word timing file, or a recording "
+                   "with --text (aligned, then played)")
     options.add_input_arguments(p, KINDS)
     options.add_robot_argument(p)
     p.add_argument("--port", metavar="PORT|sim", help="serial port, or 'sim' (default: the robot file's)")

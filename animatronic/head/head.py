@@ -169,15 +169,17 @@ class Head:
         return self._enqueue(Utterance(self, "say", {"text": text, "lang": lang, "voice": voice,
                                                      "speed": speed, "no_audio": no_audio}, id), wait)
 
-    def play(self, timings: str, wav: str | None = None, *, lang: str | None = None,
-             fmt: str = "auto", no_audio: bool = False, wait: bool = True,
+    def play(self, timings: str | None = None, wav: str | None = None, *, text: str | None = None,
+             lang: str | None = None, fmt: str = "auto", no_audio: bool = False, wait: bool = True,
              id: Any = None) -> Utterance:
-        """Speak speech synthesised elsewhere: a timing file (any format `plan` reads) and its wav.
-        The file is read and planned now, so a bad one raises here (`TimingError`)."""
-        utterance = Utterance(self, "play", {"timings": timings, "wav": wav, "lang": lang,
+        """Speak speech made elsewhere: a timing file (any format `plan` reads, or a word timing
+        file: ElevenLabs, Whisper, CSV words) and its audio; or `wav` alone (WAV, MP3, FLAC, OGG)
+        with its `text`, aligned to it (`head.play(wav="reply.mp3", text="...")`). The input is
+        read and planned now, so a bad one raises here (`TimingError`)."""
+        utterance = Utterance(self, "play", {"timings": timings, "wav": wav, "text": text, "lang": lang,
                                              "no_audio": no_audio}, id)
         self._check_open()
-        utterance.prepared = self.planner.play(timings, wav, lang=lang, fmt=fmt)
+        utterance.prepared = self.planner.play(timings, wav, lang=lang, fmt=fmt, text=text)
         utterance.state = "ready"
         return self._enqueue(utterance, wait)
 

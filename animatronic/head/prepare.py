@@ -164,14 +164,28 @@ class Planner:
             raise
         return Prepared(goals, wav, {"tts_s": t1 - t0, "plan_s": t2 - t1}, tmpdir=tmp)
 
-    def play(self, timings: str, wav: str | None, lang: str | None = None,
-             fmt: str = "auto") -> Prepared:
-        """A timing file (any format `plan` reads) and the wav synthesised elsewhere."""
+    def play(self, timings: str | None, wav: str | None, lang: str | None = None,
+             fmt: str = "auto", text: str | None = None) -> Prepared:
+        """Speech made elsewhere: a timing file (any format `plan` reads, or a word timing file:
+        ElevenLabs, Whisper, CSV words) and its audio; or the audio alone with its `text`, aligned
+        (animatronic.align). Audio that is not a WAV the player plays is decoded into one."""
         from animatronic.resolver import resolve
+        if timings is None and wav is None:
+            raise ConfigError("play: give timings, or wav (with its text)")
         t0 = time.monotonic()
         params, _ = self.for_lang(lang)
-        got = resolve(self.request(timings, ("timings",), lang, format=fmt, wav=wav), params=params,
-                      note=lambda message: None)
-        t1 = time.monotonic()
-        goals = self.plan(got, lang)
-        return Prepared(goals, got.audio, {"read_s": t1 - t0, "plan_s": time.monotonic() - t1})
+        if timings is None:
+            request = self.request(wav, ("audio",), lang, transcript=text)
+        else:
+            request = self.request(timings, ("words", "timings"), lang, format=fmt, wav=wav,
+                                   transcript=text)
+        tmp = tempfile.mkdtemp(prefix="animatronic-head-")
+        try:
+            got = resolve(request, params=params, note=lambda message: None,
+                          audio_path=os.path.join(tmp, "play.wav"))
+            t1 = time.monotonic()
+            goals = self.plan(got, lang)
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+        return Prepared(goals, got.audio, {"read_s": t1 - t0, "plan_s": time.monotonic() - t1}, tmpdir=tmp)

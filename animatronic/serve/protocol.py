@@ -17,7 +17,8 @@ from typing import Any
 FIELDS: dict[str, dict[str, tuple[tuple[type, ...], bool]]] = {
     "say": {"text": ((str,), True), "lang": ((str,), False), "voice": ((str,), False),
             "speed": ((int, float), False), "no_audio": ((bool,), False)},
-    "play": {"timings": ((str,), True), "wav": ((str,), False), "format": ((str,), False),
+    "play": {"timings": ((str,), False), "wav": ((str,), False), "text": ((str,), False),
+             "format": ((str,), False),
              "lang": ((str,), False), "no_audio": ((bool,), False)},
     "stop": {"flush": ((bool,), False)},
     "status": {},

@@ -151,7 +151,7 @@ class Server:
                               speed=float(f.get("speed", 1.0)), no_audio=f.get("no_audio", False),
                               wait=False, id=Ticket(client, rid))
             elif request.op == "play":
-                self.head.play(f["timings"], f.get("wav"), lang=f.get("lang"),
+                self.head.play(f.get("timings"), f.get("wav"), text=f.get("text"), lang=f.get("lang"),
                                fmt=f.get("format", "auto"), no_audio=f.get("no_audio", False),
                                wait=False, id=Ticket(client, rid))
             elif request.op == "stop":
