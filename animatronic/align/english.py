@@ -32,6 +32,10 @@ FRAME_CENTRE = 0.0078
 #: noise included); a word substituted into the text scored -42 to -68.
 WORD_SCORE_FLOOR = -35.0
 MIN_SCORED_FRAMES = 8
+STOPS = frozenset("p b t d k g".split())
+#: How much of a pause before a stop is the stop's closure (a stop closure lasts 50-100 ms).
+STOP_CLOSURE = 0.08
+MIN_PAUSE = 0.02
 
 
 def align_english(samples: np.ndarray, rate: int, text: str, name: str, *,
@@ -56,8 +60,29 @@ def align_english_words(x: np.ndarray, words: list[Word], name: str, *,
                           f"{'is' if len(bad) == 1 else 'are'} not in it")
     duration = len(x) / RATE
     phones = [(label, _shift(start), _shift(end, duration)) for label, start, end in aligned.phones]
+    phones = closures_from_pauses(phones)
     spans = [(_shift(s), _shift(e, duration), words[i].name) for s, e, i, _ in aligned.words]
     return phones, spans
+
+
+def closures_from_pauses(phones: list[tuple[str, float, float]]) -> list[tuple[str, float, float]]:
+    """A stop's closure back from the silence the aligner put before it.
+
+    The closure of a stop (/p b t d k g/) is near silence, so an aligner that may insert a pause
+    between words often labels it pause, and the stop keeps only its burst: the midpoint of a /b/
+    then falls in a pause, and the lips would not close for it. The stop takes back up to
+    STOP_CLOSURE of the silence before it (all of a shorter one)."""
+    out = list(phones)
+    for i in range(1, len(out)):
+        label, start, end = out[i]
+        prev_label, prev_start, prev_end = out[i - 1]
+        if label in STOPS and prev_label == SILENCE and prev_end == start:
+            new_start = max(prev_start, start - STOP_CLOSURE)
+            if new_start - prev_start < MIN_PAUSE:
+                new_start = prev_start
+            out[i - 1] = (prev_label, prev_start, new_start)
+            out[i] = (label, new_start, end)
+    return [p for p in out if p[2] > p[1]]
 
 
 def _shift(t: float, duration: float | None = None) -> float:

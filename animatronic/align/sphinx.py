@@ -47,7 +47,7 @@ class Aligned:
 def decoder(**options: object):
     """A pocketsphinx decoder for alignment (no language model), logging off."""
     from pocketsphinx import Decoder
-    return Decoder(lm=None, loglevel="FATAL", **options)
+    return Decoder(**{"lm": None, "loglevel": "FATAL", "bestpath": False, **options})
 
 
 def to_pcm16(samples: np.ndarray) -> bytes:
