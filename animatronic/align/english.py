@@ -22,6 +22,7 @@ import numpy as np
 from animatronic.align.audio import resampled
 from animatronic.align.core import Alignment, assemble
 from animatronic.align.frontend import Word, pronounce
+from animatronic.align.refine import refine_sibilants
 from animatronic.align.sphinx import RATE, align_words
 from animatronic.errors import TimingError
 
@@ -60,7 +61,7 @@ def align_english_words(x: np.ndarray, words: list[Word], name: str, *,
                           f"{'is' if len(bad) == 1 else 'are'} not in it")
     duration = len(x) / RATE
     phones = [(label, _shift(start), _shift(end, duration)) for label, start, end in aligned.phones]
-    phones = closures_from_pauses(phones)
+    phones = refine_sibilants(closures_from_pauses(phones), x, RATE)
     spans = [(_shift(s), _shift(e, duration), words[i].name) for s, e, i, _ in aligned.words]
     return phones, spans
 

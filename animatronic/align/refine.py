@@ -1,89 +1,88 @@
-"""Boundary refinement: move each boundary an aligner placed onto the spectral change near it.
+"""Boundary refinement where the signal marks the boundary sharply: a voiceless sibilant and a vowel.
 
-An HMM aligner on 10 ms frames places boundaries on its frame grid and, being trained on whole
-phones rather than on their edges, often a frame or two off where the spectrum actually changes
-(a fricative running into the vowel after it, a stop release). Where two phones meet, the short-
-time spectrum changes most: the distance between the mean log-mel spectrum just before a point and
-just after it peaks there. Each boundary is moved to the highest peak of that distance within
-`SEARCH` of where the aligner put it, weighed by a prior that prefers staying (so a boundary with
-no clear change nearby stays where the aligner's model put it), never past half-way to its
-neighbours.
+An HMM aligner on 10 ms frames, whose features include differences over +-2 frames, smears the
+edge between a hiss and a vowel: measured on real speech (docs/performance.md) it placed the
+/s/-vowel boundary 10-30 ms into the vowel. Acoustically that edge is where the hiss gives way to
+voicing: the ratio of the energy above HIGH_HZ to that below LOW_HZ falls (or rises) from the
+sibilant's level to the vowel's. The boundary is moved to where that ratio (2.5 ms steps, 10 ms
+windows) crosses half-way between the two phones' own levels (the medians of their middle halves),
+at the crossing nearest to where the aligner put it and within SEARCH of it; when the two levels do
+not differ by MIN_CONTRAST dB (no clear edge) it stays. Other boundaries (a nasal, a liquid, a
+stop burst) have no such single measure, and are left as the aligner put them: measured, moving
+them to the largest spectral change made them worse.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-HOP = 0.0025          # seconds between spectral frames
-WINDOW = 0.016        # analysis window (seconds): short, for timing
-CONTEXT = 0.020       # the spans averaged either side of a candidate point
-SEARCH = 0.030        # how far a boundary may move
-PRIOR = 0.025         # the prior's width (seconds): a peak this far away must be ~1.6x higher
-BANDS = 32
+SIBILANTS = frozenset({"s", "sh"})
+VOWELS = frozenset("aa ae ah ao aw ax axr ay eh er ey ih iy ow oy uh uw".split())
+HOP = 0.0025
+WINDOW = 0.010
+HIGH_HZ = 3500.0
+LOW_HZ = 1000.0
+SEARCH = 0.030
+MIN_CONTRAST = 6.0          # dB
 
 
-def log_mel(samples: np.ndarray, rate: int) -> np.ndarray:
-    """Log mel energies, one row per HOP (row k centred at k * HOP seconds)."""
-    hop = int(round(HOP * rate))
+def hiss_ratio(samples: np.ndarray, rate: int) -> np.ndarray:
+    """10 log10(energy above HIGH_HZ / energy in 100 Hz..LOW_HZ), one value per HOP (value k
+    centred at k * HOP seconds)."""
+    hop = max(1, int(round(HOP * rate)))
     win = int(round(WINDOW * rate))
     nfft = 1 << (win - 1).bit_length()
-    pad = np.concatenate([np.zeros(win // 2, np.float32), samples, np.zeros(win, np.float32)])
+    pad = np.concatenate([np.zeros(win // 2, np.float32), samples.astype(np.float32), np.zeros(win, np.float32)])
     n = 1 + (len(pad) - win) // hop
-    idx = np.arange(win)[None, :] + hop * np.arange(n)[:, None]
-    frames = pad[idx] * np.hanning(win).astype(np.float32)
-    power = np.abs(np.fft.rfft(frames, nfft, axis=1)) ** 2
-    fb = _mel_bank(rate, nfft, BANDS)
-    energies = power @ fb.T
-    return np.log(energies + 1e-8).astype(np.float32)
+    frames = np.lib.stride_tricks.sliding_window_view(pad, win)[::hop][:n]
+    power = np.abs(np.fft.rfft(frames * np.hanning(win).astype(np.float32), nfft, axis=1)) ** 2
+    freqs = np.fft.rfftfreq(nfft, 1.0 / rate)
+    high = power[:, freqs >= HIGH_HZ].sum(axis=1)
+    low = power[:, (freqs >= 100.0) & (freqs < LOW_HZ)].sum(axis=1)
+    return (10.0 * np.log10(high + 1e-10) - 10.0 * np.log10(low + 1e-10)).astype(np.float32)
 
 
-def _mel_bank(rate: int, nfft: int, bands: int, fmin: float = 80.0, fmax: float | None = None) -> np.ndarray:
-    fmax = fmax or rate / 2 * 0.95
-    mel = lambda f: 2595.0 * np.log10(1 + f / 700.0)          # noqa: E731
-    hz = lambda m: 700.0 * (10 ** (m / 2595.0) - 1)           # noqa: E731
-    edges = hz(np.linspace(mel(fmin), mel(fmax), bands + 2))
-    bins = np.fft.rfftfreq(nfft, 1.0 / rate)
-    fb = np.zeros((bands, len(bins)))
-    for b in range(bands):
-        lo, mid, hi = edges[b], edges[b + 1], edges[b + 2]
-        fb[b] = np.clip(np.minimum((bins - lo) / (mid - lo), (hi - bins) / (hi - mid)), 0, None)
-    return fb
-
-
-def change(features: np.ndarray) -> np.ndarray:
-    """Spectral change at each row: distance between the mean of CONTEXT before and after it."""
-    k = max(1, int(round(CONTEXT / HOP)))
-    c = np.cumsum(np.vstack([np.zeros((1, features.shape[1]), features.dtype), features]), axis=0)
-    n = len(features)
-    out = np.zeros(n, np.float32)
-    for t in range(k, n - k):
-        before = (c[t] - c[t - k]) / k
-        after = (c[t + k] - c[t]) / k
-        out[t] = np.sqrt(np.mean((after - before) ** 2))
-    return out
-
-
-def refine(boundaries: list[float], samples: np.ndarray, rate: int,
-           movable: list[bool] | None = None) -> list[float]:
-    """`boundaries` (sorted, seconds) moved onto the nearby spectral change peak."""
-    if not boundaries:
-        return []
-    d = change(log_mel(samples, rate))
-    times = np.arange(len(d)) * HOP
-    out = list(boundaries)
-    for i, b in enumerate(boundaries):
-        if movable is not None and not movable[i]:
+def refine_sibilants(phones: list[tuple[str, float, float]], samples: np.ndarray, rate: int
+                     ) -> list[tuple[str, float, float]]:
+    """`phones` (touching end to end where they meet) with each sibilant-vowel boundary moved
+    onto the edge of the hiss."""
+    pairs = [i for i in range(1, len(phones))
+             if phones[i - 1][2] == phones[i][1] and _is_edge(phones[i - 1][0], phones[i][0])]
+    if not pairs:
+        return phones
+    ratio = hiss_ratio(samples, rate)
+    out = [list(p) for p in phones]
+    for i in pairs:
+        (_, a0, a1), (_, b0, b1) = phones[i - 1], phones[i]
+        level_a, level_b = _level(ratio, a0, a1), _level(ratio, b0, b1)
+        if level_a is None or level_b is None or abs(level_a - level_b) < MIN_CONTRAST:
             continue
-        lo = b - SEARCH
-        hi = b + SEARCH
-        if i > 0:
-            lo = max(lo, (boundaries[i - 1] + b) / 2)
-        if i + 1 < len(boundaries):
-            hi = min(hi, (boundaries[i + 1] + b) / 2)
-        k0, k1 = int(np.ceil(lo / HOP)), int(np.floor(hi / HOP))
-        k0, k1 = max(k0, 0), min(k1, len(d) - 1)
-        if k1 <= k0:
-            continue
-        window = d[k0:k1 + 1] * np.exp(-0.5 * ((times[k0:k1 + 1] - b) / PRIOR) ** 2)
-        out[i] = float(times[k0 + int(np.argmax(window))])
-    return out
+        lo = max(a1 - SEARCH, (a0 + a1) / 2)
+        hi = min(a1 + SEARCH, (b0 + b1) / 2)
+        t = _crossing(ratio, (level_a + level_b) / 2, level_b > level_a, lo, hi, a1)
+        if t is not None:
+            out[i - 1][2] = t
+            out[i][1] = t
+    return [(str(label), float(s), float(e)) for label, s, e in out]
+
+
+def _is_edge(a: str, b: str) -> bool:
+    return (a in SIBILANTS and b in VOWELS) or (a in VOWELS and b in SIBILANTS)
+
+
+def _level(ratio: np.ndarray, start: float, end: float) -> float | None:
+    quarter = (end - start) / 4
+    k0, k1 = int(round((start + quarter) / HOP)), int(round((end - quarter) / HOP))
+    part = ratio[max(k0, 0):min(max(k1, k0 + 1), len(ratio))]
+    return float(np.median(part)) if len(part) else None
+
+
+def _crossing(ratio: np.ndarray, level: float, rising: bool, lo: float, hi: float, near: float) -> float | None:
+    k = np.arange(max(int(np.ceil(lo / HOP)), 1), min(int(np.floor(hi / HOP)), len(ratio) - 1) + 1)
+    if len(k) == 0:
+        return None
+    above, before = ratio[k] > level, ratio[k - 1] > level
+    hits = k[(above != before) & (above == rising)]
+    if len(hits) == 0:
+        return None
+    return float(hits[np.argmin(np.abs(hits * HOP - near))] * HOP)
