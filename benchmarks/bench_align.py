@@ -260,8 +260,11 @@ def _festival_words(text: str, tmp: Path):
         n = len(w.phones)
         by_token.setdefault(w.token, []).extend(speech[k:k + n])
         k += n
+    # the words as a TTS engine's timing file writes them: the text's own, punctuation kept
+    written = text.split()
     for token, segs in by_token.items():
-        words.append((segs[0].start, segs[-1].end, pron.tokens[token]))
+        words.append((segs[0].start, segs[-1].end,
+                      written[token] if len(written) == len(pron.tokens) else pron.tokens[token]))
     return wav, segments, words
 
 
@@ -301,8 +304,16 @@ def word_files(words, tmp: Path) -> dict[str, Path]:
     files["Whisper JSON"] = tmp / "whisper.json"
     files["Whisper JSON"].write_text(json.dumps(whisper))
     files["CSV"] = tmp / "words.csv"
-    files["CSV"].write_text("start,end,word\n" + "".join(f"{s:.3f},{e:.3f},{w}\n" for s, e, w in words))
+    write_word_csv(files["CSV"], words)
     return files
+
+
+def write_word_csv(path: Path, words) -> None:
+    import csv
+    with open(path, "w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(["start", "end", "word"])
+        w.writerows([f"{s:.3f}", f"{e:.3f}", word] for s, e, word in words)
 
 
 def part_words(verbose: bool) -> list[str]:
@@ -316,7 +327,7 @@ def part_words(verbose: bool) -> list[str]:
     for ref in references():
         if ref.words:
             path = tmp / f"{ref.name.replace(' ', '_')}.csv"
-            path.write_text("start,end,word\n" + "".join(f"{s:.3f},{e:.3f},{w}\n" for s, e, w in ref.words))
+            write_word_csv(path, ref.words)
             cases += [(f"{ref.name} word labels, CSV", path, None, ref.phones),
                       (f"{ref.name} word labels, CSV", path, ref.audio, ref.phones)]
     for name, path, audio, truth in cases:

@@ -21,9 +21,9 @@ import numpy as np
 
 from animatronic.align.audio import resampled
 from animatronic.align.core import Alignment, assemble
-from animatronic.align.frontend import Word, pronounce
+from animatronic.align.frontend import Word, start_pronounce
 from animatronic.align.refine import refine_sibilants
-from animatronic.align.sphinx import RATE, align_words
+from animatronic.align.sphinx import RATE, align_words, decoder
 from animatronic.errors import TimingError
 
 SILENCE = "pau"
@@ -41,18 +41,20 @@ MIN_PAUSE = 0.02
 
 def align_english(samples: np.ndarray, rate: int, text: str, name: str, *,
                   progress: Callable[[float], None] | None = None, **options: object) -> Alignment:
-    words = list(pronounce(text, "en").words)
+    pending = start_pronounce(text, "en")
+    dec = decoder(**options)              # the model loads while Festival reads the text
     x = resampled(samples, rate, RATE)
-    phones, spans = align_english_words(x, words, name, progress=progress, **options)
+    words = list(pending.result().words)
+    phones, spans = align_english_words(x, words, name, progress=progress, dec=dec)
     return assemble(phones, spans, SILENCE, len(x) / RATE)
 
 
 def align_english_words(x: np.ndarray, words: list[Word], name: str, *,
-                        progress: Callable[[float], None] | None = None, **options: object
+                        progress: Callable[[float], None] | None = None, dec=None, **options: object
                         ) -> tuple[list[tuple[str, float, float]], list[tuple[float, float, str]]]:
     """Phones `(label, start, end)` and words `(start, end, name)` of the 16 kHz `x` aligned to
     `words`; TimingError when the words are not in the audio."""
-    aligned = align_words(x, words, name, progress=progress, **options)
+    aligned = align_words(x, words, name, progress=progress, dec=dec, **options)
     bad = [(words[i].name, start) for start, end, i, score in aligned.words
            if score < WORD_SCORE_FLOOR and (end - start) * 100 >= MIN_SCORED_FRAMES]
     if bad:

@@ -59,27 +59,53 @@ class Pronounced:
 def pronounce(text: str, lang: str) -> Pronounced:
     """The tokens and words of `text` with their phones (TTSError if Festival fails, or the text
     has nothing to say)."""
-    latin1, voice, _ = checked_request(text, lang, None, 1.0)
-    script = (f"(voice_{voice})\n"
-              f"(set! utt (utt.synth (Utterance Text {scheme_string(latin1)})))\n" + _DUMP)
-    binary = festival_binary()
-    with tempfile.TemporaryDirectory(prefix="animatronic-frontend-", ignore_cleanup_errors=True) as tmp:
-        path = Path(tmp, "words.scm")
+    return start_pronounce(text, lang).result()
+
+
+class Pending:
+    """A front-end run under way (Festival is its own process): `result()` waits for it, so the
+    caller can load its acoustic model meanwhile."""
+
+    def __init__(self, text: str, lang: str) -> None:
+        latin1, self.voice, _ = checked_request(text, lang, None, 1.0)
+        script = (f"(voice_{self.voice})\n"
+                  f"(set! utt (utt.synth (Utterance Text {scheme_string(latin1)})))\n" + _DUMP)
+        binary = festival_binary()
+        self._tmp = tempfile.TemporaryDirectory(prefix="animatronic-frontend-", ignore_cleanup_errors=True)
+        path = Path(self._tmp.name, "words.scm")
         path.write_bytes(script.encode("latin-1"))
         try:
-            run = subprocess.run(festival_command(binary, "-b", str(path)), cwd=tmp,
-                                 capture_output=True, timeout=TIMEOUT)
-        except subprocess.TimeoutExpired:
-            raise TTSError(f"Festival did not finish within {TIMEOUT:g} s (voice {voice})") from None
+            self._proc = subprocess.Popen(festival_command(binary, "-b", str(path)), cwd=self._tmp.name,
+                                          stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                                          stderr=subprocess.PIPE)
         except OSError as e:
+            self._tmp.cleanup()
             raise TTSError(f"Festival could not be started ({binary}): {e.strerror or e}") from None
-    out = run.stdout.decode("latin-1", errors="replace")
-    result = _parse(out)
-    if run.returncode != 0 or "SIOD ERROR" in out or not result.words:
-        detail = (run.stderr.decode("latin-1", errors="replace").strip().splitlines() or [""])[-1]
-        raise TTSError(f"Festival could not read the text (voice {voice}, exit {run.returncode})"
-                       f"{': ' + detail if detail else ''}")
-    return result
+
+    def result(self) -> Pronounced:
+        try:
+            stdout, stderr = self._proc.communicate(timeout=TIMEOUT)
+        except subprocess.TimeoutExpired:
+            self._proc.kill()
+            self._proc.communicate()
+            raise TTSError(f"Festival did not finish within {TIMEOUT:g} s (voice {self.voice})") from None
+        finally:
+            if self._proc.poll() is None:      # interrupted (Ctrl-C): do not leave it running
+                self._proc.kill()
+                self._proc.wait()
+            self._tmp.cleanup()
+        out = stdout.decode("latin-1", errors="replace")
+        result = _parse(out)
+        if self._proc.returncode != 0 or "SIOD ERROR" in out or not result.words:
+            detail = (stderr.decode("latin-1", errors="replace").strip().splitlines() or [""])[-1]
+            raise TTSError(f"Festival could not read the text (voice {self.voice}, exit "
+                           f"{self._proc.returncode}){': ' + detail if detail else ''}")
+        return result
+
+
+def start_pronounce(text: str, lang: str) -> Pending:
+    """`pronounce`, started: Festival runs while the caller does something else."""
+    return Pending(text, lang)
 
 
 def _parse(out: str) -> Pronounced:

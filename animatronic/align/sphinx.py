@@ -64,10 +64,10 @@ def arpabet(phones: tuple[tuple[str, float], ...]) -> list[str]:
 
 
 def align_words(samples: np.ndarray, words: list[Word], name: str,
-                progress: Callable[[float], None] | None = None, **options: object) -> Aligned:
+                progress: Callable[[float], None] | None = None, dec=None, **options: object) -> Aligned:
     """Align the 16 kHz `samples` to `words` (their order). TimingError naming `name` when the
     alignment does not reach the end of the text. `progress(fraction)` is called as it goes."""
-    dec = decoder(**options)
+    dec = decoder(**options) if dec is None else dec
     keys = []
     for i, word in enumerate(words):
         key = _KEY.sub("", word.name.lower()) or f"w{i}"

@@ -1,0 +1,301 @@
+"""`animatronic align` and the align stage: audio in any format, word timing files, English forced
+alignment against known phone timings, bad input as one error line, and the outputs planning as
+they are. Audio is made here with Festival (its phone timings are known) or read from the real
+recordings beside the repository (skipped when absent, tests/articulatory.py)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from animatronic.cli import main
+from animatronic.errors import ConfigError, TimingError
+from articulatory import needs, sample
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+import bench_align  # noqa: E402  (the benchmark's scoring: the same measure as docs/performance.md)
+
+pytest.importorskip("pocketsphinx")
+soundfile = pytest.importorskip("soundfile")
+needs_festival = pytest.mark.skipif(shutil.which("festival") is None, reason="festival not installed")
+needs_ffmpeg = pytest.mark.skipif(shutil.which("ffmpeg") is None, reason="ffmpeg not installed")
+
+TEXT = "Maybe Bob may bump my blue map, but the puppy sleeps."
+BILABIALS = {"p", "b", "m", "em"}
+
+
+@pytest.fixture(scope="module")
+def spoken(tmp_path_factory):
+    """A Festival English utterance: its WAV, its phone segments (the truth) and its words."""
+    if shutil.which("festival") is None:
+        pytest.skip("festival not installed")
+    tmp = tmp_path_factory.mktemp("align")
+    wav, segments, words = bench_align._festival_words(TEXT, tmp)
+    return wav, segments, words
+
+
+def run_cli(*argv: str, capsys) -> tuple[int, str, str]:
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+# ---- audio in ---------------------------------------------------------------------------------
+def test_load_audio_reads_every_width_rate_and_container(spoken, tmp_path):
+    from animatronic.align.audio import load_audio
+    wav = spoken[0]
+    ref, rate = load_audio(wav)
+    assert ref.dtype == np.float32 and ref.ndim == 1 and rate == 16000
+    stereo = np.stack([ref, ref], axis=1)
+    cases = {"f32-44k-stereo.wav": (stereo, 16000, "FLOAT"), "s24.wav": (ref, 16000, "PCM_24"),
+             "u8.wav": (ref, 16000, "PCM_U8"), "a.flac": (ref, 16000, "PCM_16"),
+             "a.ogg": (ref, 16000, "VORBIS"), "a.mp3": (ref, 16000, "MPEG_LAYER_III")}
+    for name, (data, r, subtype) in cases.items():
+        soundfile.write(tmp_path / name, data, r, subtype=subtype)
+        got, got_rate = load_audio(tmp_path / name)
+        assert got_rate == r and got.ndim == 1
+        n = min(len(got), len(ref))
+        # lossy codecs shift and colour the signal: compare energy envelopes, not samples
+        env = lambda x: np.sqrt(np.convolve(x[:n] ** 2, np.ones(400) / 400, "same"))  # noqa: E731
+        assert np.corrcoef(env(got), env(ref))[0, 1] > 0.9, name
+
+
+@needs_ffmpeg
+def test_load_audio_falls_back_to_ffmpeg(spoken, tmp_path):
+    from animatronic.align.audio import load_audio
+    m4a = tmp_path / "a.m4a"
+    subprocess.run(["ffmpeg", "-v", "error", "-y", "-i", str(spoken[0]), str(m4a)], check=True)
+    got, rate = load_audio(m4a)
+    assert rate == 16000 and len(got) > 0.9 * soundfile.info(spoken[0]).frames
+
+
+@pytest.mark.parametrize("content, why", [
+    (b"", "empty audio file"),
+    (b"RIFF\x00\x00\x00\x00WAVEfmt garbage", "not a readable audio file"),
+    (b"\xff\xfb" + bytes(300), "not a readable audio file"),
+])
+def test_bad_audio_is_one_error_naming_the_file(tmp_path, content, why):
+    from animatronic.align.audio import load_audio
+    path = tmp_path / "bad.wav"
+    path.write_bytes(content)
+    with pytest.raises(TimingError, match=rf"^{path}: .*{why}"):
+        load_audio(path)
+
+
+def test_silent_audio_is_refused(tmp_path, capsys):
+    path = tmp_path / "silence.wav"
+    soundfile.write(path, np.zeros(16000, np.float32), 16000)
+    code, out, err = run_cli("align", str(path), "--text", "hello there", "--lang", "en", capsys=capsys)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and err.startswith(f"error: {path}: the audio is silent")
+
+
+# ---- English forced alignment ------------------------------------------------------------------
+@needs_festival
+def test_english_alignment_matches_known_phone_timings(spoken):
+    """Festival's own segment timings are the truth; the aligner never saw them."""
+    from animatronic.align import align_audio
+    wav, truth, _ = spoken
+    got = align_audio(wav, TEXT, "en")
+    r = bench_align.score(truth, got.phones)
+    assert r["within40"] >= 0.85, r
+    assert r["median"] <= 0.025, r
+    assert r["bilabials_found"] == r["bilabials"] > 10
+    # one timeline from 0 to the end of the audio, the parameter set's labels
+    from animatronic.engine.params import load_default_params
+    params = load_default_params("en")
+    assert got.phones[0].start == 0.0
+    assert all(a.end == b.start for a, b in zip(got.phones, got.phones[1:]))
+    assert got.phones[-1].end == pytest.approx(soundfile.info(wav).duration, abs=0.011)
+    assert all(params.resolve_label(s.label) is not None for s in got.phones)
+    assert [w for _, _, w in got.words][:3] == ["Maybe", "Bob", "may"]
+
+
+@needs("mocha/fsew0_001.wav", "mocha/fsew0_001.lab")
+def test_real_recording_boundaries_within_20_ms():
+    """MOCHA-TIMIT fsew0_001 against its hand labels (docs/performance.md has all recordings)."""
+    ref = next(r for r in bench_align.references() if r.name == "mocha fsew0")
+    r = bench_align.score(ref.phones, bench_align.align_reference(ref))
+    assert r["within20"] >= 0.85 and r["median"] <= 0.010, r
+
+
+@needs("haskins/F01_B01_S01_R01_N.mat")
+def test_real_recording_bilabials_found():
+    ref = next(r for r in bench_align.references() if r.name.startswith("haskins"))
+    r = bench_align.score(ref.phones, bench_align.align_reference(ref))
+    assert r["bilabials"] == 3 and r["bilabials_found"] == 3, r
+
+
+@needs_festival
+def test_a_text_the_audio_does_not_say_is_an_error(spoken, capsys):
+    wav = spoken[0]
+    for text in ("Good morning everybody, how are you today?",
+                 "Maybe Bob may bump my elephant, but the puppy sleeps."):
+        code, out, err = run_cli("align", str(wav), "--text", text, "--lang", "en", capsys=capsys)
+        assert code == 2 and out == "", text
+        assert err.startswith(f"error: {wav}: ") and "does not match the audio" in err and err.count("\n") == 1
+
+
+@needs_festival
+def test_numbers_and_words_outside_the_dictionary(tmp_path):
+    """'23' and 'Dr.' are expanded as the TTS front end expands them; 'Zorblax' is not in the
+    CMU dictionary and gets the front end's pronunciation."""
+    from animatronic.align import align_audio
+    from animatronic.tts.festival import synthesize
+    text = "Dr. Zorblax paid 23 pounds."
+    truth = synthesize(text, lang="en", wav_path=tmp_path / "n.wav")
+    got = align_audio(tmp_path / "n.wav", text, "en")
+    words = [w for _, _, w in got.words]
+    assert words[:2] == ["doctor", "Zorblax"] and "twenty" in words and "three" in words
+    r = bench_align.score(truth, got.phones)
+    assert r["within40"] >= 0.8 and r["bilabials_found"] == r["bilabials"], r
+
+
+@needs_festival
+def test_no_text_english_phones_recognised_other_languages_refused(spoken, capsys):
+    from animatronic.align import recognize_audio
+    got = recognize_audio(spoken[0], "en")
+    speech = [s for s in got.phones if s.label != "pau"]
+    assert len(speech) >= 15
+    with pytest.raises(ConfigError, match="--text"):
+        recognize_audio(spoken[0], "it")
+    code, _, err = run_cli("align", str(spoken[0]), "--lang", "it", capsys=capsys)
+    assert code == 2 and "--text" in err
+
+
+# ---- word timing files --------------------------------------------------------------------------
+@needs_festival
+def test_every_word_format_finds_every_bilabial_without_audio(spoken, tmp_path):
+    from animatronic.align import align_word_file
+    _, truth, words = spoken
+    files = bench_align.word_files(words, tmp_path)
+    assert set(files) == {"ElevenLabs REST", "ElevenLabs WebSocket", "Whisper JSON", "CSV"}
+    for kind, path in files.items():
+        got = align_word_file(path, "en")
+        r = bench_align.score(truth, got.phones)
+        assert r["bilabials_found"] == r["bilabials"], (kind, r)
+        assert [w for _, _, w in got.words][:2] == ["Maybe", "Bob"], kind
+
+
+@needs_festival
+def test_word_file_with_audio_is_aligned_inside_the_spans(spoken, tmp_path):
+    from animatronic.align import align_word_file
+    wav, truth, words = spoken
+    path = bench_align.word_files(words, tmp_path)["CSV"]
+    got = align_word_file(path, "en", audio=wav)
+    r = bench_align.score(truth, got.phones)
+    assert r["within40"] >= 0.8, r
+    # every word the aligner placed stays near the span the file gave it
+    for (s, e, w), (gs, ge, gw) in zip(words, got.words):
+        assert gw == w and gs >= s - 0.16 and ge <= e + 0.16, (w, s, e, gs, ge)
+
+
+@needs("haskins/F01_B01_S01_R01_N.mat")
+def test_real_word_labels_with_audio_beat_spreading(tmp_path):
+    from animatronic.align import align_word_file
+    ref = next(r for r in bench_align.references() if r.name.startswith("haskins"))
+    path = tmp_path / "words.csv"
+    path.write_text("start,end,word\n" + "".join(f"{s:.3f},{e:.3f},{w}\n" for s, e, w in ref.words))
+    spread = bench_align.score(ref.phones, align_word_file(path, "en").phones)
+    aligned = bench_align.score(ref.phones, align_word_file(path, "en", audio=ref.audio).phones)
+    assert spread["bilabials_found"] == aligned["bilabials_found"] == 3
+    assert aligned["within20"] > spread["within20"], (aligned, spread)
+
+
+def test_word_formats_parse(tmp_path):
+    from animatronic.align.wordfiles import read_words
+    rest = {"audio_base64": "", "alignment": {"characters": list("Hi  yo!"),
+            "character_start_times_seconds": [0.0, 0.1, 0.2, 0.25, 0.3, 0.4, 0.5],
+            "character_end_times_seconds": [0.1, 0.2, 0.25, 0.3, 0.4, 0.5, 0.55]},
+            "normalized_alignment": None}
+    (tmp_path / "r.json").write_text(json.dumps(rest))
+    assert read_words(tmp_path / "r.json") == [(0.0, 0.2, "Hi"), (0.3, 0.55, "yo!")]
+    # WebSocket: times relative to each chunk, which starts where the previous one ended
+    msgs = [{"audio": None, "alignment": {"chars": list("Hi "), "charStartTimesMs": [0, 100, 200],
+                                          "charDurationsMs": [100, 100, 50]}},
+            {"audio": None, "normalizedAlignment": {"chars": list("yo"), "charStartTimesMs": [50, 150],
+                                                    "charsDurationsMs": [100, 100]}}]
+    (tmp_path / "w.jsonl").write_text("\n".join(json.dumps(m) for m in msgs))
+    assert read_words(tmp_path / "w.jsonl") == [(0.0, 0.2, "Hi"), (0.3, 0.5, "yo")]
+    (tmp_path / "w.json").write_text(json.dumps(msgs))
+    assert read_words(tmp_path / "w.json") == read_words(tmp_path / "w.jsonl")
+    whisper = {"segments": [{"words": [{"word": " Hello", "start": 0.1, "end": 0.4},
+                                       {"word": " world.", "start": 0.45, "end": 0.9}]}]}
+    (tmp_path / "x.json").write_text(json.dumps(whisper))
+    assert read_words(tmp_path / "x.json") == [(0.1, 0.4, "Hello"), (0.45, 0.9, "world.")]
+    whisperx = {"segments": [], "word_segments": [{"word": "I", "start": 0.0, "end": 0.1},
+                                                  {"word": "paid"}, {"word": "23", "start": 0.5, "end": 0.9}]}
+    (tmp_path / "wx.json").write_text(json.dumps(whisperx))
+    assert read_words(tmp_path / "wx.json") == [(0.0, 0.1, "I paid"), (0.5, 0.9, "23")]
+    (tmp_path / "w.csv").write_text("start,end,word\n0.0,0.3,hello\n0.3,0.7,there\n")
+    assert read_words(tmp_path / "w.csv") == [(0.0, 0.3, "hello"), (0.3, 0.7, "there")]
+
+
+@pytest.mark.parametrize("content, why", [
+    ('{"mouthCues": []}', "none of the word timing formats"),
+    ('{"segments": [{"text": "hi", "start": 0, "end": 1}]}', "without word timestamps"),
+    ('{"alignment": {"characters": ["a"], "character_start_times_seconds": [0, 1], '
+     '"character_end_times_seconds": [1]}}', "same length"),
+    ('[{"word": "a", "start": "x", "end": 1}]', "not a number"),
+    ("start,end,word\n0.5,0.2,backwards\n", "ends"),
+])
+def test_bad_word_files_are_one_error(tmp_path, capsys, content, why):
+    path = tmp_path / "bad.json"
+    path.write_text(content)
+    code, out, err = run_cli("align", str(path), "--lang", "en", capsys=capsys)
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert err.startswith(f"error: {path}") and why in err
+
+
+# ---- outputs --------------------------------------------------------------------------------------
+@needs_festival
+def test_outputs_by_extension_plan_with_no_phoneset(spoken, tmp_path, capsys):
+    from animatronic.timings import read_timings
+    wav = spoken[0]
+    code, out, _ = run_cli("align", str(wav), "--text", TEXT, "--lang", "en", capsys=capsys)
+    assert code == 0 and out.startswith("start,end,label\n0.0,")
+    csv_rows = out.strip().splitlines()[1:]
+    for ext in ("TextGrid", "lab", "csv"):
+        path = tmp_path / f"out.{ext}"
+        assert run_cli("align", str(wav), "--text", TEXT, "--lang", "en", "-o", str(path), capsys=capsys)[0] == 0
+        segs = read_timings(path)
+        assert len(segs) == len(csv_rows), ext
+        code, out, err = run_cli("plan", str(path), "--lang", "en", capsys=capsys)
+        assert code == 0 and out.startswith("time_s,") and "note:" not in err, ext
+    text = (tmp_path / "out.TextGrid").read_text()
+    assert 'name = "phones"' in text and 'name = "words"' in text and 'text = "Maybe"' in text
+    code, _, err = run_cli("align", str(wav), "--text", TEXT, "-o", str(tmp_path / "x.json"), capsys=capsys)
+    assert code == 2 and ".TextGrid, .lab or .csv" in err and not (tmp_path / "x.json").exists()
+
+
+@needs_festival
+def test_long_audio_reports_progress(spoken, tmp_path, capsys):
+    x, rate = soundfile.read(spoken[0], dtype="float32")
+    soundfile.write(tmp_path / "long.wav", np.tile(x, 5), rate)
+    code, out, err = run_cli("align", str(tmp_path / "long.wav"), "--text", " ".join([TEXT] * 5),
+                             "--lang", "en", capsys=capsys)
+    assert code == 0
+    lines = [ln for ln in err.splitlines() if ln.startswith("align: ")]
+    assert len(lines) >= 5 and lines[-1].endswith("100 %")
+
+
+# ---- the same inputs everywhere -------------------------------------------------------------------
+@needs_festival
+def test_plan_takes_a_recording_with_its_text_and_a_word_file(spoken, tmp_path, capsys):
+    wav, _, words = spoken
+    mp3 = tmp_path / "reply.mp3"
+    soundfile.write(mp3, soundfile.read(wav, dtype="float32")[0], 16000, subtype="MPEG_LAYER_III")
+    code, out, err = run_cli("plan", str(mp3), "--text", TEXT, "--lang", "en", capsys=capsys)
+    assert code == 0 and out.startswith("time_s,"), err
+    path = bench_align.word_files(words, tmp_path)["ElevenLabs REST"]
+    code, out2, err = run_cli("plan", str(path), "--lang", "en", capsys=capsys)
+    assert code == 0 and out2.startswith("time_s,"), err
+    code, _, err = run_cli("plan", str(ROOT / "docs" / "papa.segs"), "--text", "x", capsys=capsys)
+    assert code == 2 and err.startswith("error: --text: only with AUDIO")
