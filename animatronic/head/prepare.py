@@ -172,13 +172,14 @@ class Planner:
         from animatronic.resolver import resolve
         if timings is None and wav is None:
             raise ConfigError("play: give timings, or wav (with its text)")
+        if timings is not None and text is not None:
+            raise ConfigError("text: only with a wav alone (a recording to align), not with timings")
         t0 = time.monotonic()
         params, _ = self.for_lang(lang)
         if timings is None:
             request = self.request(wav, ("audio",), lang, transcript=text)
         else:
-            request = self.request(timings, ("words", "timings"), lang, format=fmt, wav=wav,
-                                   transcript=text)
+            request = self.request(timings, ("words", "timings"), lang, format=fmt, wav=wav)
         tmp = tempfile.mkdtemp(prefix="animatronic-head-")
         try:
             got = resolve(request, params=params, note=lambda message: None,
