@@ -25,6 +25,7 @@ import io
 import json
 import math
 import os
+import re
 
 from animatronic.errors import TimingError
 from animatronic.inputs import read_bytes
@@ -50,19 +51,32 @@ def read_words(path: str | os.PathLike[str]) -> Words:
     return words
 
 
+#: Keys only the word timing formats have: a JSON with none of them (Polly speech marks, Rhubarb's
+#: mouth cues) is left to the phone timing readers.
+_WORD_KEYS = re.compile(r'"(character_start_times_seconds|charStartTimesMs|word_segments|words|word)"\s*:')
+
+
 def looks_like_words(path: str | os.PathLike[str]) -> bool:
-    """Whether the file at `path` is text that `read_words` would take (else: audio, or nothing)."""
-    head = read_bytes(os.fspath(path), LIMIT)[:4096]
+    """Whether the file at `path` is one of the word timing formats (else: audio, phone timings)."""
+    return file_kind(path) == "words"
+
+
+def file_kind(path: str | os.PathLike[str]) -> str | None:
+    """"words" (a word timing format), "text" (other text: not audio) or None (binary: audio?)."""
+    head = read_bytes(os.fspath(path), LIMIT)[:65536]
     if b"\0" in head:
-        return False
+        return None
     try:
         text = head.decode("utf-8-sig")
     except UnicodeDecodeError:
-        try:   # a multi-byte character cut at the 4096th byte
+        try:   # a multi-byte character cut at the end of the head
             text = head[:-4].decode("utf-8-sig")
         except UnicodeDecodeError:
-            return False
-    return sniff(text) is not None
+            return None
+    kind = sniff(text)
+    if kind == "json":
+        return "words" if _WORD_KEYS.search(text) else "text"
+    return "words" if kind == "csv" else "text"
 
 
 def sniff(text: str) -> str | None:

@@ -58,9 +58,13 @@ def read_text_option(text: str | None, text_file: str | None) -> str | None:
 def resolve(path: str, *, audio: str | None, text: str | None, lang: str, progress=None):
     """What INPUT is, and its alignment: a word timing file (with optional audio), or audio."""
     from animatronic.align import align_audio, align_word_file, recognize_audio
-    from animatronic.align.wordfiles import looks_like_words
+    from animatronic.align.wordfiles import file_kind
     from animatronic.errors import ConfigError
-    if looks_like_words(path):
+    kind = file_kind(path)
+    if kind == "text":
+        from animatronic.align.wordfiles import read_words
+        read_words(path)        # says which of the word formats it is not (or reads one after all)
+    if kind is not None:
         if text is not None:
             raise ConfigError(f"{path}: a word timing file carries its words: no --text with it")
         return align_word_file(path, lang, audio=audio, progress=progress)
