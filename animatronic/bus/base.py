@@ -10,6 +10,7 @@ import os
 import time
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable, Mapping
+from typing import Any
 
 from animatronic.errors import FaultError
 from animatronic.tracefile import VOICE_START, TraceRecorder, write_trace_csv
@@ -60,7 +61,7 @@ class Bus(ABC):
         self.close()
 
 
-# --- Streaming extensions (issue 6). Non-abstract, so a minimal driver still satisfies the ABC. ---
+# --- Streaming extensions, for the fixed-rate loop. Non-abstract, so a minimal driver still satisfies the ABC. ---
 
 class BusFault(FaultError):
     """A fault on one servo (or the whole bus, `servo_id=None`) detected while streaming.
@@ -115,6 +116,13 @@ class StreamingBus(Bus):
     #: the in-process simulator behind a `--port sim` bus (None on real hardware).
     sim: object | None = None
 
+    @classmethod
+    def from_config(cls, port: str, bus_config: Any, names: dict[int, str],
+                    trace_path: str | None = None) -> "StreamingBus":
+        """Open the bus a robot file's validated `bus:` section describes, on `port` (what
+        `animatronic.bus.open_bus` calls, found through the family record's `driver`)."""
+        return cls(port, bus_config.baud, names, trace_path=trace_path)  # type: ignore[call-arg]
+
     def add_closer(self, fn) -> None:
         """Run `fn` after the port is closed (open_bus uses it to stop the simulator)."""
         self.__dict__.setdefault("_closers", []).append(fn)
@@ -129,7 +137,7 @@ class StreamingBus(Bus):
 
     def mark_voice_start(self, t_monotonic: float) -> None:
         """The audio's first sample plays at `t_monotonic` (time.monotonic()): time zero of the
-        timings. Recorded as the trace row `time_s,0,voice_start,0` (CONTRACT.md), by the driver's
+        timings. Recorded as the trace row `time_s,0,voice_start,0` (docs/cli.md, Trace CSV), by the driver's
         own trace on real hardware and by the simulator behind `--port sim`."""
         if self.trace is not None:
             self.trace.record_at(t_monotonic, 0, VOICE_START, 0)
@@ -184,6 +192,11 @@ class StreamingBus(Bus):
     def answering(self, ids: Iterable[int]) -> list[int]:
         """The ids that answer a ping right now (all of them on a bus without feedback)."""
         return [i for i, model in self.ping(ids).items() if model is not None]
+
+    def read_position_limits(self, ids: Iterable[int]) -> dict[int, tuple[int, int]] | None:
+        """The position limits each servo itself holds (Dynamixel's control table): {id: (lo, hi)},
+        an id missing where they could not be read; None where the devices hold no such limits."""
+        return None
 
     def telemetry_stats(self) -> dict[str, int]:
         """Counters of ridden-out trouble (dropped / corrupted replies), for the end-of-run report."""
