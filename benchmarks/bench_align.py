@@ -204,18 +204,22 @@ def align_reference(ref: Reference, **options) -> list[Segment]:
 
 def baseline(ref: Reference) -> list[Segment]:
     """pocketsphinx as it comes: its own dictionary, two passes, boundaries as reported."""
+    from pocketsphinx import Decoder
+
     from animatronic.align.audio import load_audio, resampled
-    from animatronic.align.sphinx import decoder, to_pcm16
+    from animatronic.align.sphinx import to_pcm16
     samples, rate = load_audio(ref.audio)
     pcm = to_pcm16(resampled(samples, rate, 16000))
-    dec = decoder()
+    dec = Decoder(lm=None, loglevel="FATAL")
     words = [w.strip(".,").lower() for w in ref.text.split()]
     dec.set_align_text(" ".join(words))
-    for _ in range(2):
-        dec.start_utt()
-        dec.process_raw(pcm, full_utt=True)
-        dec.end_utt()
-        dec.set_alignment()
+    dec.start_utt()
+    dec.process_raw(pcm, full_utt=True)
+    dec.end_utt()
+    dec.set_alignment()
+    dec.start_utt()
+    dec.process_raw(pcm, full_utt=True)
+    dec.end_utt()
     out = []
     for w in dec.get_alignment():
         for p in w:
@@ -343,6 +347,60 @@ def part_words(verbose: bool) -> list[str]:
     return rows
 
 
+# ---- on the robot --------------------------------------------------------------------------------
+def part_robot(heads: list[str], verbose: bool) -> list[str]:
+    """`animatronic stream REC --text ... --robot HEAD --port sim --trace T` from the command line;
+    the closures judged on the trace's present positions (lip aperture ULO + LLO <= 0.5 mm inside
+    the phone), for the bilabials the aligner produced and for the reference's own."""
+    import soundfile
+
+    from animatronic.align import align_audio
+    from animatronic.commands.simrun import ENGLISH_TEXT
+    from animatronic.engine.params import load_default_params
+    from animatronic.shaping.achieved import achieved_motion, closure_report
+    from animatronic.tracefile import read_trace_csv
+    from animatronic.tts.festival import synthesize
+    from calib.robot import load_robot
+    from calib.transmission import Calibration
+
+    tmp = Path(tempfile.mkdtemp(prefix="bench-align-robot-"))
+    truth = synthesize(ENGLISH_TEXT, lang="en", wav_path=tmp / "festival.wav")
+    x, rate = soundfile.read(tmp / "festival.wav", dtype="float32")
+    soundfile.write(tmp / "festival.mp3", x, rate, subtype="MPEG_LAYER_III")
+    recordings = [("Festival English (MP3)", tmp / "festival.mp3", ENGLISH_TEXT, truth)]
+    recordings += [(ref.name, ref.audio, ref.text, ref.phones) for ref in references()
+                   if ref.name.startswith("haskins")]
+    params = load_default_params("en")
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    rows = ["| recording | head | aligned /p b m/ closed | reference /p b m/ closed | frames late or skipped |",
+            "|---|---|---|---|---|"]
+    for name, audio, text, reference in recordings:
+        aligned = align_audio(audio, text, "en").phones
+        for head in heads:
+            robot_path = ROOT / "config" / "robots" / f"{head}-head.yaml"
+            trace = tmp / f"{head}.csv"
+            progress(f"{name} on {head}")
+            run = subprocess.run([sys.executable, "-m", "animatronic", "stream", str(audio), "--text", text,
+                                  "--lang", "en", "--robot", str(robot_path), "--port", "sim", "--no-audio",
+                                  "--trace", str(trace)], env=env, capture_output=True, text=True)
+            if run.returncode != 0:
+                rows.append(f"| {name} | {head} | failed: {run.stderr.strip()} | | |")
+                continue
+            cal = Calibration(load_robot(robot_path, channels=params.channels), channels=params.channels)
+            achieved = achieved_motion(read_trace_csv(trace), cal)
+            cells = []
+            for segs in (aligned, reference):
+                report = closure_report(segs, params, achieved=achieved)
+                made, total = report.count("achieved")
+                missed = ", ".join(f"{c.label}@{c.start:.2f}" for c in report.missed("achieved"))
+                cells.append(f"{made} of {total}" + (f" (missed {missed})" if missed else ""))
+            import re
+            m = re.search(r"(\d+) late, (\d+) skipped", run.stderr)
+            late = f"{m.group(1)} late, {m.group(2)} skipped" if m else "?"
+            rows.append(f"| {name} | {head} | {cells[0]} | {cells[1]} | {late} |")
+    return rows
+
+
 # ---- speed --------------------------------------------------------------------------------------
 def part_speed(repeat: int = 3) -> list[str]:
     import numpy as np
@@ -384,7 +442,8 @@ def part_speed(repeat: int = 3) -> list[str]:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--parts", default="real,words,speed")
+    ap.add_argument("--parts", default="real,words,robot,speed")
+    ap.add_argument("--heads", default="dynamixel,maestro,ssc32")
     ap.add_argument("--verbose", action="store_true")
     args = ap.parse_args()
     parts = args.parts.split(",")
@@ -395,6 +454,8 @@ def main() -> int:
             print("\n".join(part_real(args.verbose)) + "\n")
     if "words" in parts:
         print("\n".join(part_words(args.verbose)) + "\n")
+    if "robot" in parts:
+        print("\n".join(part_robot(args.heads.split(","), args.verbose)) + "\n")
     if "speed" in parts:
         print("\n".join(part_speed()) + "\n")
     return 0

@@ -137,7 +137,8 @@ def test_real_recording_bilabials_found():
 def test_a_text_the_audio_does_not_say_is_an_error(spoken, capsys):
     wav = spoken[0]
     for text in ("Good morning everybody, how are you today?",
-                 "Maybe Bob may bump my elephant, but the puppy sleeps."):
+                 "Maybe Bob may bump my elephant, but the puppy sleeps.",
+                 "Maybe Bob may bump my blue map."):        # the rest of the audio unsaid
         code, out, err = run_cli("align", str(wav), "--text", text, "--lang", "en", capsys=capsys)
         assert code == 2 and out == "", text
         assert err.startswith(f"error: {wav}: ") and "does not match the audio" in err and err.count("\n") == 1

@@ -7,10 +7,12 @@ k * 10 + 7.8 ms. Every boundary is moved there (FRAME_CENTRE): a property of the
 analysis, the same for every recording. (Measured in docs/performance.md: this, not any
 per-recording tuning, is what moves the mean signed error towards zero.)
 
-A text that does not match the audio: pocketsphinx finds no path through its words, or places
-them with acoustic scores no spoken word gets (WORD_SCORE_FLOOR: a word of the text that is not
-in the audio scores far below every word that is, docs/performance.md); either is an error, and
-no timing is made up.
+A text that does not match the audio is an error, and no timing is made up: pocketsphinx finds no
+path through its words; or it places them with acoustic scores (per 10 ms frame, pocketsphinx's
+units) that words really spoken do not get. Measured on real and synthetic speech (MP3 and 20 dB
+noise included): words that are there scored -2 to -37 per frame, their mean over an utterance -10
+to -19; a word substituted into the text scored -62 to -79, a text of other words -45 to -50 on
+the mean; speech the text leaves out, absorbed into a pause, scores far below a pause's -1 to -7.
 """
 
 from __future__ import annotations
@@ -31,8 +33,11 @@ FRAME_CENTRE = 0.0078
 #: Per-frame acoustic score below which a placed word is not in the audio (pocketsphinx units).
 #: Words that are there scored -2 to -27 per frame on real and synthetic recordings (20 dB SNR
 #: noise included); a word substituted into the text scored -42 to -68.
-WORD_SCORE_FLOOR = -35.0
+WORD_SCORE_FLOOR = -50.0
+MEAN_SCORE_FLOOR = -30.0
+PAUSE_SCORE_FLOOR = -25.0
 MIN_SCORED_FRAMES = 8
+MIN_SCORED_PAUSE = 0.3     # seconds: a short pause may hold a breath or a click
 STOPS = frozenset("p b t d k g".split())
 #: How much of a pause before a stop is the stop's closure (a stop closure lasts 50-100 ms).
 STOP_CLOSURE = 0.08
@@ -61,6 +66,16 @@ def align_english_words(x: np.ndarray, words: list[Word], name: str, *,
         listed = ", ".join(f"{w!r} (at {t:.2f} s)" for w, t in bad[:5])
         raise TimingError(f"{name}: the text does not match the audio: {listed} "
                           f"{'is' if len(bad) == 1 else 'are'} not in it")
+    if aligned.score_per_frame < MEAN_SCORE_FLOOR:
+        raise TimingError(f"{name}: the text does not match the audio (its words score "
+                          f"{aligned.score_per_frame:.0f} per frame; words that are there score above "
+                          f"{MEAN_SCORE_FLOOR:.0f})")
+    unsaid = [(s, e) for s, e, score in aligned.silences
+              if e - s >= MIN_SCORED_PAUSE and score < PAUSE_SCORE_FLOOR]
+    if unsaid:
+        s, e = unsaid[0]
+        raise TimingError(f"{name}: the text does not match the audio: it has speech the text does "
+                          f"not say ({s:.2f}-{e:.2f} s)")
     duration = len(x) / RATE
     phones = [(label, _shift(start), _shift(end, duration)) for label, start, end in aligned.phones]
     phones = refine_sibilants(closures_from_pauses(phones), x, RATE)

@@ -1,6 +1,6 @@
 """English forced alignment and phone recognition with pocketsphinx (its wheel ships the model).
 
-    phones, words, score = align_words(samples16k, words)
+    aligned = align_words(samples16k, words, name)
 
 The text's words come from the front end (frontend.py): a word the CMU dictionary knows keeps its
 dictionary pronunciations (pocketsphinx picks among the variants, "was" W AA Z / W AH Z, by the
@@ -42,6 +42,7 @@ class Aligned:
     words: list[tuple[float, float, int, float]]
     score_per_frame: float
     frames: int
+    silences: list[tuple[float, float, float]]   # (start, end, score per frame) of each pause
 
 
 def decoder(**options: object):
@@ -118,6 +119,7 @@ def _read(alignment, keys: list[tuple[str, int]], frames: int, name: str) -> Ali
     k = 0
     score = 0
     speech_frames = 0
+    silences: list[tuple[float, float, float]] = []
     for w in alignment:
         base = re.sub(r"\(\d+\)$", "", w.name)
         start, end = w.start * FRAME, (w.start + w.duration) * FRAME
@@ -131,10 +133,11 @@ def _read(alignment, keys: list[tuple[str, int]], frames: int, name: str) -> Ali
             speech_frames += w.duration
         else:   # silence or a filler the aligner inserted between words
             phones.append((SILENCE, start, end))
+            silences.append((start, end, w.score / max(w.duration, 1)))
     if k != len(keys):
         raise TimingError(f"{name}: the alignment ended before the text did "
                           f"({k} of {len(keys)} words placed): the text does not match the audio")
-    return Aligned(phones, words, score / max(speech_frames, 1), frames)
+    return Aligned(phones, words, score / max(speech_frames, 1), frames, silences)
 
 
 def recognize_phones(samples: np.ndarray, name: str,
