@@ -403,6 +403,8 @@ def part_robot(heads: list[str], verbose: bool) -> list[str]:
 
 # ---- speed --------------------------------------------------------------------------------------
 def part_speed(repeat: int = 3) -> list[str]:
+    """`animatronic align` from the command line on about 10 s of speech, as a 16 kHz WAV and as a
+    44.1 kHz MP3 (what ElevenLabs sends); best of `repeat`, beside the interpreter's own start."""
     import numpy as np
     import soundfile
     refs = {r.name: r for r in references()}
@@ -423,21 +425,28 @@ def part_speed(repeat: int = 3) -> list[str]:
     audio = np.tile(x, reps)
     wav = tmp / "long.wav"
     soundfile.write(wav, audio, rate)
+    mp3 = tmp / "long.mp3"
+    subprocess.run(["ffmpeg", "-v", "error", "-y", "-i", str(wav), "-ar", "44100", str(mp3)], check=True)
     seconds = len(audio) / rate
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    cmd = [sys.executable, "-m", "animatronic", "align", str(wav), "--text", text, "-o", str(tmp / "o.csv")]
-    walls, bases = [], []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        subprocess.run(cmd, check=True, env=env, capture_output=True)
-        walls.append(time.perf_counter() - t)
-        t = time.perf_counter()
-        subprocess.run([sys.executable, "-c", "import numpy, scipy.signal"], check=True, env=env)
-        bases.append(time.perf_counter() - t)
-    wall, base = min(walls), min(bases)
-    return ["| audio | seconds | `align` wall clock (best of %d) | real-time factor | baseline: `python -c 'import numpy, scipy.signal'` |" % repeat,
-            "|---|---|---|---|---|",
-            f"| {source} | {seconds:.1f} s | {wall:.2f} s | {seconds / wall:.1f}x | {base:.2f} s |"]
+    rows = [f"| input ({source}, {seconds:.1f} s) | `align` wall clock, best of {repeat} | real-time factor | "
+            "baseline: `python -c 'import numpy'` |", "|---|---|---|---|"]
+    for name, path in ((f"WAV {rate} Hz", wav), ("MP3 44.1 kHz", mp3)):
+        cmd = [sys.executable, "-m", "animatronic", "align", str(path), "--text", text, "--lang", "en",
+               "-o", str(tmp / "o.csv")]
+        walls, bases = [], []
+        for _ in range(repeat):
+            t = time.perf_counter()
+            run = subprocess.run(cmd, env=env, capture_output=True, text=True)
+            walls.append(time.perf_counter() - t)
+            if run.returncode != 0:
+                raise SystemExit(f"align failed: {run.stderr}")
+            t = time.perf_counter()
+            subprocess.run([sys.executable, "-c", "import numpy"], check=True, env=env)
+            bases.append(time.perf_counter() - t)
+        wall, base = min(walls), min(bases)
+        rows.append(f"| {name} | {wall:.2f} s | {seconds / wall:.1f}x | {base:.2f} s |")
+    return rows
 
 
 def main() -> int:

@@ -92,9 +92,22 @@ def _short(why: str) -> str:
 
 
 def resampled(samples: np.ndarray, rate: int, target: int) -> np.ndarray:
-    """`samples` at `target` Hz (polyphase, anti-aliased), float32."""
+    """`samples` at `target` Hz (anti-aliased), float32: through ffmpeg's resampler when it is
+    installed (importing scipy.signal alone takes 0.4-1 s, longer than aligning 10 s of speech),
+    else scipy's polyphase filter."""
     if rate == target:
         return samples
+    exe = shutil.which("ffmpeg")
+    if exe is not None:
+        try:
+            done = subprocess.run([exe, "-nostdin", "-v", "error", "-f", "f32le", "-ar", str(int(rate)), "-ac", "1",
+                                   "-i", "pipe:0", "-ar", str(int(target)), "-f", "f32le", "pipe:1"],
+                                  input=np.ascontiguousarray(samples, dtype="<f4").tobytes(),
+                                  capture_output=True, timeout=FFMPEG_TIMEOUT)
+            if done.returncode == 0 and done.stdout:
+                return np.frombuffer(done.stdout, dtype="<f4").astype(np.float32)
+        except (OSError, subprocess.TimeoutExpired):
+            pass
     from math import gcd
 
     from scipy.signal import resample_poly
