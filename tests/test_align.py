@@ -300,3 +300,23 @@ def test_plan_takes_a_recording_with_its_text_and_a_word_file(spoken, tmp_path, 
     assert code == 0 and out2.startswith("time_s,"), err
     code, _, err = run_cli("plan", str(ROOT / "docs" / "papa.segs"), "--text", "x", capsys=capsys)
     assert code == 2 and err.startswith("error: --text: only with AUDIO")
+
+
+# ---- Italian: alignment against the project's own synthesis (animatronic/align/synthesis.py) ------
+@needs_festival
+def test_italian_recording_through_the_command(tmp_path, capsys):
+    pytest.importorskip("animatronic.align.synthesis")
+    from animatronic.tts.festival import synthesize
+    text = "Il papà mangia una mela buona, e la mamma beve."
+    truth = synthesize(text, lang="it", voice="lp_diphone", wav_path=tmp_path / "it.wav")
+    out = tmp_path / "it.lab"
+    code, _, err = run_cli("align", str(tmp_path / "it.wav"), "--text", text, "--lang", "it", "-o", str(out),
+                           capsys=capsys)
+    assert code == 0, err
+    from animatronic.timings import read_timings
+    got = read_timings(out)
+    bil = [s for s in truth if s.label in ("p", "b", "m")]
+    found = sum(1 for s in bil if bench_align._label_at(got, (s.start + s.end) / 2) in ("p", "b", "m"))
+    assert found == len(bil) > 5
+    code, out, err = run_cli("plan", str(out), capsys=capsys)
+    assert code == 0 and "note:" not in err
