@@ -444,6 +444,12 @@ def _scratch() -> str:
     return _SCRATCH[0]
 
 
+def _progress(name: str, note: Note) -> Callable[[float], None]:
+    """Long audio's alignment progress as lines through `note` (stderr; the head drops them)."""
+    from animatronic.align.core import progress_lines
+    return progress_lines(name, note)
+
+
 def _read_audio(request: Request, ctx: Context) -> Resolved:
     """A recording and its words (`transcript`): force-aligned (animatronic.align); with no words,
     English phones are recognised, other languages refused."""
@@ -452,11 +458,12 @@ def _read_audio(request: Request, ctx: Context) -> Resolved:
     text = _transcript(request)
     ctx.params()                       # a bad parameter file is refused before the aligner runs
     samples, rate = load_audio(request.source)
+    progress = _progress(request.source, ctx.note)
     if text is None:
-        result = recognize_samples(samples, rate, request.lang, request.source,
+        result = recognize_samples(samples, rate, request.lang, request.source, progress=progress,
                                    hint=f"give the words with {request.name('transcript')}")
     else:
-        result = align_samples(samples, rate, text, request.lang, request.source)
+        result = align_samples(samples, rate, text, request.lang, request.source, progress=progress)
     return _aligned(request, ctx, "audio", result, samples, rate, request.source)
 
 
@@ -475,7 +482,8 @@ def _read_words(request: Request, ctx: Context) -> Resolved:
     from animatronic.align.audio import load_audio
     from animatronic.align.core import align_words_samples
     samples, rate = load_audio(recording)
-    result = align_words_samples(request.source, request.lang, samples, rate, recording)
+    result = align_words_samples(request.source, request.lang, samples, rate, recording,
+                                 progress=_progress(recording, ctx.note))
     return _aligned(request, ctx, "words", result, samples, rate, recording)
 
 

@@ -37,6 +37,19 @@ class Alignment:
     words: list[tuple[float, float, str]]
 
 
+def progress_lines(name: str, write: Callable[[str], object]) -> Progress:
+    """A progress callback that writes `align: NAME 40 %` lines, at most one per 10 % (only audio
+    of LONG_AUDIO or more reports progress at all)."""
+    last = [-1]
+
+    def report(fraction: float) -> None:
+        step = int(min(max(fraction, 0.0), 1.0) * 10)
+        if step > last[0]:
+            last[0] = step
+            write(f"align: {name} {step * 10} %")
+    return report
+
+
 def check_lang(lang: str) -> str:
     if lang not in SILENCE:
         raise ConfigError(f"--lang: {lang!r} is not one of {', '.join(LANGS)}")

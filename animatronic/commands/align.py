@@ -77,12 +77,9 @@ def resolve(path: str, *, audio: str | None, text: str | None, lang: str, progre
 
 def stderr_progress(name: str):
     """Progress lines on stderr (`align: NAME 40 %`), at most one per 10 %."""
-    last = [-1]
+    from animatronic.align.core import progress_lines
 
-    def report(fraction: float) -> None:
-        step = int(min(max(fraction, 0.0), 1.0) * 10)
-        if step > last[0]:
-            last[0] = step
-            sys.stderr.write(f"align: {name} {step * 10} %\n")
-            sys.stderr.flush()
-    return report
+    def write(line: str) -> None:
+        sys.stderr.write(line + "\n")
+        sys.stderr.flush()
+    return progress_lines(name, write)
