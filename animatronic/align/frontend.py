@@ -67,7 +67,10 @@ class Pending:
     caller can load its acoustic model meanwhile."""
 
     def __init__(self, text: str, lang: str) -> None:
-        latin1, self.voice, _ = checked_request(text, lang, None, 1.0)
+        try:
+            latin1, self.voice, _ = checked_request(text, lang, None, 1.0)
+        except TTSError as e:   # the front end is Festival's; there is no --tts to switch here
+            raise TTSError(str(e).replace("; remove them or use --tts espeak", ": remove them")) from None
         script = (f"(voice_{self.voice})\n"
                   f"(set! utt (utt.synth (Utterance Text {scheme_string(latin1)})))\n" + _DUMP)
         binary = festival_binary()
