@@ -5,7 +5,8 @@ edge between a hiss and a vowel: measured on real speech (docs/performance.md) i
 /s/-vowel boundary 10-30 ms into the vowel. Acoustically that edge is where the hiss gives way to
 voicing: the ratio of the energy above HIGH_HZ to that below LOW_HZ falls (or rises) from the
 sibilant's level to the vowel's. The boundary is moved to where that ratio (2.5 ms steps, 10 ms
-windows) crosses half-way between the two phones' own levels (the medians of their middle halves),
+windows) has made ONSET of the way from the first phone's level to the second's (each the median
+of the phone's middle half),
 at the crossing nearest to where the aligner put it and within SEARCH of it; when the two levels do
 not differ by MIN_CONTRAST dB (no clear edge) it stays. Other boundaries (a nasal, a liquid, a
 stop burst) have no such single measure, and are left as the aligner put them: measured, moving
@@ -24,6 +25,12 @@ HIGH_HZ = 3500.0
 LOW_HZ = 1000.0
 SEARCH = 0.030
 MIN_CONTRAST = 6.0          # dB
+#: Where between the two phones' levels the edge is: 30 % of the way from the first phone's level,
+#: where the second phone's cue (the hiss, or the voicing) begins, not half-way through the
+#: change. Measured (docs/performance.md): on Festival speech, whose edges are exact and which the
+#: aligner was not developed on, /s sh/-vowel edges within 20 ms 59 % half-way, 65 % at 30 %
+#: (62 % unrefined); on the real recordings 84 % and 85 % of all boundaries.
+ONSET = 0.3
 
 
 def hiss_ratio(samples: np.ndarray, rate: int) -> np.ndarray:
@@ -59,7 +66,7 @@ def refine_sibilants(phones: list[tuple[str, float, float]], samples: np.ndarray
             continue
         lo = max(a1 - SEARCH, (a0 + a1) / 2)
         hi = min(a1 + SEARCH, (b0 + b1) / 2)
-        t = _crossing(ratio, (level_a + level_b) / 2, level_b > level_a, lo, hi, a1)
+        t = _crossing(ratio, level_a + ONSET * (level_b - level_a), level_b > level_a, lo, hi, a1)
         if t is not None:
             out[i - 1][2] = t
             out[i][1] = t
