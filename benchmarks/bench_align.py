@@ -231,10 +231,12 @@ def baseline(ref: Reference) -> list[Segment]:
 def part_real(verbose: bool) -> list[str]:
     rows = ["| recording | aligner | boundaries | within 20 ms | within 40 ms | median | mean signed | /p b m/ found |",
             "|---|---|---|---|---|---|---|---|"]
+    pooled: dict[str, list] = {}
     for ref in references():
         for name, fn in (("pocketsphinx as it comes", baseline), ("`animatronic align`", align_reference)):
             progress(f"{ref.name}: {name}")
             r = score(ref.phones, fn(ref))
+            pooled.setdefault(name, []).extend(r["errors"])
             rows.append(f"| {ref.name} | {name} | {r['n']} | {r['within20']:.0%} | {r['within40']:.0%} | "
                         f"{r['median'] * 1000:.0f} ms | {r['mean_signed'] * 1000:+.0f} ms | "
                         f"{r['bilabials_found']} of {r['bilabials']} |")
@@ -242,6 +244,12 @@ def part_real(verbose: bool) -> list[str]:
                 for label, truth, got in r["errors"]:
                     progress(f"    {label:8s} {truth:6.3f} " + ("missed" if got is None else
                                                               f"{got:6.3f} {1000 * (got - truth):+5.0f} ms"))
+    for name, errors in pooled.items():
+        absolute = sorted(abs(g - t) if g is not None else float("inf") for _, t, g in errors)
+        within = sum(a <= TOLERANCE + 1e-9 for a in absolute) / len(absolute)
+        within40 = sum(a <= 0.040 + 1e-9 for a in absolute) / len(absolute)
+        rows.append(f"| all, pooled | {name} | {len(absolute)} | {within:.0%} | {within40:.0%} | "
+                    f"{statistics.median(absolute) * 1000:.0f} ms | | |")
     return rows
 
 
