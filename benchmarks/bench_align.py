@@ -202,6 +202,11 @@ def align_reference(ref: Reference, **options) -> list[Segment]:
     return align_audio(ref.audio, ref.text, "en", **options).phones
 
 
+def recognize_reference(ref: Reference) -> list[Segment]:
+    from animatronic.align import recognize_audio
+    return recognize_audio(ref.audio, "en").phones
+
+
 def baseline(ref: Reference) -> list[Segment]:
     """pocketsphinx as it comes: its own dictionary, two passes, boundaries as reported."""
     from pocketsphinx import Decoder
@@ -233,7 +238,8 @@ def part_real(verbose: bool) -> list[str]:
             "|---|---|---|---|---|---|---|---|"]
     pooled: dict[str, list] = {}
     for ref in references():
-        for name, fn in (("pocketsphinx as it comes", baseline), ("`animatronic align`", align_reference)):
+        for name, fn in (("pocketsphinx as it comes", baseline), ("`animatronic align`", align_reference),
+                         ("`align` with no text (phone recognition)", recognize_reference)):
             progress(f"{ref.name}: {name}")
             r = score(ref.phones, fn(ref))
             pooled.setdefault(name, []).extend(r["errors"])

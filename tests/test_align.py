@@ -126,6 +126,18 @@ def test_real_recording_boundaries_within_20_ms():
     assert r["within20"] >= 0.85 and r["median"] <= 0.010, r
 
 
+@needs("mocha/fsew0_001.wav", "xrmb/jw11_tp005.wav", "haskins/F01_B01_S01_R01_N.mat")
+def test_real_recordings_pooled_meet_the_target():
+    """All three real recordings' boundaries together: at least 85 % within 20 ms, median <= 10 ms."""
+    errors = []
+    for ref in bench_align.references():
+        errors += bench_align.score(ref.phones, bench_align.align_reference(ref))["errors"]
+    absolute = sorted(abs(g - t) if g is not None else float("inf") for _, t, g in errors)
+    assert len(absolute) == 61
+    assert sum(a <= 0.020 + 1e-9 for a in absolute) / len(absolute) >= 0.85
+    assert absolute[len(absolute) // 2] <= 0.010
+
+
 @needs("haskins/F01_B01_S01_R01_N.mat")
 def test_real_recording_bilabials_found():
     ref = next(r for r in bench_align.references() if r.name.startswith("haskins"))

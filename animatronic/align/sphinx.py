@@ -140,14 +140,18 @@ def _read(alignment, keys: list[tuple[str, int]], frames: int, name: str) -> Ali
     return Aligned(phones, words, score / max(speech_frames, 1), frames, silences)
 
 
+#: The phone loop's settings beyond pocketsphinx's own: none (its defaults measured best,
+#: docs/performance.md).
+PHONE_LOOP: dict = {}
+
+
 def recognize_phones(samples: np.ndarray, name: str,
                      progress: Callable[[float], None] | None = None) -> list[tuple[str, float, float]]:
     """Phones recognised with the model's phone language model (no text): (label, start, end)."""
     import os
 
     from pocketsphinx import get_model_path
-    dec = decoder(allphone=os.path.join(get_model_path(), "en-us", "en-us-phone.lm.bin"), beam=1e-20,
-                  pbeam=1e-20, lw=2.0)
+    dec = decoder(allphone=os.path.join(get_model_path(), "en-us", "en-us-phone.lm.bin"), **PHONE_LOOP)
     _decode(dec, to_pcm16(samples), None if progress is None else (lambda f: progress(2 * f)), 0.0)
     out = []
     for seg in dec.seg():
