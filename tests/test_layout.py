@@ -29,6 +29,7 @@ COMMON = {"animatronic.errors", "animatronic.fileio", "animatronic.inputs", "ani
 ALLOWED = {
     "animatronic.timings": set(),
     "animatronic.tts": {"animatronic.timings"},
+    "animatronic.align": {"animatronic.timings", "animatronic.tts"},
     "animatronic.engine": {"animatronic.timings"},
     "animatronic.fap": {"animatronic.timings", "animatronic.engine"},
     "animatronic.fit": {"animatronic.timings", "animatronic.engine"},

@@ -1,0 +1,87 @@
+"""Spectral features for alignment by synthesis: log-mel spectra and cepstra, normalised per utterance.
+
+Both recordings (the template and the audio to align) go through the same mel filterbank over the
+band both have (0 Hz to the lower of the two Nyquist frequencies), so two sample rates need no
+resampling. Per-utterance mean and variance normalisation of every coefficient removes what a
+different voice, microphone or level adds to the whole recording (cepstral mean normalisation,
+done on log-mel bands); deltas carry the direction of spectral change, which is what a boundary is.
+Measured choices (docs/align.md): 26 bands, 25 ms windows every 5 ms; 40 bands or cepstra for the
+warping path did no better; 13 cepstra with deltas and delta-deltas for the phone models.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from python_speech_features import fbank
+from scipy.fft import dct
+from scipy.ndimage import correlate1d
+
+HOP = 0.005          # s between frames: 20 ms accuracy needs a grid finer than 10 ms
+WINDOW = 0.025       # s per analysis window
+BANDS = 26
+CEPSTRA = 13
+DELTA_SPAN = 2       # frames either side in the delta regression
+FLOOR = 1e-10        # power floor before the log (digital silence)
+
+
+def frame_time(i: np.ndarray | int, hop: float = HOP) -> np.ndarray | float:
+    """The centre (s) of frame `i` of a recording framed every `hop` seconds."""
+    return np.asarray(i) * hop + WINDOW / 2
+
+
+def mel_power(samples: np.ndarray, rate: int, top_hz: float, hop: float = HOP) -> np.ndarray:
+    """Mel-band power spectra (frames x BANDS) of `samples`, up to `top_hz`."""
+    nfft = 1 << int(np.ceil(np.log2(WINDOW * rate)))
+    power, _energy = fbank(samples, rate, winlen=WINDOW, winstep=hop, nfilt=BANDS, nfft=nfft,
+                           lowfreq=0, highfreq=top_hz)
+    return np.maximum(power, FLOOR)
+
+
+def with_noise_of(template: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """The template's mel power as if recorded where the recording was: scaled to its level (the
+    loud frames, 95th percentile of frame power) plus its noise floor per band (5th percentile).
+
+    A synthetic template has digital silence in its pauses and closures, which normalised log
+    spectra make an extreme no recorded frame resembles; with the recording's noise added the
+    two compare like for like (the recording's own frames are left as they are)."""
+    gain = np.percentile(target.sum(axis=1), 95) / max(np.percentile(template.sum(axis=1), 95), FLOOR)
+    return template * gain + np.percentile(target, 5, axis=0)
+
+
+def delta(f: np.ndarray, span: int = DELTA_SPAN) -> np.ndarray:
+    """The regression deltas over +-`span` frames, edges repeated: python_speech_features' `delta`
+    (the same numbers), as one filter instead of its Python loop over frames."""
+    weights = np.arange(-span, span + 1) / (2.0 * sum(i * i for i in range(1, span + 1)))
+    return correlate1d(f, weights, axis=0, mode="nearest")
+
+
+def pool(power: np.ndarray, factor: int) -> np.ndarray:
+    """Frames `factor` times as far apart: the mean power of each run of `factor` frames."""
+    n = len(power) // factor
+    return power[:n * factor].reshape(n, factor, -1).mean(axis=1)
+
+
+def normalise(f: np.ndarray) -> np.ndarray:
+    """Zero mean, unit variance per coefficient over the utterance."""
+    return (f - f.mean(axis=0)) / (f.std(axis=0) + 1e-8)
+
+
+def path_features(power: np.ndarray) -> np.ndarray:
+    """What the warping path compares: normalised log-mel spectra and their deltas."""
+    f = normalise(np.log(power))
+    return np.hstack([f, delta(f, DELTA_SPAN)])
+
+
+def model_features(power: np.ndarray) -> np.ndarray:
+    """What the phone models score: normalised cepstra (decorrelated, so diagonal Gaussians fit)
+    with deltas and delta-deltas."""
+    c = normalise(dct(np.log(power), type=2, axis=1, norm="ortho")[:, :CEPSTRA])
+    d = delta(c, DELTA_SPAN)
+    return np.hstack([c, d, delta(d, DELTA_SPAN)])
+
+
+def distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Euclidean distance between every row of `a` and every row of `b` (scipy's `cdist`, through
+    one matrix product: four times faster on these sizes)."""
+    square = (a ** 2).sum(axis=1)[:, None] + (b ** 2).sum(axis=1)[None, :] - 2.0 * (a @ b.T)
+    return np.sqrt(np.maximum(square, 0.0))

@@ -1,0 +1,141 @@
+"""The warping path of alignment by synthesis: which recording frame each template frame is.
+
+Two passes, both dynamic time warping (the `dtw-python` library) on normalised log-mel spectra:
+
+* coarse: frames pooled (20 ms, or more for long audio, so neither side has over COARSE_MAX
+  frames), no slope constraint. It says where the recording's speech starts and ends, hence the
+  global rate, and gives the anchors where a long recording is cut into chunks.
+* fine: 5 ms frames, the template respaced to the global rate, Sakoe and Chiba's slope
+  constraint P=2 (after a step off the diagonal, two diagonal steps: a local rate between 2/3 and
+  3/2 of the global one). Without it the path slid across stretches of similar syllables
+  ("primavera porta profumi") by up to 400 ms in noise; with it every boundary landed within
+  40 ms but a few (docs/align.md). Chunks of at most CHUNK seconds between anchors keep the
+  distance and cost matrices small (their size grows with the square of the length).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from dtw import dtw, symmetricP2
+from scipy.spatial.distance import cdist
+
+from animatronic.align.synth_features import HOP, WINDOW, path_features, pool
+from animatronic.errors import TimingError
+
+COARSE = 4              # frames pooled in the coarse pass, at least
+COARSE_MAX = 3000       # coarse frames per side, at most (memory: the square of it, three times)
+CHUNK = 12.0            # s of recording per fine pass, at most
+ANCHOR_SEARCH = 1.0     # s either side of a nominal cut where a quieter point is looked for
+#: The global rate normalisation: beyond these ratios of speech lengths the recording and the
+#: text cannot be the same utterance.
+RATE_LIMITS = (0.4, 2.5)
+
+
+@dataclass(frozen=True)
+class Coarse:
+    """A coarse path: template and recording coarse frame indices, and the pooling factor."""
+
+    index1: np.ndarray
+    index2: np.ndarray
+    factor: int
+
+    def target_of(self, template_time: float) -> float:
+        """The recording time (s) the path pairs with `template_time`."""
+        hop = self.factor * HOP
+        i = int(np.clip(round((template_time - WINDOW / 2) / hop), 0, self.index1[-1]))
+        return float(self.index2[self.index1 == i].mean()) * hop + WINDOW / 2
+
+
+    def target_range(self, t0: float, t1: float) -> tuple[float, float]:
+        """The recording span (s) the path pairs with the template span [t0, t1]."""
+        hop = self.factor * HOP
+        i0, i1 = (int(round((t - WINDOW / 2) / hop)) for t in (t0, t1))
+        frames = self.index2[(self.index1 >= i0) & (self.index1 <= i1)]
+        if len(frames) == 0:
+            mid = self.target_of(0.5 * (t0 + t1))
+            return mid, mid
+        return float(frames.min()) * hop + WINDOW / 2, float(frames.max() + 1) * hop + WINDOW / 2
+
+
+def coarse_path(template_power: np.ndarray, target_power: np.ndarray) -> Coarse:
+    """The coarse path of two mel power spectrograms framed every HOP."""
+    factor = max(COARSE, -(-max(len(template_power), len(target_power)) // COARSE_MAX))
+    a = path_features(pool(template_power, factor))
+    b = path_features(pool(target_power, factor))
+    path = dtw(cdist(a, b))
+    return Coarse(path.index1, path.index2, factor)
+
+
+def speech_span(coarse: Coarse, speech_start: float, speech_end: float) -> tuple[float, float]:
+    """Where the recording's speech starts and ends (s): where the coarse path puts the
+    template's (which its segments give exactly)."""
+    r0, r1 = coarse.target_of(speech_start), coarse.target_of(speech_end)
+    if r1 - r0 < coarse.factor * HOP:
+        raise TimingError("the audio does not say the text: no stretch of it pairs with the text's speech")
+    return r0, r1
+
+
+def global_rate(template_speech: float, target_speech: float) -> float:
+    """Seconds of template speech per second of recording speech (TimingError if it cannot be
+    the same utterance)."""
+    ratio = template_speech / target_speech
+    if not RATE_LIMITS[0] <= ratio <= RATE_LIMITS[1]:
+        raise TimingError(f"the audio does not say the text: its speech lasts about "
+                          f"{target_speech:.2f} s, the text takes about {template_speech:.2f} s to say")
+    return ratio
+
+
+def anchors(coarse: Coarse, target_power: np.ndarray, duration: float) -> list[tuple[float, float]]:
+    """(template time, recording time) pairs where the fine pass is cut: every CHUNK seconds of
+    recording, at the quietest coarse path point nearby (a pause, ideally), plus both ends."""
+    hop = coarse.factor * HOP
+    level = pool(target_power, coarse.factor).sum(axis=1)
+    cuts = [(0.0, 0.0)]
+    nominal = CHUNK
+    while duration - nominal > 0.5 * CHUNK:
+        lo, hi = (nominal - ANCHOR_SEARCH) / hop, (nominal + ANCHOR_SEARCH) / hop
+        near = np.nonzero((coarse.index2 >= lo) & (coarse.index2 <= hi))[0]
+        k = near[np.argmin(level[np.minimum(coarse.index2[near], len(level) - 1)])]
+        cuts.append((coarse.index1[k] * hop + WINDOW / 2, coarse.index2[k] * hop + WINDOW / 2))
+        nominal = cuts[-1][1] + CHUNK
+    cuts.append((np.inf, np.inf))
+    return cuts
+
+
+@dataclass(frozen=True)
+class Fine:
+    """Each template frame's recording frame (the mean of those the path pairs it with), and
+    the path's mean distance relative to the mean distance of all frame pairs."""
+
+    mapped: np.ndarray
+    distance_ratio: float
+
+
+def fine_path(template_feats: np.ndarray, template_hop: float, target_feats: np.ndarray,
+              cuts: list[tuple[float, float]]) -> Fine:
+    """The fine path, chunk by chunk between the `cuts` (times, as `anchors` gives them)."""
+    mapped = np.zeros(len(template_feats))
+    along = pairs = 0.0
+    edges1 = [_frame(t, template_hop, len(template_feats)) for t, _ in cuts]
+    edges2 = [_frame(t, HOP, len(target_feats)) for _, t in cuts]
+    for (a0, a1), (b0, b1) in zip(zip(edges1[:-1], edges1[1:]), zip(edges2[:-1], edges2[1:])):
+        local = cdist(template_feats[a0:a1], target_feats[b0:b1])
+        try:
+            path = dtw(local, step_pattern=symmetricP2)
+        except ValueError:
+            # The slope constraint admits no path: one is far longer than the other can be.
+            raise TimingError("the audio does not say the text: no alignment of the text fits "
+                              "the recording's length") from None
+        counts = np.bincount(path.index1, minlength=a1 - a0)
+        sums = np.bincount(path.index1, weights=path.index2, minlength=a1 - a0)
+        mapped[a0:a1] = b0 + sums / np.maximum(counts, 1)
+        d = local[path.index1, path.index2] / local.mean()
+        along += d.sum()
+        pairs += len(path.index1)
+    return Fine(mapped, along / pairs)
+
+
+def _frame(t: float, hop: float, n: int) -> int:
+    return n if not np.isfinite(t) else int(np.clip(round((t - WINDOW / 2) / hop), 0, n))

@@ -1,0 +1,131 @@
+"""Boundary refinement of alignment by synthesis: phone models learnt from the recording itself.
+
+The warping path carries the template's boundaries over frame by frame, so where the two voices
+differ (another speaker's formants, noise in the pauses and closures) a boundary lands where the
+template's spectrum best matched, not where the recording's own spectrum changes. So the
+recording is cut where the path says, a diagonal Gaussian per phone and half-phone (two states
+per phone, tied across every occurrence of the phone) is estimated from those frames pooled
+with the template's own (exactly labelled) frames, and the phone sequence is aligned again to
+the recording by Viterbi under those models: each boundary moves to where the recording's
+spectrum changes from one phone's model to the next. The search stays within BAND of the
+path's placement of each phone, and every state lasts at least MIN_FRAMES frames.
+
+The Viterbi search is a DTW between frames and states whose only steps are "stay in the state"
+and "go to the next state" (a left-to-right HMM with equal transition costs), run by the same
+DTW library as the path.
+
+Two identical phones in a row (Italian geminates: `s s`, `t t`) have no spectral boundary
+between them; their joint span is split in the proportions the template gives them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from dtw import StepPattern, dtw
+
+from animatronic.align.synth_features import HOP, frame_time
+
+STATES = 2           # states per phone: onset and offset halves
+MIN_FRAMES = 2       # frames per state at least: a phone lasts >= STATES * MIN_FRAMES * HOP
+BAND = 0.020         # s a phone may move beyond where the path put it
+TEMPLATE_WEIGHT = 1.0
+VAR_FLOOR = 0.05     # of the unit variance the features are normalised to
+OUTSIDE = 1e6        # cost of a state outside its band (finite: the library sums costs)
+
+# Steps (frame, state): stay in the state, or advance one state; weight 1 each.
+_LEFT_TO_RIGHT = StepPattern(np.array([[1, 1, 0, -1], [1, 0, 0, 1],
+                                       [2, 1, 1, -1], [2, 0, 0, 1]], dtype=float), "N")
+
+
+def state_labels(edges: np.ndarray, phone_types: np.ndarray, n_frames: int,
+                 hop: float = HOP) -> np.ndarray:
+    """The model index (phone type * STATES + half) of each frame, given phone edges in s."""
+    t = frame_time(np.arange(n_frames), hop)
+    seg = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, len(edges) - 2)
+    position = (t - edges[seg]) / np.maximum(edges[seg + 1] - edges[seg], 1e-6)
+    return phone_types[seg] * STATES + np.clip((position * STATES).astype(int), 0, STATES - 1)
+
+
+def fit_models(pools: list[tuple[np.ndarray, np.ndarray, float]], n_models: int
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Weighted mean and variance per model from (features, model index, weight) pools; the
+    third array says which models had frames."""
+    dim = pools[0][0].shape[1]
+    sums = np.zeros((n_models, dim))
+    squares = np.zeros((n_models, dim))
+    weights = np.zeros(n_models)
+    for feats, labels, w in pools:
+        np.add.at(sums, labels, w * feats)
+        np.add.at(squares, labels, w * feats ** 2)
+        np.add.at(weights, labels, w)
+    seen = weights > 0
+    mean = np.zeros_like(sums)
+    var = np.ones_like(sums)
+    mean[seen] = sums[seen] / weights[seen, None]
+    var[seen] = np.maximum(squares[seen] / weights[seen, None] - mean[seen] ** 2, VAR_FLOOR)
+    return mean, var, seen
+
+
+def neg_log_likelihood(feats: np.ndarray, mean: np.ndarray, var: np.ndarray) -> np.ndarray:
+    """-log p(frame | model) up to a constant, models x frames (diagonal Gaussians)."""
+    inv = 1.0 / var
+    # sum_d (x - m)^2 / v expanded, so no models x frames x dims array is formed
+    quad = (feats ** 2) @ inv.T - 2 * feats @ (mean * inv).T + (mean ** 2 * inv).sum(axis=1)
+    return 0.5 * (quad.T + np.log(var).sum(axis=1)[:, None])
+
+
+def viterbi_edges(feats: np.ndarray, edges: np.ndarray, phone_types: np.ndarray,
+                  mean: np.ndarray, var: np.ndarray, duration: float) -> np.ndarray:
+    """The phone edges (s) of the best left-to-right path through the phone sequence."""
+    n = len(phone_types)
+    per_phone = STATES * MIN_FRAMES
+    phone_of = np.repeat(np.arange(n), per_phone)
+    half = np.tile(np.repeat(np.arange(STATES), MIN_FRAMES), n)
+    cost = neg_log_likelihood(feats, mean, var)[phone_types[phone_of] * STATES + half].T
+    t = frame_time(np.arange(len(feats)))
+    inside = (t[:, None] >= edges[phone_of][None, :] - BAND) & (t[:, None] <= edges[phone_of + 1][None, :] + BAND)
+    cost = np.where(inside, cost, OUTSIDE)
+    cost -= cost[inside].min() if inside.any() else 0.0   # costs >= 0 for the library
+    path = dtw(cost, step_pattern=_LEFT_TO_RIGHT)
+    state = np.zeros(len(feats), dtype=int)
+    state[path.index1] = path.index2
+    phone = phone_of[state]
+    new = np.empty(n + 1)
+    new[0], new[n] = 0.0, duration
+    # a phone starts half a hop before the centre of its first frame
+    firsts = np.searchsorted(phone, np.arange(1, n))
+    new[1:n] = frame_time(firsts) - HOP / 2
+    return new
+
+
+def split_geminates(edges: np.ndarray, labels: list[str], template_edges: np.ndarray) -> np.ndarray:
+    """Runs of one phone repeated: their joint span divided as the template divides it."""
+    edges = edges.copy()
+    i, n = 0, len(labels)
+    while i < n:
+        j = i
+        while j + 1 < n and labels[j + 1] == labels[i]:
+            j += 1
+        if j > i:
+            tt = template_edges[i:j + 2]
+            frac = (tt - tt[0]) / max(tt[-1] - tt[0], 1e-9)
+            edges[i:j + 2] = edges[i] + frac * (edges[j + 1] - edges[i])
+        i = j + 1
+    return edges
+
+
+def refine(edges: np.ndarray, labels: list[str], target: np.ndarray, template: np.ndarray,
+           template_edges: np.ndarray, template_hop: float, duration: float) -> np.ndarray:
+    """The refined phone edges (s) of the recording whose model features are `target` (HOP
+    frames), from the path's `edges`, with the template's features and exact edges."""
+    types = {label: k for k, label in enumerate(dict.fromkeys(labels))}
+    phone_types = np.array([types[label] for label in labels])
+    n_models = len(types) * STATES
+    pools = [(template, state_labels(template_edges, phone_types, len(template), template_hop),
+              TEMPLATE_WEIGHT),
+             (target, state_labels(edges, phone_types, len(target)), 1.0)]
+    if len(target) < len(labels) * STATES * MIN_FRAMES:
+        return split_geminates(edges, labels, template_edges)   # too fast for the models' minimum
+    mean, var, _seen = fit_models(pools, n_models)
+    new = viterbi_edges(target, edges, phone_types, mean, var, duration)
+    return split_geminates(new, labels, template_edges)

@@ -1,0 +1,111 @@
+"""Alignment by synthesis: phone timings of a recording in any language a shipped Festival voice speaks.
+
+    phones, words = align_by_synthesis(samples, rate, "Il papà mangia la mela.", "it")
+
+No acoustic model of Italian is packaged anywhere, but the project's own Festival voice can say
+the text and knows exactly where each of its phones is. So (docs/align.md says why each step):
+
+1. Festival speaks the text (synth_template): the template, with its phones and words.
+2. Both are framed every 5 ms into normalised log-mel spectra with deltas (synth_features); the
+   template's frames are spaced so its speech lasts as long as the recording's (one global rate),
+   which leaves the path only the local differences of rate to find.
+3. A dynamic time warping path between the two (the DTW library, Sakoe-Chiba slope constraint
+   P=2: locally at most 3:2 faster or slower than the global rate, so the path cannot slide
+   across a stretch of similar syllables) carries each template boundary to the recording.
+4. The boundaries are refined on the recording's own spectra (synth_refine): phone models
+   learnt from the recording as the path cut it, plus the template, and a Viterbi pass.
+
+A text the recording does not say has no good path: the path's mean frame distance, relative to
+the mean distance between any two frames of the pair, is then far above what a match gives, and
+the alignment is refused (TimingError) rather than made up. So are silent audio and a recording
+whose length cannot be the text's (the slope constraint finds no path).
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from animatronic.align.synth_features import (HOP, WINDOW, frame_time, mel_power, model_features,
+                                              path_features, with_noise_of)
+from animatronic.align.synth_path import anchors, coarse_path, fine_path, global_rate, speech_span
+from animatronic.align.synth_pauses import fit_pauses
+from animatronic.align.synth_refine import refine
+from animatronic.align.synth_template import synthesize_template, voices_for
+from animatronic.errors import TimingError
+from animatronic.segments import Segment
+
+#: The path's mean distance relative to the mean distance of all frame pairs, above which the
+#: text is not what the recording says. Measured (docs/align.md): matching texts 0.59-0.63,
+#: another sentence 0.72-0.78, half the text 0.75-0.77 (a single wrong word, 0.62-0.67, is not
+#: told apart).
+MISMATCH_RATIO = 0.70
+SILENCE = {"it": "#", "en": "pau"}   # the voices' silence phone
+
+#: Fine passes at most, and the change of rate below which another is not worth it.
+RATE_PASSES = 2
+RATE_TOLERANCE = 0.02
+
+Progress = Callable[[float], None]
+
+
+def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
+                       progress: Progress | None = None
+                       ) -> tuple[list[Segment], list[tuple[float, float, str]]]:
+    """Phone segments (labels: the `lang` parameter set's phones) and word intervals
+    (start, end, word) of the recording `samples` (mono) at `rate` Hz that says `text`."""
+    report = progress or (lambda _fraction: None)
+    samples = np.asarray(samples, dtype=np.float64).reshape(-1)
+    duration = len(samples) / rate
+    if duration < 4 * WINDOW or not np.any(np.abs(samples) > 1e-4):
+        raise TimingError("the audio is too short or silent: there is no speech to align the text to")
+    template = synthesize_template(text, lang, voices_for(lang)[0])
+    report(0.2)
+    silence = SILENCE.get(lang, "#")
+    top = min(rate, template.rate) / 2     # the band both recordings have
+    target_power = mel_power(samples, rate, top)
+    # The coarse pass pairs pauses with pauses: the template's digital silence made as noisy as
+    # the recording's (the fine pass, measured, does better on the spectra as they are).
+    coarse = coarse_path(with_noise_of(mel_power(template.samples, template.rate, top), target_power),
+                         target_power)
+    speech = [s for s in template.segments if s.label != silence] or template.segments
+    r0, r1 = speech_span(coarse, speech[0].start, speech[-1].end)
+    template, moved = fit_pauses(template, coarse, duration, silence)
+    speech = [s for s in template.segments if s.label != silence] or template.segments
+    template_speech = speech[-1].end - speech[0].start
+    template_hop = HOP * global_rate(template_speech, r1 - r0)
+    labels = [s.label for s in template.segments]
+    template_edges = np.array([0.0] + [s.end for s in template.segments])
+    template_edges[-1] = max(template_edges[-1], len(template.samples) / template.rate)
+    cuts = [(moved(t), r) for t, r in anchors(coarse, target_power, duration)]
+    report(0.35)
+    for _pass in range(RATE_PASSES):
+        template_power = mel_power(template.samples, template.rate, top, template_hop)
+        fine = fine_path(path_features(template_power), template_hop, path_features(target_power), cuts)
+        # The fine path's own speech span: if it says another rate than the coarse one did,
+        # frame the template again at that rate (the slope constraint works around it).
+        f0, f1 = _recording_time(np.array([speech[0].start, speech[-1].end]), template_hop, fine.mapped)
+        new_hop = HOP * global_rate(template_speech, f1 - f0)
+        if abs(new_hop / template_hop - 1) < RATE_TOLERANCE:
+            break
+        template_hop = new_hop
+    if fine.distance_ratio > MISMATCH_RATIO:
+        raise TimingError(f"the audio does not say the text: its best alignment is "
+                          f"{fine.distance_ratio:.2f} as far as unrelated frames (a match is at "
+                          f"most {MISMATCH_RATIO:.2f})")
+    report(0.7)
+    inner = _recording_time(template_edges[1:-1], template_hop, fine.mapped)
+    edges = np.concatenate([[0.0], np.clip(inner, 0.0, duration), [duration]])
+    edges = refine(edges, labels, model_features(target_power), model_features(template_power),
+                   template_edges, template_hop, duration)
+    report(1.0)
+    phones = [Segment(label, float(edges[i]), float(edges[i + 1])) for i, label in enumerate(labels)]
+    words = [(float(edges[first]), float(edges[last + 1]), word) for word, first, last in template.words]
+    return phones, words
+
+
+def _recording_time(template_times: np.ndarray, template_hop: float, mapped: np.ndarray) -> np.ndarray:
+    """The recording times the fine path pairs with `template_times`."""
+    frames = (template_times - WINDOW / 2) / template_hop
+    return frame_time(np.interp(frames, np.arange(len(mapped)), mapped))

@@ -1,0 +1,260 @@
+"""Italian alignment by synthesis, measured on audio with known phone timings it did not make.
+
+    python benchmarks/bench_align_italian.py [--quick] [--cases tune|held-out|all]
+
+No labelled Italian recordings are public, so each case is built here: Festival's `lp_diphone`
+voice (the aligner's template is the other voice, `pc_diphone`, so the two never share a
+recording) speaks a text and says where each phone is; the audio is then
+  * pitch-shifted by resampling (sox `speed`: pitch and formants move, durations scale exactly),
+  * time-warped unevenly: cut into stretches of 0.3-0.9 s, each through sox `tempo -s` with its own
+    factor (0.8-1.25), so the rate changes every few phones,
+  * and mixed with white noise at 20 dB SNR (speech RMS over the voiced frames),
+and the known phone times are carried through the same resampling and piecewise-linear warps.
+The aligner gets the audio and the text, never the truth.
+
+Printed per case set: phone boundaries within 20 ms of the truth (and 40 ms), the median error,
+bilabials found (the reference /p b m/ midpoint inside a produced /p b m/), and the speed as a
+multiple of real time (audio seconds / seconds aligning, template synthesis included), beside the
+same numbers for the plain MFCC DTW baseline (13 MFCCs, mean-normalised, 10 ms frames,
+symmetric DTW, no refinement). The texts are split into those the method was tuned on and those held out.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from animatronic.segments import Segment
+
+#: The texts the method's choices were measured on.
+TUNE_TEXTS = [
+    "Il papà mangia una mela rossa, mentre la bambina beve il latte.",
+    "Ogni mattina prendo il pane fresco dal fornaio vicino al mare.",
+    "Mamma, posso comprare un biglietto per il museo di Bologna?",
+    "La primavera porta profumi di fiori e pomeriggi pieni di sole.",
+    "Il sindaco ha promesso di ampliare il parco comunale entro il prossimo marzo.",
+    "Abbiamo passato tre settimane a Palermo, tra mercati, musei e bagni in mare.",
+    "Bisogna bere molta acqua quando fa caldo, soprattutto in montagna.",
+    "Mio fratello suona il pianoforte ogni sera dopo cena, per un'ora.",
+]
+#: Texts never looked at while choosing: the held-out measurement.
+HELD_OUT_TEXTS = [
+    "Il bambino aspetta la mamma davanti alla porta della scuola.",
+    "Per cena abbiamo preparato una zuppa di pomodoro e basilico.",
+    "Il treno per Milano parte dal binario nove alle sette precise.",
+    "Mia nonna mi racconta sempre storie bellissime sul passato.",
+]
+TEST_VOICE = "lp_diphone"
+BILABIALS = frozenset({"p", "b", "m"})
+SILENCE = "#"
+
+
+@dataclass
+class Case:
+    text: str
+    samples: np.ndarray     # float32 mono
+    rate: int
+    truth: list[Segment]    # the warped Festival segments
+
+
+def _sox(args: list[str]) -> None:
+    run = subprocess.run(["sox", *args], capture_output=True)
+    if run.returncode:
+        raise RuntimeError(f"sox {' '.join(args)}: {run.stderr.decode(errors='replace')}")
+
+
+def _read(path: Path) -> tuple[np.ndarray, int]:
+    import soundfile
+    x, rate = soundfile.read(str(path), dtype="float32", always_2d=True)
+    return x.mean(axis=1), rate
+
+
+def _write(path: Path, x: np.ndarray, rate: int) -> None:
+    import soundfile
+    soundfile.write(str(path), x, rate, subtype="FLOAT")
+
+
+def make_case(text: str, seed: int, *, pitch_cents: float | None = None, snr_db: float = 20.0,
+              tempo_range: tuple[float, float] = (0.8, 1.25), voice: str = TEST_VOICE) -> Case:
+    """One test recording: `voice` saying `text`, pitch-shifted, warped per stretch, noisy."""
+    from animatronic.tts.festival import synthesize
+
+    rng = np.random.default_rng(seed)
+    if pitch_cents is None:
+        pitch_cents = float(rng.choice([-1, 1]) * rng.uniform(200, 400))
+    with tempfile.TemporaryDirectory(prefix="bench-align-it-") as tmp:
+        src, shifted = Path(tmp, "src.wav"), Path(tmp, "shifted.wav")
+        segs = synthesize(text, lang="it", voice=voice, wav_path=src)
+        # sox `speed K` resamples: every time is divided by K exactly, pitch moves by K.
+        k = 2.0 ** (pitch_cents / 1200.0)
+        _sox([str(src), "-e", "floating-point", "-b", "32", str(shifted), "speed", f"{k:.6f}",
+              "rate", "-v", "16000"])
+        x, rate = _read(shifted)
+        cuts = _cuts(len(x) / rate, rng)
+        pieces, warp = [], []          # warp: (input start, input end, output start, output end)
+        out_t = 0.0
+        for i, (a, b) in enumerate(zip(cuts[:-1], cuts[1:])):
+            factor = float(rng.uniform(*tempo_range))
+            piece_in, piece_out = Path(tmp, f"p{i}.wav"), Path(tmp, f"q{i}.wav")
+            _write(piece_in, x[int(round(a * rate)):int(round(b * rate))], rate)
+            _sox([str(piece_in), str(piece_out), "tempo", "-s", f"{factor:.4f}"])
+            y, _ = _read(piece_out)
+            pieces.append(y)
+            dur = len(y) / rate
+            warp.append((a, b, out_t, out_t + dur))
+            out_t += dur
+        y = np.concatenate(pieces).astype(np.float64)
+    truth = [Segment(s.label, _warp(s.start / k, warp), _warp(s.end / k, warp)) for s in segs]
+    y = _add_noise(y, rate, snr_db, rng)
+    return Case(text, y.astype(np.float32), rate, truth)
+
+
+def _cuts(duration: float, rng: np.random.Generator) -> list[float]:
+    cuts = [0.0]
+    while duration - cuts[-1] > 1.0:
+        cuts.append(cuts[-1] + float(rng.uniform(0.3, 0.9)))
+    cuts.append(duration)
+    return cuts
+
+
+def _warp(t: float, warp: list[tuple[float, float, float, float]]) -> float:
+    for a, b, c, d in warp:
+        if t <= b:
+            return c + (min(max(t, a), b) - a) * (d - c) / (b - a)
+    return warp[-1][3]
+
+
+def _add_noise(y: np.ndarray, rate: int, snr_db: float, rng: np.random.Generator) -> np.ndarray:
+    frame = int(0.02 * rate)
+    n = len(y) // frame
+    energy = (y[:n * frame].reshape(n, frame) ** 2).mean(axis=1)
+    speech = energy[energy > 0.01 * energy.max()]
+    signal_power = float(speech.mean()) if len(speech) else float(energy.mean())
+    noise = rng.standard_normal(len(y)) * np.sqrt(signal_power / 10 ** (snr_db / 10))
+    return y + noise
+
+
+# ---- scoring -------------------------------------------------------------------------------
+def boundaries(segments: list[Segment]) -> np.ndarray:
+    """The times between consecutive segments (the first start and the last end excluded)."""
+    return np.array([s.end for s in segments[:-1]])
+
+
+def score(truth: list[Segment], found: list[Segment]) -> dict[str, float]:
+    """Boundary errors (each truth phone's end against its found phone's end) and bilabials
+    found. The found phones are the truth's, but for any pause the aligner put in where the
+    truth has none: those are skipped (the phone before it ends where the pause starts)."""
+    matched = _match(truth, found)
+    err = np.abs(np.array([t.end - f.end for t, f in zip(truth[:-1], matched[:-1])]))
+    bilabial = [s for s in truth if s.label in BILABIALS]
+    found_b = 0
+    for s in bilabial:
+        mid = 0.5 * (s.start + s.end)
+        found_b += any(f.label in BILABIALS and f.start <= mid < f.end for f in found)
+    return {"errors": err, "bilabials": len(bilabial), "found": found_b}
+
+
+def _match(truth: list[Segment], found: list[Segment]) -> list[Segment]:
+    kept = list(found)
+    while [s.label for s in kept] != [s.label for s in truth]:
+        extra = next((k for k, (t, f) in enumerate(zip(truth, kept)) if t.label != f.label), len(truth))
+        if extra >= len(kept) or kept[extra].label != SILENCE:
+            raise ValueError("the aligner's phones differ from the truth's: "
+                             f"{[s.label for s in truth]} vs {[s.label for s in found]}")
+        del kept[extra]
+    return kept
+
+
+def plain_mfcc_dtw(samples: np.ndarray, rate: int, text: str, lang: str = "it"
+                   ) -> tuple[list[Segment], list]:
+    """The baseline: 13 MFCCs at 10 ms (mean-normalised per utterance), symmetric DTW against
+    pc_diphone, its boundaries carried over the path."""
+    from dtw import dtw
+    from python_speech_features import mfcc
+    from scipy.spatial.distance import cdist
+
+    from animatronic.tts.festival import synthesize
+
+    with tempfile.TemporaryDirectory() as tmp:
+        wav = Path(tmp, "t.wav")
+        segs = synthesize(text, lang=lang, wav_path=wav)
+        tx, trate = _read(wav)
+    a = mfcc(tx, trate, winstep=0.01)
+    b = mfcc(samples, rate, winstep=0.01)
+    a, b = a - a.mean(axis=0), b - b.mean(axis=0)
+    path = dtw(cdist(a, b), keep_internals=False)
+    mapped = np.zeros(len(a))
+    for i in range(len(a)):
+        mapped[i] = path.index2[path.index1 == i].mean()
+    times = [np.interp(s.end / 0.01, np.arange(len(a)), mapped) * 0.01 for s in segs[:-1]]
+    edges = [0.0, *times, len(samples) / rate]
+    return [Segment(s.label, edges[i], edges[i + 1]) for i, s in enumerate(segs)], []
+
+
+def run(cases: list[Case], aligner) -> dict[str, float]:
+    errors, bil, found, audio, spent = [], 0, 0, 0.0, 0.0
+    for c in cases:
+        t0 = time.perf_counter()
+        segs, _words = aligner(c.samples, c.rate, c.text, "it")
+        spent += time.perf_counter() - t0
+        audio += len(c.samples) / c.rate
+        s = score(c.truth, segs)
+        errors.append(s["errors"])
+        bil += s["bilabials"]
+        found += s["found"]
+    e = np.concatenate(errors)
+    return {"within20": float((e <= 0.020).mean()), "within40": float((e <= 0.040).mean()),
+            "median_ms": float(np.median(e) * 1000), "bilabials": bil, "found": found,
+            "speed": audio / spent, "boundaries": len(e)}
+
+
+def build(texts: list[str], first_seed: int, per_text: int = 2) -> list[Case]:
+    """`per_text` cases of each text, pitch shifted up in one and down in the next."""
+    cases = []
+    for i, text in enumerate(texts):
+        for k in range(per_text):
+            seed = first_seed + 10 * i + k
+            cents = (1 if k % 2 == 0 else -1) * float(np.random.default_rng(seed).uniform(200, 400))
+            cases.append(make_case(text, seed, pitch_cents=cents))
+    return cases
+
+
+def _line(name: str, r: dict[str, float]) -> str:
+    return (f"  {name:22s} {100 * r['within20']:5.1f} % within 20 ms ({100 * r['within40']:5.1f} % "
+            f"within 40 ms), median {r['median_ms']:4.1f} ms, bilabials {r['found']}/{r['bilabials']}, "
+            f"{r['speed']:5.1f}x real time  [{r['boundaries']} boundaries]")
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--cases", choices=["tune", "held-out", "all"], default="all")
+    p.add_argument("--quick", action="store_true", help="one text per set")
+    p.add_argument("--no-baseline", action="store_true")
+    args = p.parse_args(argv)
+    from animatronic.align.synthesis import align_by_synthesis
+
+    sets = []
+    if args.cases in ("tune", "all"):
+        sets.append(("tuned-on texts", TUNE_TEXTS, 100))
+    if args.cases in ("held-out", "all"):
+        sets.append(("held-out texts", HELD_OUT_TEXTS, 200))
+    for name, texts, seed in sets:
+        cases = build(texts[:1] if args.quick else texts, seed)
+        print(f"{name} ({len(cases)} cases, voice {TEST_VOICE}, pitch-shifted, warped, 20 dB SNR):")
+        print(_line("align_by_synthesis", run(cases, align_by_synthesis)))
+        if not args.no_baseline:
+            print(_line("plain MFCC DTW", run(cases, plain_mfcc_dtw)))
+        sys.stdout.flush()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
