@@ -29,10 +29,19 @@ def frame_time(i: np.ndarray | int, hop: float = HOP) -> np.ndarray | float:
     return np.asarray(i) * hop + WINDOW / 2
 
 
+def effective_hop(hop: float, rate: int) -> float:
+    """The frame spacing (s) `mel_power` really uses for `hop` at `rate`: a whole number of
+    samples (at 44.1 kHz, 5 ms is 220.5 samples; taking it for 5 ms drifts 11 ms in 5 s)."""
+    return max(1, round(hop * rate)) / rate
+
+
 def mel_power(samples: np.ndarray, rate: int, top_hz: float, hop: float = HOP) -> np.ndarray:
-    """Mel-band power spectra (frames x BANDS) of `samples`, up to `top_hz`."""
+    """Mel-band power spectra (frames x BANDS) of `samples`, up to `top_hz`, one frame every
+    `effective_hop(hop, rate)` seconds."""
     nfft = 1 << int(np.ceil(np.log2(WINDOW * rate)))
-    power, _energy = fbank(samples, rate, winlen=WINDOW, winstep=hop, nfilt=BANDS, nfft=nfft,
+    # the step in samples, as a time psf turns back into exactly that many samples
+    step = (max(1, round(hop * rate)) + 0.25) / rate
+    power, _energy = fbank(samples, rate, winlen=WINDOW, winstep=step, nfilt=BANDS, nfft=nfft,
                            lowfreq=0, highfreq=top_hz)
     return np.maximum(power, FLOOR)
 

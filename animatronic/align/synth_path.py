@@ -21,7 +21,7 @@ import numpy as np
 from dtw import dtw, symmetricP2
 from scipy.spatial.distance import cdist
 
-from animatronic.align.synth_features import HOP, WINDOW, path_features, pool
+from animatronic.align.synth_features import WINDOW, path_features, pool
 from animatronic.errors import TimingError
 
 COARSE = 4              # frames pooled in the coarse pass, at least
@@ -35,44 +35,38 @@ RATE_LIMITS = (0.4, 2.5)
 
 @dataclass(frozen=True)
 class Coarse:
-    """A coarse path: template and recording coarse frame indices, and the pooling factor."""
+    """A coarse path: template and recording coarse frame indices, the pooling factor, and the
+    two recordings' (fine) frame spacings."""
 
     index1: np.ndarray
     index2: np.ndarray
     factor: int
+    template_hop: float
+    target_hop: float
 
     def target_of(self, template_time: float) -> float:
         """The recording time (s) the path pairs with `template_time`."""
-        hop = self.factor * HOP
-        i = int(np.clip(round((template_time - WINDOW / 2) / hop), 0, self.index1[-1]))
-        return float(self.index2[self.index1 == i].mean()) * hop + WINDOW / 2
+        i = int(np.clip(round((template_time - WINDOW / 2) / (self.factor * self.template_hop)), 0,
+                        self.index1[-1]))
+        return float(self.index2[self.index1 == i].mean()) * self.factor * self.target_hop + WINDOW / 2
 
 
-    def target_range(self, t0: float, t1: float) -> tuple[float, float]:
-        """The recording span (s) the path pairs with the template span [t0, t1]."""
-        hop = self.factor * HOP
-        i0, i1 = (int(round((t - WINDOW / 2) / hop)) for t in (t0, t1))
-        frames = self.index2[(self.index1 >= i0) & (self.index1 <= i1)]
-        if len(frames) == 0:
-            mid = self.target_of(0.5 * (t0 + t1))
-            return mid, mid
-        return float(frames.min()) * hop + WINDOW / 2, float(frames.max() + 1) * hop + WINDOW / 2
-
-
-def coarse_path(template_power: np.ndarray, target_power: np.ndarray) -> Coarse:
-    """The coarse path of two mel power spectrograms framed every HOP."""
+def coarse_path(template_power: np.ndarray, template_hop: float, target_power: np.ndarray,
+                target_hop: float) -> Coarse:
+    """The coarse path of two mel power spectrograms framed every `template_hop` and
+    `target_hop` seconds (both about HOP)."""
     factor = max(COARSE, -(-max(len(template_power), len(target_power)) // COARSE_MAX))
     a = path_features(pool(template_power, factor))
     b = path_features(pool(target_power, factor))
     path = dtw(cdist(a, b))
-    return Coarse(path.index1, path.index2, factor)
+    return Coarse(path.index1, path.index2, factor, template_hop, target_hop)
 
 
 def speech_span(coarse: Coarse, speech_start: float, speech_end: float) -> tuple[float, float]:
     """Where the recording's speech starts and ends (s): where the coarse path puts the
     template's (which its segments give exactly)."""
     r0, r1 = coarse.target_of(speech_start), coarse.target_of(speech_end)
-    if r1 - r0 < coarse.factor * HOP:
+    if r1 - r0 < coarse.factor * coarse.target_hop:
         raise TimingError("the audio does not say the text: no stretch of it pairs with the text's speech")
     return r0, r1
 
@@ -90,15 +84,15 @@ def global_rate(template_speech: float, target_speech: float) -> float:
 def anchors(coarse: Coarse, target_power: np.ndarray, duration: float) -> list[tuple[float, float]]:
     """(template time, recording time) pairs where the fine pass is cut: every CHUNK seconds of
     recording, at the quietest coarse path point nearby (a pause, ideally), plus both ends."""
-    hop = coarse.factor * HOP
+    hop1, hop2 = coarse.factor * coarse.template_hop, coarse.factor * coarse.target_hop
     level = pool(target_power, coarse.factor).sum(axis=1)
     cuts = [(0.0, 0.0)]
     nominal = CHUNK
     while duration - nominal > 0.5 * CHUNK:
-        lo, hi = (nominal - ANCHOR_SEARCH) / hop, (nominal + ANCHOR_SEARCH) / hop
+        lo, hi = (nominal - ANCHOR_SEARCH) / hop2, (nominal + ANCHOR_SEARCH) / hop2
         near = np.nonzero((coarse.index2 >= lo) & (coarse.index2 <= hi))[0]
         k = near[np.argmin(level[np.minimum(coarse.index2[near], len(level) - 1)])]
-        cuts.append((coarse.index1[k] * hop + WINDOW / 2, coarse.index2[k] * hop + WINDOW / 2))
+        cuts.append((coarse.index1[k] * hop1 + WINDOW / 2, coarse.index2[k] * hop2 + WINDOW / 2))
         nominal = cuts[-1][1] + CHUNK
     cuts.append((np.inf, np.inf))
     return cuts
@@ -114,12 +108,12 @@ class Fine:
 
 
 def fine_path(template_feats: np.ndarray, template_hop: float, target_feats: np.ndarray,
-              cuts: list[tuple[float, float]]) -> Fine:
+              target_hop: float, cuts: list[tuple[float, float]]) -> Fine:
     """The fine path, chunk by chunk between the `cuts` (times, as `anchors` gives them)."""
     mapped = np.zeros(len(template_feats))
     along = pairs = 0.0
     edges1 = [_frame(t, template_hop, len(template_feats)) for t, _ in cuts]
-    edges2 = [_frame(t, HOP, len(target_feats)) for _, t in cuts]
+    edges2 = [_frame(t, target_hop, len(target_feats)) for _, t in cuts]
     for (a0, a1), (b0, b1) in zip(zip(edges1[:-1], edges1[1:]), zip(edges2[:-1], edges2[1:])):
         local = cdist(template_feats[a0:a1], target_feats[b0:b1])
         try:

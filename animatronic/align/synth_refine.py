@@ -30,6 +30,7 @@ MIN_FRAMES = 2       # frames per state at least: a phone lasts >= STATES * MIN_
 BAND = 0.020         # s a phone may move beyond where the path put it
 TEMPLATE_WEIGHT = 1.0
 VAR_FLOOR = 0.05     # of the unit variance the features are normalised to
+VOICELESS_CLOSURES = frozenset({"p", "t", "k", "ts", "tS", "ch"})   # Italian and English sets
 OUTSIDE = 1e6        # cost of a state outside its band (finite: the library sums costs)
 
 # Steps (frame, state): stay in the state, or advance one state; weight 1 each.
@@ -74,7 +75,7 @@ def neg_log_likelihood(feats: np.ndarray, mean: np.ndarray, var: np.ndarray) -> 
     return 0.5 * (quad.T + np.log(var).sum(axis=1)[:, None])
 
 
-def viterbi_edges(feats: np.ndarray, edges: np.ndarray, phone_types: np.ndarray,
+def viterbi_edges(feats: np.ndarray, hop: float, edges: np.ndarray, phone_types: np.ndarray,
                   mean: np.ndarray, var: np.ndarray, duration: float) -> np.ndarray:
     """The phone edges (s) of the best left-to-right path through the phone sequence."""
     n = len(phone_types)
@@ -82,7 +83,7 @@ def viterbi_edges(feats: np.ndarray, edges: np.ndarray, phone_types: np.ndarray,
     phone_of = np.repeat(np.arange(n), per_phone)
     half = np.tile(np.repeat(np.arange(STATES), MIN_FRAMES), n)
     cost = neg_log_likelihood(feats, mean, var)[phone_types[phone_of] * STATES + half].T
-    t = frame_time(np.arange(len(feats)))
+    t = frame_time(np.arange(len(feats)), hop)
     inside = (t[:, None] >= edges[phone_of][None, :] - BAND) & (t[:, None] <= edges[phone_of + 1][None, :] + BAND)
     cost = np.where(inside, cost, OUTSIDE)
     cost -= cost[inside].min() if inside.any() else 0.0   # costs >= 0 for the library
@@ -94,7 +95,7 @@ def viterbi_edges(feats: np.ndarray, edges: np.ndarray, phone_types: np.ndarray,
     new[0], new[n] = 0.0, duration
     # a phone starts half a hop before the centre of its first frame
     firsts = np.searchsorted(phone, np.arange(1, n))
-    new[1:n] = frame_time(firsts) - HOP / 2
+    new[1:n] = frame_time(firsts, hop) - hop / 2
     return new
 
 
@@ -114,18 +115,34 @@ def split_geminates(edges: np.ndarray, labels: list[str], template_edges: np.nda
     return edges
 
 
-def refine(edges: np.ndarray, labels: list[str], target: np.ndarray, template: np.ndarray,
-           template_edges: np.ndarray, template_hop: float, duration: float) -> np.ndarray:
-    """The refined phone edges (s) of the recording whose model features are `target` (HOP
-    frames), from the path's `edges`, with the template's features and exact edges."""
+def closures_after_pauses(edges: np.ndarray, labels: list[str], template_edges: np.ndarray,
+                          rate: float, silence: str) -> np.ndarray:
+    """A voiceless stop after a pause starts its template length (at `rate` recording seconds per
+    template second) before its release: silence and closure look the same, so the models put
+    the boundary anywhere in the silence (measured late by 30 ms on average), and the release
+    is what the recording shows."""
+    edges = edges.copy()
+    for i in range(1, len(labels)):
+        if labels[i - 1] == silence and labels[i] in VOICELESS_CLOSURES:
+            closure = (template_edges[i + 1] - template_edges[i]) * rate
+            edges[i] = max(edges[i + 1] - closure, edges[i - 1] + STATES * MIN_FRAMES * HOP)
+    return edges
+
+
+def refine(edges: np.ndarray, labels: list[str], target: np.ndarray, target_hop: float,
+           template: np.ndarray, template_edges: np.ndarray, template_hop: float,
+           duration: float, silence: str) -> np.ndarray:
+    """The refined phone edges (s) of the recording whose model features are `target` (frames
+    every `target_hop` s), from the path's `edges`, with the template's features and exact edges."""
     types = {label: k for k, label in enumerate(dict.fromkeys(labels))}
     phone_types = np.array([types[label] for label in labels])
     n_models = len(types) * STATES
     pools = [(template, state_labels(template_edges, phone_types, len(template), template_hop),
               TEMPLATE_WEIGHT),
-             (target, state_labels(edges, phone_types, len(target)), 1.0)]
+             (target, state_labels(edges, phone_types, len(target), target_hop), 1.0)]
     if len(target) < len(labels) * STATES * MIN_FRAMES:
         return split_geminates(edges, labels, template_edges)   # too fast for the models' minimum
     mean, var, _seen = fit_models(pools, n_models)
-    new = viterbi_edges(target, edges, phone_types, mean, var, duration)
+    new = viterbi_edges(target, target_hop, edges, phone_types, mean, var, duration)
+    new = closures_after_pauses(new, labels, template_edges, target_hop / template_hop, silence)
     return split_geminates(new, labels, template_edges)

@@ -27,7 +27,8 @@ from typing import Callable
 
 import numpy as np
 
-from animatronic.align.synth_features import (HOP, WINDOW, frame_time, mel_power, model_features,
+from animatronic.align.synth_features import (HOP, WINDOW, effective_hop, frame_time, mel_power,
+                                              model_features,
                                               path_features, with_noise_of)
 from animatronic.align.synth_path import anchors, coarse_path, fine_path, global_rate, speech_span
 from animatronic.align.synth_pauses import fit_pauses
@@ -64,17 +65,18 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
     report(0.2)
     silence = SILENCE.get(lang, "#")
     top = min(rate, template.rate) / 2     # the band both recordings have
+    target_hop = effective_hop(HOP, rate)
     target_power = mel_power(samples, rate, top)
     # The coarse pass pairs pauses with pauses: the template's digital silence made as noisy as
     # the recording's (the fine pass, measured, does better on the spectra as they are).
     coarse = coarse_path(with_noise_of(mel_power(template.samples, template.rate, top), target_power),
-                         target_power)
+                         effective_hop(HOP, template.rate), target_power, target_hop)
     speech = [s for s in template.segments if s.label != silence] or template.segments
     r0, r1 = speech_span(coarse, speech[0].start, speech[-1].end)
     template, moved = fit_pauses(template, coarse, duration, silence)
     speech = [s for s in template.segments if s.label != silence] or template.segments
     template_speech = speech[-1].end - speech[0].start
-    template_hop = HOP * global_rate(template_speech, r1 - r0)
+    template_hop = effective_hop(HOP * global_rate(template_speech, r1 - r0), template.rate)
     labels = [s.label for s in template.segments]
     template_edges = np.array([0.0] + [s.end for s in template.segments])
     template_edges[-1] = max(template_edges[-1], len(template.samples) / template.rate)
@@ -82,11 +84,13 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
     report(0.35)
     for _pass in range(RATE_PASSES):
         template_power = mel_power(template.samples, template.rate, top, template_hop)
-        fine = fine_path(path_features(template_power), template_hop, path_features(target_power), cuts)
+        fine = fine_path(path_features(template_power), template_hop, path_features(target_power),
+                         target_hop, cuts)
         # The fine path's own speech span: if it says another rate than the coarse one did,
         # frame the template again at that rate (the slope constraint works around it).
-        f0, f1 = _recording_time(np.array([speech[0].start, speech[-1].end]), template_hop, fine.mapped)
-        new_hop = HOP * global_rate(template_speech, f1 - f0)
+        f0, f1 = _recording_time(np.array([speech[0].start, speech[-1].end]), template_hop,
+                                 fine.mapped, target_hop)
+        new_hop = effective_hop(HOP * global_rate(template_speech, f1 - f0), template.rate)
         if abs(new_hop / template_hop - 1) < RATE_TOLERANCE:
             break
         template_hop = new_hop
@@ -95,17 +99,18 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
                           f"{fine.distance_ratio:.2f} as far as unrelated frames (a match is at "
                           f"most {MISMATCH_RATIO:.2f})")
     report(0.7)
-    inner = _recording_time(template_edges[1:-1], template_hop, fine.mapped)
+    inner = _recording_time(template_edges[1:-1], template_hop, fine.mapped, target_hop)
     edges = np.concatenate([[0.0], np.clip(inner, 0.0, duration), [duration]])
-    edges = refine(edges, labels, model_features(target_power), model_features(template_power),
-                   template_edges, template_hop, duration)
+    edges = refine(edges, labels, model_features(target_power), target_hop,
+                   model_features(template_power), template_edges, template_hop, duration, silence)
     report(1.0)
     phones = [Segment(label, float(edges[i]), float(edges[i + 1])) for i, label in enumerate(labels)]
     words = [(float(edges[first]), float(edges[last + 1]), word) for word, first, last in template.words]
     return phones, words
 
 
-def _recording_time(template_times: np.ndarray, template_hop: float, mapped: np.ndarray) -> np.ndarray:
+def _recording_time(template_times: np.ndarray, template_hop: float, mapped: np.ndarray,
+                    target_hop: float) -> np.ndarray:
     """The recording times the fine path pairs with `template_times`."""
     frames = (template_times - WINDOW / 2) / template_hop
-    return frame_time(np.interp(frames, np.arange(len(mapped)), mapped))
+    return frame_time(np.interp(frames, np.arange(len(mapped)), mapped), target_hop)

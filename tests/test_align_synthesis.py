@@ -1,0 +1,136 @@
+"""Alignment by synthesis (animatronic.align.synthesis) on recordings whose phone times are known.
+
+Each recording is built as benchmarks/bench_align_italian.py builds its cases: Festival's
+lp_diphone voice (the aligner's template is the other voice, pc_diphone) says the text, and the
+audio is pitch-shifted, time-warped unevenly with sox `tempo`, and mixed with noise at 20 dB SNR;
+the known phone times go through the same warps. The bounds are what the plain MFCC DTW it
+replaces does not reach on the same recording (28-39 % within 20 ms, 3-7 of the bilabials).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import shutil
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from animatronic.errors import TimingError
+
+pytestmark = [
+    pytest.mark.skipif(shutil.which("festival") is None, reason="festival not installed"),
+    pytest.mark.skipif(shutil.which("sox") is None, reason="sox not installed (./dev installs it)"),
+]
+
+SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_align_italian.py"
+TEXT = "Mamma, posso comprare un biglietto per il museo di Bologna?"
+
+
+def load_benchmark():
+    spec = importlib.util.spec_from_file_location("bench_align_italian", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module          # its dataclass looks its module up
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def bench():
+    return load_benchmark()
+
+
+@pytest.fixture(scope="module")
+def case(bench):
+    return bench.make_case(TEXT, seed=7, pitch_cents=300)
+
+
+@pytest.fixture(scope="module")
+def aligned(case):
+    from animatronic.align.synthesis import align_by_synthesis
+    return align_by_synthesis(case.samples, case.rate, case.text, "it")
+
+
+def test_boundaries_land_within_20_ms_of_the_known_times(bench, case, aligned) -> None:
+    phones, _words = aligned
+    errors = bench.score(case.truth, phones)["errors"]
+    assert len(errors) == len(case.truth) - 1
+    assert (errors <= 0.020).mean() >= 0.80          # measured 88 %
+    assert np.median(errors) <= 0.010                # measured 6 ms
+    assert errors.max() <= 0.060                     # measured 48 ms: no boundary lost
+
+
+def test_every_bilabial_is_found(bench, case, aligned) -> None:
+    phones, _words = aligned
+    result = bench.score(case.truth, phones)
+    assert result["bilabials"] == 10                 # m m p p b b m m b ... of the text
+    assert result["found"] == result["bilabials"]
+
+
+def test_phones_are_the_parameter_set_labels_and_tile_the_recording(case, aligned) -> None:
+    from animatronic.engine.params import load_default_params
+    phones, _words = aligned
+    known = set(load_default_params("it").phonemes)
+    assert {p.label for p in phones} <= known
+    assert phones[0].start == 0.0
+    assert phones[-1].end == pytest.approx(len(case.samples) / case.rate)
+    for a, b in zip(phones, phones[1:]):
+        assert a.end == b.start and a.end > a.start
+
+
+def test_words_cover_their_phones_in_order(aligned) -> None:
+    phones, words = aligned
+    assert [w for _s, _e, w in words] == ["mamma", "posso", "comprare", "un", "biglietto", "per",
+                                          "il", "museo", "di", "bologna"]
+    ends = {p.end for p in phones}
+    starts = {p.start for p in phones}
+    for (s0, e0, _w), (s1, _e1, _w1) in zip(words, words[1:]):
+        assert s0 < e0 <= s1
+    assert all(s in starts and e in ends for s, e, _w in words)
+
+
+def test_a_text_the_audio_does_not_say_is_refused(case) -> None:
+    from animatronic.align.synthesis import align_by_synthesis
+    with pytest.raises(TimingError, match="does not say the text"):
+        align_by_synthesis(case.samples, case.rate,
+                           "Il sindaco ha promesso di ampliare il parco comunale entro marzo.", "it")
+    with pytest.raises(TimingError, match="does not say the text"):
+        align_by_synthesis(case.samples, case.rate, "Mamma, posso comprare", "it")
+
+
+def test_silent_audio_is_refused() -> None:
+    from animatronic.align.synthesis import align_by_synthesis
+    with pytest.raises(TimingError, match="silent"):
+        align_by_synthesis(np.zeros(16000, dtype=np.float32), 16000, TEXT, "it")
+
+
+def test_a_lead_in_silence_and_another_sample_rate(bench, case) -> None:
+    """A second of noise before the speech (the template's lead-in is fitted to it), the whole
+    at 22.05 kHz: the boundaries still land, shifted by the second."""
+    import subprocess
+    import tempfile
+
+    import soundfile
+
+    from animatronic.align.synthesis import align_by_synthesis
+    rng = np.random.default_rng(1)
+    noise_sd = float(np.std(case.samples[:int(0.1 * case.rate)]))
+    lead = (rng.standard_normal(case.rate) * noise_sd).astype(np.float32)
+    with tempfile.TemporaryDirectory() as tmp:
+        src, dst = Path(tmp, "a.wav"), Path(tmp, "b.wav")
+        soundfile.write(str(src), np.concatenate([lead, case.samples]), case.rate, subtype="FLOAT")
+        subprocess.run(["sox", str(src), "-r", "22050", str(dst)], check=True, capture_output=True)
+        samples, rate = soundfile.read(str(dst), dtype="float32")
+    phones, _words = align_by_synthesis(samples, rate, case.text, "it")
+    truth = [type(s)(s.label, s.start + 1.0 if i else 0.0, s.end + 1.0) for i, s in enumerate(case.truth)]
+    result = bench.score(truth, phones)
+    assert (result["errors"] <= 0.020).mean() >= 0.75
+    assert result["found"] == result["bilabials"]
+
+
+def test_progress_is_reported_up_to_done(case) -> None:
+    from animatronic.align.synthesis import align_by_synthesis
+    seen: list[float] = []
+    align_by_synthesis(case.samples, case.rate, case.text, "it", progress=seen.append)
+    assert seen == sorted(seen) and seen[-1] == 1.0 and len(seen) >= 3
