@@ -85,7 +85,11 @@ def _by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, name: st
     except ImportError:
         raise TimingError(f"{name}: aligning {lang!r} audio needs animatronic.align.synthesis, "
                           "which this installation lacks") from None
-    phones, words = align_by_synthesis(samples, rate, text, lang, progress=progress)
+    try:
+        phones, words = align_by_synthesis(samples, rate, text, lang, progress=progress)
+    except TimingError as e:          # its messages say what is wrong; the file is named here
+        message = str(e)
+        raise TimingError(message if message.startswith(name) else f"{name}: {message}") from None
     duration = len(samples) / rate
     return assemble([(s.label, s.start, s.end) for s in phones], list(words), SILENCE[lang], duration)
 
