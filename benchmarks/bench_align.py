@@ -57,9 +57,19 @@ def progress(text: str) -> None:
 
 
 def data_root() -> Path:
+    """$ANIMATRONIC_ARTICULATORY, else `../shared/data/articulatory` beside the repository (for a
+    git worktree: beside its main checkout), as tests/articulatory.py looks them up."""
     env = os.environ.get("ANIMATRONIC_ARTICULATORY")
-    return Path(env) if env else ROOT.parent.parent / "shared" / "data" / "articulatory" \
-        if (ROOT.parent.parent / "shared").is_dir() else ROOT.parent / "shared" / "data" / "articulatory"
+    if env:
+        return Path(env)
+    checkouts = [ROOT]
+    dot_git = ROOT / ".git"
+    if dot_git.is_file():          # a worktree: "gitdir: MAIN/.git/worktrees/NAME"
+        gitdir = Path(dot_git.read_text(encoding="utf-8").partition("gitdir:")[2].strip())
+        if gitdir.parent.name == "worktrees":
+            checkouts.append(gitdir.parent.parent.parent)
+    candidates = [c.parent / "shared" / "data" / "articulatory" for c in checkouts]
+    return next((c for c in candidates if c.is_dir()), candidates[0])
 
 
 @dataclass
@@ -97,9 +107,10 @@ def _haskins(path: Path) -> Reference:
     return Reference("haskins F01", wav, str(audio.SENTENCE), phones, words)
 
 
-def references() -> list[Reference]:
+def references(root: Path | None = None) -> list[Reference]:
+    """The recordings present under `root` (default `data_root()`)."""
     from animatronic.timings import read_timings
-    root = data_root()
+    root = data_root() if root is None else root
     out = []
     mocha = root / "mocha" / "fsew0_001"
     if mocha.with_suffix(".wav").is_file():

@@ -16,7 +16,8 @@ import pytest
 
 from animatronic.cli import main
 from animatronic.errors import ConfigError, TimingError
-from articulatory import needs, sample
+import articulatory
+from articulatory import needs
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
@@ -121,7 +122,7 @@ def test_english_alignment_matches_known_phone_timings(spoken):
 @needs("mocha/fsew0_001.wav", "mocha/fsew0_001.lab")
 def test_real_recording_boundaries_within_20_ms():
     """MOCHA-TIMIT fsew0_001 against its hand labels (docs/performance.md has all recordings)."""
-    ref = next(r for r in bench_align.references() if r.name == "mocha fsew0")
+    ref = next(r for r in bench_align.references(articulatory.root()) if r.name == "mocha fsew0")
     r = bench_align.score(ref.phones, bench_align.align_reference(ref))
     assert r["within20"] >= 0.85 and r["median"] <= 0.010, r
 
@@ -130,7 +131,7 @@ def test_real_recording_boundaries_within_20_ms():
 def test_real_recordings_pooled_meet_the_target():
     """All three real recordings' boundaries together: at least 85 % within 20 ms, median <= 10 ms."""
     errors = []
-    for ref in bench_align.references():
+    for ref in bench_align.references(articulatory.root()):
         errors += bench_align.score(ref.phones, bench_align.align_reference(ref))["errors"]
     absolute = sorted(abs(g - t) if g is not None else float("inf") for _, t, g in errors)
     assert len(absolute) == 61
@@ -140,7 +141,7 @@ def test_real_recordings_pooled_meet_the_target():
 
 @needs("haskins/F01_B01_S01_R01_N.mat")
 def test_real_recording_bilabials_found():
-    ref = next(r for r in bench_align.references() if r.name.startswith("haskins"))
+    ref = next(r for r in bench_align.references(articulatory.root()) if r.name.startswith("haskins"))
     r = bench_align.score(ref.phones, bench_align.align_reference(ref))
     assert r["bilabials"] == 3 and r["bilabials_found"] == 3, r
 
@@ -213,7 +214,7 @@ def test_word_file_with_audio_is_aligned_inside_the_spans(spoken, tmp_path):
 @needs("haskins/F01_B01_S01_R01_N.mat")
 def test_real_word_labels_with_audio_beat_spreading(tmp_path):
     from animatronic.align import align_word_file
-    ref = next(r for r in bench_align.references() if r.name.startswith("haskins"))
+    ref = next(r for r in bench_align.references(articulatory.root()) if r.name.startswith("haskins"))
     path = tmp_path / "words.csv"
     path.write_text("start,end,word\n" + "".join(f"{s:.3f},{e:.3f},{w}\n" for s, e, w in ref.words))
     spread = bench_align.score(ref.phones, align_word_file(path, "en").phones)
