@@ -405,17 +405,8 @@ def _transcript(request: Request) -> str | None:
         return request.transcript
     if request.transcript is not None:
         raise ConfigError(f"{request.name('transcript')} and {request.name('transcript_file')}: one or the other")
-    from animatronic.errors import TimingError
-    from animatronic.inputs import read_bytes
-    where = f"{request.name('transcript_file')} {request.transcript_file}"
-    try:
-        data = read_bytes(request.transcript_file, 16 * 2**20)
-    except TimingError as e:
-        raise ConfigError(f"{request.name('transcript_file')} {e}") from None
-    try:
-        return data.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        raise ConfigError(f"{where}: not UTF-8 text") from None
+    from animatronic.align.core import read_text_file
+    return read_text_file(request.transcript_file, request.name("transcript_file"))
 
 
 def _aligned(request: Request, ctx: Context, kind: str, result, samples, rate, recording: str) -> Resolved:

@@ -20,8 +20,8 @@ import numpy as np
 from animatronic.errors import ConfigError, TimingError
 from animatronic.segments import Segment
 
+#: Each language's silence label in its shipped parameter set (config/params/<lang>.yaml).
 SILENCE = {"en": "pau", "it": "#"}
-LANGS = tuple(SILENCE)
 Progress = Callable[[float], None]
 MIN_PHONE = 0.001     # shorter than a millisecond is rounding, not a phone
 #: Audio at least this long reports its progress (shorter takes well under a second).
@@ -50,10 +50,25 @@ def progress_lines(name: str, write: Callable[[str], object]) -> Progress:
     return report
 
 
+def read_text_file(path: str, option: str) -> str:
+    """The words of a recording from a UTF-8 file (`-`: stdin); ConfigError naming `option`."""
+    from animatronic.inputs import read_bytes
+    limit = 16 * 2**20
+    try:
+        data = read_bytes(path, limit)
+    except TimingError as e:
+        raise ConfigError(f"{option} {e}") from None
+    if len(data) > limit:
+        raise ConfigError(f"{option} {path}: larger than {limit // 2**20} MB: not a text")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise ConfigError(f"{option} {path}: not UTF-8 text") from None
+
+
 def check_lang(lang: str) -> str:
-    if lang not in SILENCE:
-        raise ConfigError(f"--lang: {lang!r} is not one of {', '.join(LANGS)}")
-    return lang
+    from animatronic.languages import check_language
+    return check_language(lang)
 
 
 def align_audio(audio: str | os.PathLike[str], text: str, lang: str = "en", *,

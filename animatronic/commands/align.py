@@ -20,7 +20,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     text = p.add_mutually_exclusive_group()
     text.add_argument("--text", metavar="TEXT", help="what the audio says")
     text.add_argument("--text-file", metavar="FILE", help="what the audio says, from a UTF-8 file ('-': stdin)")
-    p.add_argument("--lang", default="it", choices=("it", "en"), help="language (default it)")
+    from animatronic.languages import DEFAULT_LANGUAGE, LANGUAGES
+    p.add_argument("--lang", default=DEFAULT_LANGUAGE, choices=LANGUAGES,
+                   help=f"language: the front end's voice, the aligner, the labels (default {DEFAULT_LANGUAGE})")
     p.add_argument("-o", "--output", metavar="OUT", default="-",
                    help="OUT.TextGrid, OUT.lab or OUT.csv (default: CSV on stdout)")
 
@@ -42,17 +44,8 @@ def run(args: argparse.Namespace) -> int:
 def read_text_option(text: str | None, text_file: str | None) -> str | None:
     if text_file is None:
         return text
-    from animatronic.errors import ConfigError
-    from animatronic.inputs import read_bytes
-    try:
-        from animatronic.errors import TimingError
-        data = read_bytes(text_file, 16 * 2**20)
-    except TimingError as e:
-        raise ConfigError(f"--text-file {e}") from None
-    try:
-        return data.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        raise ConfigError(f"--text-file {text_file}: not UTF-8 text") from None
+    from animatronic.align.core import read_text_file
+    return read_text_file(text_file, "--text-file")
 
 
 def resolve(path: str, *, audio: str | None, text: str | None, lang: str, progress=None):
