@@ -300,6 +300,25 @@ def test_long_audio_reports_progress(spoken, tmp_path, capsys):
     assert len(lines) >= 5 and lines[-1].endswith("100 %")
 
 
+@needs_festival
+def test_long_recording_is_aligned_a_window_at_a_time(spoken, tmp_path):
+    """80 s of speech (the utterance 20 times): windows of about 30 s, as exact as one pass."""
+    from animatronic.align import align_audio
+    from animatronic.segments import Segment
+    wav, truth, _ = spoken
+    x, rate = soundfile.read(wav, dtype="float32")
+    n, length = 20, len(x) / rate
+    soundfile.write(tmp_path / "long.wav", np.tile(x, n), rate)
+    tiled = [Segment(s.label, s.start + k * length, s.end + k * length) for k in range(n) for s in truth]
+    fractions = []
+    got = align_audio(tmp_path / "long.wav", " ".join([TEXT] * n), "en", progress=fractions.append)
+    assert len(fractions) >= 3 and fractions[-1] == 1.0           # one report per window
+    r = bench_align.score(tiled, got.phones)
+    assert r["bilabials_found"] == r["bilabials"] == 16 * n
+    assert r["within40"] >= 0.85 and r["median"] <= 0.025, r
+    assert len(got.words) == 11 * n
+
+
 # ---- the same inputs everywhere -------------------------------------------------------------------
 @needs_festival
 def test_plan_takes_a_recording_with_its_text_and_a_word_file(spoken, tmp_path, capsys):

@@ -25,7 +25,7 @@ from animatronic.align.audio import resampled
 from animatronic.align.core import Alignment, assemble
 from animatronic.align.frontend import Word, start_pronounce
 from animatronic.align.refine import refine_sibilants
-from animatronic.align.sphinx import RATE, align_words, decoder
+from animatronic.align.sphinx import RATE, Aligned, align_words, decoder
 from animatronic.errors import TimingError
 
 SILENCE = "pau"
@@ -38,6 +38,10 @@ MEAN_SCORE_FLOOR = -30.0
 PAUSE_SCORE_FLOOR = -25.0
 MIN_SCORED_FRAMES = 8
 MIN_SCORED_PAUSE = 0.3     # seconds: a short pause may hold a breath or a click
+#: Long recordings are aligned WINDOW seconds of expected speech at a time (see align_windows).
+WINDOW = 30.0
+SLACK = 1.4
+KEEP_BACK = 3
 STOPS = frozenset("p b t d k g".split())
 #: How much of a pause before a stop is the stop's closure (a stop closure lasts 50-100 ms).
 STOP_CLOSURE = 0.08
@@ -59,7 +63,9 @@ def align_english_words(x: np.ndarray, words: list[Word], name: str, *,
                         ) -> tuple[list[tuple[str, float, float]], list[tuple[float, float, str]]]:
     """Phones `(label, start, end)` and words `(start, end, name)` of the 16 kHz `x` aligned to
     `words`; TimingError when the words are not in the audio."""
-    aligned = align_words(x, words, name, progress=progress, dec=dec, **options)
+    if dec is None:
+        dec = decoder(**options)
+    aligned = align_windows(x, words, name, dec, progress)
     bad = [(words[i].name, start) for start, end, i, score in aligned.words
            if score < WORD_SCORE_FLOOR and (end - start) * 100 >= MIN_SCORED_FRAMES]
     if bad:
@@ -81,6 +87,61 @@ def align_english_words(x: np.ndarray, words: list[Word], name: str, *,
     phones = refine_sibilants(closures_from_pauses(phones), x, RATE)
     spans = [(_shift(s), _shift(e, duration), words[i].name) for s, e, i, _ in aligned.words]
     return phones, spans
+
+
+def align_windows(x: np.ndarray, words: list[Word], name: str, dec,
+                  progress: Callable[[float], None] | None = None) -> Aligned:
+    """`sphinx.align_words` over the whole recording, or, when it is longer than 1.5 WINDOW, a
+    window at a time: pocketsphinx's time and memory grow faster than the audio (measured: 2
+    minutes took 6 s and 0.5 GB in one pass, 4 minutes 25 s and 1 GB). Each window holds the words
+    the front end's durations (scaled to the audio left) expect in WINDOW seconds, with SLACK more
+    audio than that; its last KEEP_BACK words, which may have been stretched into audio that is
+    the next words', are left to the next window, which starts where the last word kept ends."""
+    duration = len(x) / RATE
+    if duration <= 1.5 * WINDOW:
+        return align_words(x, words, name, progress=progress, dec=dec)
+    expected = [max(sum(d for _, d in w.phones), 0.01) for w in words]
+    phones: list[tuple[str, float, float]] = []
+    placed: list[tuple[float, float, int, float]] = []
+    pauses: list[tuple[float, float, float]] = []
+    t0, i0 = 0.0, 0
+    while i0 < len(words):
+        scale = max(duration - t0, 0.01) / sum(expected[i0:])
+        i1, span = i0, 0.0
+        while i1 < len(words) and (i1 == i0 or span + expected[i1] * scale <= WINDOW):
+            span += expected[i1] * scale
+            i1 += 1
+        i1 = max(i1, min(i0 + KEEP_BACK + 1, len(words)))
+        last = i1 >= len(words) or duration - (t0 + span * SLACK) < WINDOW / 2
+        if last:
+            i1 = len(words)
+        a = _window(x, words[i0:i1], t0, duration if last else min(duration, t0 + span * SLACK), last, name, dec)
+        keep = a.words if last else a.words[:max(1, len(a.words) - KEEP_BACK)]
+        end = keep[-1][1] if not last else duration - t0
+        phones += [(label, t0 + s, t0 + min(e, end)) for label, s, e in a.phones if s < end]
+        placed += [(t0 + s, t0 + e, i0 + i, score) for s, e, i, score in keep]
+        pauses += [(t0 + s, t0 + min(e, end), score) for s, e, score in a.silences if s < end]
+        i0 += keep[-1][2] + 1 if not last else len(words)
+        t0 += end
+        if progress is not None:
+            progress(min(t0 / duration, 1.0))
+    frames = sum(e - s for s, e, _, _ in placed) or 1.0
+    mean = sum(score * (e - s) for s, e, _, score in placed) / frames
+    return Aligned(phones, placed, mean, int(round(duration * 100)), pauses)
+
+
+def _window(x: np.ndarray, words: list[Word], t0: float, t1: float, last: bool, name: str, dec) -> Aligned:
+    """One window's alignment (times from the window's start); a window that finds no path through
+    its words is tried once more with twice the audio (the speech ran slower than expected)."""
+    for attempt in range(2):
+        piece = x[int(t0 * RATE):int(np.ceil(t1 * RATE))]
+        try:
+            return align_words(piece, words, f"{name} ({t0:.1f}-{t1:.1f} s)", dec=dec)
+        except TimingError:
+            if attempt or last or t1 >= len(x) / RATE:
+                raise
+            t1 = min(len(x) / RATE, t0 + 2 * (t1 - t0))
+    raise AssertionError("unreachable")
 
 
 def closures_from_pauses(phones: list[tuple[str, float, float]]) -> list[tuple[str, float, float]]:

@@ -57,10 +57,19 @@ def refine_sibilants(phones: list[tuple[str, float, float]], samples: np.ndarray
              if phones[i - 1][2] == phones[i][1] and _is_edge(phones[i - 1][0], phones[i][0])]
     if not pairs:
         return phones
-    ratio = hiss_ratio(samples, rate)
     out = [list(p) for p in phones]
     for i in pairs:
         (_, a0, a1), (_, b0, b1) = phones[i - 1], phones[i]
+        # the ratio over the two phones only (HOP-aligned, so times stay k * HOP): memory and
+        # time follow the sibilants, not the recording's length
+        k0 = max(int(a0 / HOP) - 1, 0)
+        first = k0 * int(round(HOP * rate))
+        piece = samples[first:int(np.ceil(b1 * rate)) + int(WINDOW * rate)]
+        if len(piece) < int(WINDOW * rate):
+            continue
+        offset = k0 * HOP
+        ratio = hiss_ratio(piece, rate)
+        a0, a1, b0, b1 = a0 - offset, a1 - offset, b0 - offset, b1 - offset
         level_a, level_b = _level(ratio, a0, a1), _level(ratio, b0, b1)
         if level_a is None or level_b is None or abs(level_a - level_b) < MIN_CONTRAST:
             continue
@@ -68,8 +77,8 @@ def refine_sibilants(phones: list[tuple[str, float, float]], samples: np.ndarray
         hi = min(a1 + SEARCH, (b0 + b1) / 2)
         t = _crossing(ratio, level_a + ONSET * (level_b - level_a), level_b > level_a, lo, hi, a1)
         if t is not None:
-            out[i - 1][2] = t
-            out[i][1] = t
+            out[i - 1][2] = t + offset
+            out[i][1] = t + offset
     return [(str(label), float(s), float(e)) for label, s, e in out]
 
 
