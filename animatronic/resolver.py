@@ -192,9 +192,11 @@ class Request:
     @classmethod
     def from_args(cls, args: "argparse.Namespace", source: str, kinds: Sequence[str],
                   **overrides: Any) -> "Request":
-        """A request from a command's parsed arguments (options it does not declare keep their defaults)."""
+        """A request from a command's parsed arguments (options it does not declare keep their
+        defaults). `robot` is the caller's to give (an override): a command's `--robot` may mean
+        "no robot" (plan, preview) or "the shipped head" (stream) when absent."""
         values = {f.name: getattr(args, f.name) for f in dataclasses.fields(cls)
-                  if f.name not in ("source", "kinds", "named") and hasattr(args, f.name)}
+                  if f.name not in ("source", "kinds", "named", "robot") and hasattr(args, f.name)}
         values.update(overrides)
         return cls(source, tuple(kinds), **values)
 
@@ -316,7 +318,10 @@ def _check_text(request: Request) -> Request:
 def _read_text(request: Request, ctx: Context) -> Resolved:
     from animatronic.tts import synthesizer
     synthesize = ctx.synthesize or synthesizer(request.tts)
-    kwargs = {"voice": request.voice} if request.voice else {}
+    kwargs: dict[str, Any] = {"voice": request.voice} if request.voice else {}
+    if request.tts == "espeak" and request.fallback is not None:
+        # espeak-ng's phonemes are mapped by a phone set, whose error suggests a fallback.
+        kwargs["fallback"] = request.fallback
     segments = synthesize(request.source, lang=request.lang, speed=request.speed,
                           wav_path=ctx.audio_path, timeout=30.0, **kwargs)
     return Resolved("text", request.source, request.source.strip(), list(segments),

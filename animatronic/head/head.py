@@ -166,7 +166,7 @@ class Head:
         if not isinstance(text, str) or not text.strip():
             raise ConfigError("text: nothing to say")
         self.planner.for_lang(lang)          # an unknown language is refused now, not later
-        return self._enqueue(Utterance(self, "say", {"text": text, "lang": lang, "voice": voice,
+        return self._enqueue(Utterance(self.cancel, "say", {"text": text, "lang": lang, "voice": voice,
                                                      "speed": speed, "no_audio": no_audio}, id), wait)
 
     def play(self, timings: str | None = None, wav: str | None = None, *, text: str | None = None,
@@ -176,7 +176,7 @@ class Head:
         file: ElevenLabs, Whisper, CSV words) and its audio; or `wav` alone (WAV, MP3, FLAC, OGG)
         with its `text`, aligned to it (`head.play(wav="reply.mp3", text="...")`). The input is
         read and planned now, so a bad one raises here (`TimingError`)."""
-        utterance = Utterance(self, "play", {"timings": timings, "wav": wav, "text": text, "lang": lang,
+        utterance = Utterance(self.cancel, "play", {"timings": timings, "wav": wav, "text": text, "lang": lang,
                                              "no_audio": no_audio}, id)
         self._check_open()
         utterance.prepared = self.planner.play(timings, wav, lang=lang, fmt=fmt, text=text)
@@ -262,7 +262,8 @@ class Head:
                 raise FaultError(result.message)
         return utterance
 
-    def _cancel(self, utterance: Utterance) -> None:
+    def cancel(self, utterance: Utterance) -> None:
+        """Cut `utterance` if it is speaking, or drop it from the queue (`Utterance.cancel`)."""
         with self._cv:
             if utterance is self._current:
                 utterance.cancelled.set()
@@ -281,7 +282,7 @@ class Head:
     def _end(self, utterance: Utterance, result: UtteranceResult, fields: dict[str, Any]) -> None:
         if result.state in ("error", "fault"):
             fields = {"message": result.message, **fields}
-        utterance._end(result, lambda: self._emit(utterance, result.state, fields))
+        utterance.end(result, lambda: self._emit(utterance, result.state, fields))
 
     def _emit(self, utterance: Utterance, event: str, fields: dict[str, Any]) -> None:
         if self.on_event is not None:

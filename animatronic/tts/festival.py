@@ -43,7 +43,6 @@ KNOWN_VOICES = {
     "lp_diphone": ("it", "festvox-italp16k"),
     "kal_diphone": ("en", "festvox-kallpc16k"),
 }
-
 #: Festival's Lisp heap, in cells (`--heap`): its 10 million default is allocated and cleared at
 #: every start, most of a short sentence's time; one million still fits any text the 30 s timeout
 #: lets through, with identical output (measured: docs/performance.md, "Festival").
