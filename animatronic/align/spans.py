@@ -71,7 +71,7 @@ def _align_piece(piece: np.ndarray, rate: int, words: list[tuple[float, float, s
         ph, sp = align_english_words(resampled(piece, rate, RATE), fe_words, where)
         # the span's words by the file's spelling ("23", not "twenty")
         return ph, [(s, e, words[k][2]) for k, (s, e, _) in enumerate(sp)] if len(sp) == len(words) else sp
-    from animatronic.align.core import _by_synthesis
+    from animatronic.align.core import by_synthesis
     text = " ".join(w for _, _, w in words)
-    result = _by_synthesis(piece, rate, text, lang, where, None)
+    result = by_synthesis(piece, rate, text, lang, where, None)
     return [(s.label, s.start, s.end) for s in result.phones], result.words
