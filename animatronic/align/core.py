@@ -96,12 +96,12 @@ def align_samples(samples: np.ndarray, rate: int, text: str, lang: str, name: st
 def by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, name: str,
                   progress: Progress | None) -> Alignment:
     try:
-        from animatronic.align.synthesis import alignby_synthesis
+        from animatronic.align.synthesis import align_by_synthesis
     except ImportError:
         raise TimingError(f"{name}: aligning {lang!r} audio needs animatronic.align.synthesis, "
                           "which this installation lacks") from None
     try:
-        phones, words = alignby_synthesis(samples, rate, text, lang, progress=progress)
+        phones, words = align_by_synthesis(samples, rate, text, lang, progress=progress)
     except TimingError as e:          # its messages say what is wrong; the file is named here
         message = str(e)
         raise TimingError(message if message.startswith(name) else f"{name}: {message}") from None
