@@ -81,6 +81,23 @@ def test_head_plays_a_recording_with_its_text_and_a_word_file(recording, tmp_pat
             head.play(str(ROOT / "docs" / "papa.segs"), text="papa")
 
 
+def test_serve_plays_a_recording_with_its_text(recording, tmp_path):
+    """`{"op": "play", "wav": "reply.mp3", "text": "..."}` to a running `serve`: aligned, played
+    (here on the clock alone), finished; a text the recording does not say is an error event."""
+    from test_serve import Serve
+    mp3, truth = recording
+    serve = Serve(tmp_path, "--lang", "en")
+    try:
+        serve.send({"id": 1, "op": "play", "wav": str(mp3), "text": TEXT})
+        events = serve.until(1, "finished", timeout=60)
+        assert [e["event"] for e in events if e["id"] == 1] == ["queued", "started", "finished"]
+        serve.send({"id": 2, "op": "play", "wav": str(mp3), "text": "Good morning everybody, how are you?"})
+        bad = serve.until(2, "error", timeout=60)[-1]
+        assert "does not match the audio" in bad["message"] and str(mp3) in bad["message"]
+    finally:
+        assert serve.finish() == 0
+
+
 def test_serve_protocol_takes_a_recording_with_its_text():
     from animatronic.serve.protocol import ProtocolError, parse
     r = parse('{"id": 1, "op": "play", "wav": "reply.mp3", "text": "Hello there."}')
