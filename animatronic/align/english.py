@@ -9,10 +9,9 @@ per-recording tuning, is what moves the mean signed error towards zero.)
 
 A text that does not match the audio is an error, and no timing is made up: pocketsphinx finds no
 path through its words; or it places them with acoustic scores (per 10 ms frame, pocketsphinx's
-units) that words really spoken do not get. Measured on real and synthetic speech (MP3 and 20 dB
-noise included): words that are there scored -2 to -37 per frame, their mean over an utterance -10
-to -19; a word substituted into the text scored -62 to -79, a text of other words -45 to -50 on
-the mean; speech the text leaves out, absorbed into a pause, scores far below a pause's -1 to -7.
+units) that words really spoken do not get (the floors below, measured on the real recordings and
+on Festival speech, MP3 and 20 dB noise included); speech the text leaves out, absorbed into a
+pause, scores far below any pause.
 """
 
 from __future__ import annotations
@@ -30,9 +29,10 @@ from animatronic.errors import TimingError
 
 SILENCE = "pau"
 FRAME_CENTRE = 0.0078
-#: Per-frame acoustic score below which a placed word is not in the audio (pocketsphinx units).
-#: Words that are there scored -2 to -27 per frame on real and synthetic recordings (20 dB SNR
-#: noise included); a word substituted into the text scored -42 to -68.
+#: Per-frame acoustic scores (pocketsphinx units) below which the text is not what was said: a
+#: placed word's (spoken words scored down to -37; substituted ones -62 to -79, though one on the
+#: /sa/ series scored -43 and is not told apart), the words' mean (spoken: down to -19; other
+#: words: -45 to -50), a pause of MIN_SCORED_PAUSE or more (pauses: -1 to -7).
 WORD_SCORE_FLOOR = -50.0
 MEAN_SCORE_FLOOR = -30.0
 PAUSE_SCORE_FLOOR = -25.0
