@@ -415,11 +415,10 @@ def _transcript(request: Request) -> str | None:
 
 
 def _aligned(request: Request, ctx: Context, kind: str, result, samples, rate, recording: str) -> Resolved:
-    """An alignment as the pipeline takes it: its phones checked against the parameter set, the
-    recording to play (decoded into a 16-bit WAV when the player cannot play the file itself)."""
+    """An alignment as the pipeline takes it, with the recording to play (decoded into a 16-bit WAV
+    when the player cannot play the file itself)."""
     from animatronic.align.audio import playable_wav
     params = ctx.params()
-    check_fallback(request, params)
     out = ctx.audio_path or os.path.join(_scratch(), "audio.wav")
     wav = playable_wav(recording, samples, rate, out)
     return Resolved(kind, request.source, os.path.basename(request.source), list(result.phones),
@@ -452,7 +451,7 @@ def _read_audio(request: Request, ctx: Context) -> Resolved:
     from animatronic.align.audio import load_audio
     from animatronic.align.core import align_samples, recognize_samples
     text = _transcript(request)
-    ctx.params()                       # a bad parameter file is refused before the aligner runs
+    _checked_params(request, ctx)      # a bad parameter file or --fallback: refused before aligning
     samples, rate = load_audio(request.source)
     progress = _progress(request.source, ctx.note)
     if text is None:
@@ -470,11 +469,11 @@ def _read_words(request: Request, ctx: Context) -> Resolved:
     if request.audio is not None and request.wav is not None:
         raise ConfigError(f"{request.name('audio')} and {request.name('wav')}: one recording, not two")
     recording = request.audio or request.wav
-    ctx.params()
+    params = _checked_params(request, ctx)
     if recording is None:
         result = align_word_file(request.source, request.lang)
         return Resolved("words", request.source, os.path.basename(request.source), list(result.phones),
-                        params=_checked_params(request, ctx))
+                        params=params)
     from animatronic.align.audio import load_audio
     from animatronic.align.core import align_words_samples
     samples, rate = load_audio(recording)
@@ -484,6 +483,7 @@ def _read_words(request: Request, ctx: Context) -> Resolved:
 
 
 def _checked_params(request: Request, ctx: Context) -> "ParamSet":
+    """The parameter set, and `fallback` checked against it."""
     params = ctx.params()
     check_fallback(request, params)
     return params
