@@ -464,12 +464,17 @@ def _read_audio(request: Request, ctx: Context) -> Resolved:
 
 def _read_words(request: Request, ctx: Context) -> Resolved:
     """A word timing file (ElevenLabs, Whisper, WhisperX, CSV start,end,word): each word's phones
-    spread over its span, or aligned to `audio` inside the spans (`wav` is taken as that audio)."""
+    spread over its span, or aligned to `audio` inside the spans (`wav` is taken as that audio;
+    without either, the audio an ElevenLabs reply carries in itself, if any)."""
     from animatronic.align.core import align_word_file
     if request.audio is not None and request.wav is not None:
         raise ConfigError(f"{request.name('audio')} and {request.name('wav')}: one recording, not two")
     recording = request.audio or request.wav
     params = _checked_params(request, ctx)
+    if recording is None:       # an ElevenLabs reply may carry its audio: aligned to and played
+        from animatronic.align.core import embedded_recording
+        folder = os.path.dirname(ctx.audio_path) if ctx.audio_path else _scratch()
+        recording = embedded_recording(request.source, folder)
     if recording is None:
         result = align_word_file(request.source, request.lang)
         return Resolved("words", request.source, os.path.basename(request.source), list(result.phones),

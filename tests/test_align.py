@@ -223,6 +223,32 @@ def test_real_word_labels_with_audio_beat_spreading(tmp_path):
     assert aligned["within20"] > spread["within20"], (aligned, spread)
 
 
+@needs_festival
+def test_an_elevenlabs_reply_with_its_audio_is_aligned_to_it_and_played(spoken, tmp_path):
+    """The REST response carries its MP3 (`audio_base64`): aligned inside the words, and the audio
+    that plays in step is that MP3, decoded."""
+    import base64
+
+    from animatronic.resolver import Request, resolve
+    wav, truth, words = spoken
+    x, rate = soundfile.read(wav, dtype="float32")
+    soundfile.write(tmp_path / "reply.mp3", x, rate, subtype="MPEG_LAYER_III")
+    reply = json.loads(bench_align.word_files(words, tmp_path)["ElevenLabs REST"].read_text())
+    reply["audio_base64"] = base64.b64encode((tmp_path / "reply.mp3").read_bytes()).decode()
+    (tmp_path / "reply.json").write_text(json.dumps(reply))
+    from animatronic.align import align_word_file
+    with_audio = align_word_file(tmp_path / "words.csv", "en", audio=tmp_path / "reply.mp3")
+    got = resolve(Request(str(tmp_path / "reply.json"), kinds=("words", "timings"), lang="en"))
+    assert got.kind == "words" and [s.label for s in got.segments] == [s.label for s in with_audio.phones]
+    assert [s.start for s in got.segments] == [s.start for s in with_audio.phones]
+    assert soundfile.info(got.audio).format == "WAV"
+    assert abs(soundfile.info(got.audio).duration - len(x) / rate) < 0.1
+    # without its audio the same words are spread, not aligned
+    spread = resolve(Request(str(bench_align.word_files(words, tmp_path)["ElevenLabs REST"]),
+                             kinds=("words",), lang="en"))
+    assert spread.audio is None and [s.start for s in spread.segments] != [s.start for s in got.segments]
+
+
 def test_word_formats_parse(tmp_path):
     from animatronic.align.wordfiles import read_words
     rest = {"audio_base64": "", "alignment": {"characters": list("Hi  yo!"),

@@ -109,6 +109,24 @@ def by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, name: str
     return assemble([(s.label, s.start, s.end) for s in phones], list(words), SILENCE[lang], duration)
 
 
+def embedded_recording(path: str | os.PathLike[str], folder: str | os.PathLike[str]) -> str | None:
+    """The audio an ElevenLabs reply carries (wordfiles.embedded_audio) written into `folder`, when
+    there is some and it decodes; else None (raw PCM has no header to tell its format by)."""
+    from animatronic.align.audio import load_audio
+    from animatronic.align.wordfiles import embedded_audio
+    raw = embedded_audio(path)
+    if raw is None:
+        return None
+    out = os.path.join(os.fspath(folder), "embedded-audio")
+    with open(out, "wb") as f:
+        f.write(raw)
+    try:
+        load_audio(out)
+    except TimingError:
+        return None
+    return out
+
+
 def align_word_file(path: str | os.PathLike[str], lang: str = "en", *,
                     audio: str | os.PathLike[str] | None = None,
                     progress: Progress | None = None) -> Alignment:

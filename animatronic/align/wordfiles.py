@@ -100,22 +100,47 @@ def parse_words(text: str, name: str) -> Words:
     raise TimingError(f"{name}: not a word timing file: expected {FORMATS}")
 
 
-def _json(text: str, name: str) -> Words:
+def embedded_audio(path: str | os.PathLike[str]) -> bytes | None:
+    """The audio an ElevenLabs reply carries in itself (the REST response's `audio_base64`, the
+    WebSocket messages' `audio` chunks in order), or None (no audio in it, or not such a file)."""
+    name = os.fspath(path)
     try:
-        doc = json.loads(text)
-    except json.JSONDecodeError:
-        # one WebSocket message per line
-        docs = []
-        for n, line in enumerate(text.splitlines(), start=1):
-            if not line.strip():
-                continue
+        doc = _load_json(read_bytes(name, LIMIT).decode("utf-8-sig"), name)
+    except (TimingError, UnicodeDecodeError):
+        return None
+    messages = [doc] if isinstance(doc, dict) else doc if isinstance(doc, list) else []
+    chunks = []
+    for m in messages:
+        b64 = m.get("audio_base64", m.get("audio")) if isinstance(m, dict) else None
+        if isinstance(b64, str) and b64:
             try:
-                docs.append(json.loads(line))
-            except json.JSONDecodeError as e:
-                raise TimingError(f"{name}:{n}: not valid JSON ({e.msg})") from None
-        doc = docs
+                chunks.append(base64.b64decode(b64, validate=False))
+            except ValueError:
+                return None
+    return b"".join(chunks) or None
+
+
+def _load_json(text: str, name: str):
+    """A JSON document, or the list of JSON documents of a file with one per line."""
+    try:
+        try:
+            return json.loads(text)
+        except json.JSONDecodeError:
+            docs = []
+            for n, line in enumerate(text.splitlines(), start=1):
+                if not line.strip():
+                    continue
+                try:
+                    docs.append(json.loads(line))
+                except json.JSONDecodeError as e:
+                    raise TimingError(f"{name}:{n}: not valid JSON ({e.msg})") from None
+            return docs
     except RecursionError:
         raise TimingError(f"{name}: not valid JSON (nested too deeply)") from None
+
+
+def _json(text: str, name: str) -> Words:
+    doc = _load_json(text, name)
     if isinstance(doc, dict):
         if _is_rest(doc):
             return _rest(doc, name)

@@ -60,6 +60,13 @@ def resolve(path: str, *, audio: str | None, text: str | None, lang: str, progre
     if kind is not None:
         if text is not None:
             raise ConfigError(f"{path}: a word timing file carries its words: no --text with it")
+        if audio is None:           # an ElevenLabs reply may carry its own audio: align to it
+            import tempfile
+
+            from animatronic.align.core import embedded_recording
+            with tempfile.TemporaryDirectory(prefix="animatronic-align-") as tmp:
+                embedded = embedded_recording(path, tmp)
+                return align_word_file(path, lang, audio=embedded, progress=progress)
         return align_word_file(path, lang, audio=audio, progress=progress)
     if audio is not None:
         raise ConfigError(f"--audio {audio}: only with a word timing file ({path} is audio)")
