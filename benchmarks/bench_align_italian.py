@@ -1,6 +1,6 @@
 """Italian alignment by synthesis, measured on audio with known phone timings it did not make.
 
-    python benchmarks/bench_align_italian.py [--quick] [--cases tune|held-out|all]
+    python benchmarks/bench_align_italian.py [--quick] [--cases tune|held-out|all] [--no-baseline]
 
 No labelled Italian recordings are public, so each case is built here: Festival's `lp_diphone`
 voice (the aligner's template is the other voice, `pc_diphone`, so the two never share a
@@ -16,7 +16,9 @@ Printed per case set: phone boundaries within 20 ms of the truth (and 40 ms), th
 bilabials found (the reference /p b m/ midpoint inside a produced /p b m/), and the speed as a
 multiple of real time (audio seconds / seconds aligning, template synthesis included), beside the
 same numbers for the plain MFCC DTW baseline (13 MFCCs, mean-normalised, 10 ms frames,
-symmetric DTW, no refinement). The texts are split into those the method was tuned on and those held out.
+symmetric DTW, no refinement). The texts are split into those the method was tuned on and those held out; each
+text gives two cases, pitch shifted up (200-400 cents) in one and down in the other. Last, the
+time to align about 10 s of speech (two texts as one recording).
 """
 
 from __future__ import annotations
@@ -233,6 +235,22 @@ def _line(name: str, r: dict[str, float]) -> str:
             f"{r['speed']:5.1f}x real time  [{r['boundaries']} boundaries]")
 
 
+def speed_10s(runs: int = 3) -> dict[str, float]:
+    """Seconds to align about 10 s of speech (two texts as one recording), template synthesis
+    included, the median of `runs` after one warm-up (imports, Festival's files in the cache)."""
+    from animatronic.align.synthesis import align_by_synthesis
+
+    case = make_case(" ".join(TUNE_TEXTS[4:6]), 300, pitch_cents=-250)
+    align_by_synthesis(case.samples, case.rate, case.text, "it")
+    spent = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        align_by_synthesis(case.samples, case.rate, case.text, "it")
+        spent.append(time.perf_counter() - t0)
+    audio = len(case.samples) / case.rate
+    return {"audio": audio, "seconds": float(np.median(spent)), "ratio": audio / float(np.median(spent))}
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--cases", choices=["tune", "held-out", "all"], default="all")
@@ -253,6 +271,11 @@ def main(argv: list[str] | None = None) -> int:
         if not args.no_baseline:
             print(_line("plain MFCC DTW", run(cases, plain_mfcc_dtw)))
         sys.stdout.flush()
+    if not args.quick:
+        r = speed_10s()
+        print(f"speed: {r['audio']:.1f} s of speech aligned in {r['seconds']:.2f} s "
+              f"({r['ratio']:.1f}x real time, template synthesis included; "
+              f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
     return 0
 
 

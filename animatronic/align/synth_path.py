@@ -28,9 +28,16 @@ COARSE = 4              # frames pooled in the coarse pass, at least
 COARSE_MAX = 3000       # coarse frames per side, at most (memory: the square of it, three times)
 CHUNK = 12.0            # s of recording per fine pass, at most
 ANCHOR_SEARCH = 1.0     # s either side of a nominal cut where a quieter point is looked for
-#: The global rate normalisation: beyond these ratios of speech lengths the recording and the
-#: text cannot be the same utterance.
-RATE_LIMITS = (0.4, 2.5)
+#: s either side of a chunk's diagonal the fine path may go: the template is respaced to the
+#: global rate and its pauses fitted, so the path keeps near it; outside, no distance is computed
+#: (the distance matrix and the path search were two thirds of the time on 10 s of speech).
+BAND = 1.0
+SAMPLED_PAIRS = 20000   # frame pairs drawn for the mean distance of all pairs
+#: Seconds of Festival's speech per second of the recording's, beyond which the two cannot be the
+#: same words: people speak up to about 1.6 times as fast or as slow as the voice's rate. (Half
+#: the text, measured, was otherwise stretched over the whole recording at a path distance a
+#: match can have.)
+RATE_LIMITS = (0.6, 1.7)
 
 
 @dataclass(frozen=True)
@@ -114,10 +121,14 @@ def fine_path(template_feats: np.ndarray, template_hop: float, target_feats: np.
     along = pairs = 0.0
     edges1 = [_frame(t, template_hop, len(template_feats)) for t, _ in cuts]
     edges2 = [_frame(t, target_hop, len(target_feats)) for _, t in cuts]
+    rng = np.random.default_rng(0)
     for (a0, a1), (b0, b1) in zip(zip(edges1[:-1], edges1[1:]), zip(edges2[:-1], edges2[1:])):
-        local = cdist(template_feats[a0:a1], target_feats[b0:b1])
+        a, b = template_feats[a0:a1], target_feats[b0:b1]
+        width = int(np.ceil(BAND / target_hop))
+        local = _banded_distances(a, b, width)
         try:
-            path = dtw(local, step_pattern=symmetricP2)
+            path = dtw(local, step_pattern=symmetricP2, window_type="slantedband",
+                       window_args={"window_size": width})
         except ValueError:
             # The slope constraint admits no path: one is far longer than the other can be.
             raise TimingError("the audio does not say the text: no alignment of the text fits "
@@ -125,10 +136,30 @@ def fine_path(template_feats: np.ndarray, template_hop: float, target_feats: np.
         counts = np.bincount(path.index1, minlength=a1 - a0)
         sums = np.bincount(path.index1, weights=path.index2, minlength=a1 - a0)
         mapped[a0:a1] = b0 + sums / np.maximum(counts, 1)
-        d = local[path.index1, path.index2] / local.mean()
-        along += d.sum()
+        # the mean distance of all pairs, from a sample of them (most were never computed)
+        i, j = rng.integers(0, len(a), SAMPLED_PAIRS), rng.integers(0, len(b), SAMPLED_PAIRS)
+        typical = np.sqrt(((a[i] - b[j]) ** 2).sum(axis=1)).mean()
+        along += local[path.index1, path.index2].sum() / typical
         pairs += len(path.index1)
     return Fine(mapped, along / pairs)
+
+
+def _banded_distances(a: np.ndarray, b: np.ndarray, width: int) -> np.ndarray:
+    """Distances between the rows of `a` and `b` within `width` columns of the diagonal from
+    corner to corner (the library's slanted band); elsewhere a distance no path takes."""
+    n, m = len(a), len(b)
+    local = np.full((n, m), OUT_OF_BAND)
+    slope = (m - 1) / (n - 1) if n > 1 else 0.0
+    for r0 in range(0, n, ROWS_PER_BLOCK):
+        r1 = min(r0 + ROWS_PER_BLOCK, n)
+        c0 = max(int(np.floor(r0 * slope)) - width, 0)
+        c1 = min(int(np.ceil((r1 - 1) * slope)) + width + 1, m)
+        local[r0:r1, c0:c1] = cdist(a[r0:r1], b[c0:c1])
+    return local
+
+
+OUT_OF_BAND = 1e9
+ROWS_PER_BLOCK = 64
 
 
 def _frame(t: float, hop: float, n: int) -> int:

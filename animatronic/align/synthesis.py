@@ -38,10 +38,14 @@ from animatronic.errors import TimingError
 from animatronic.segments import Segment
 
 #: The path's mean distance relative to the mean distance of all frame pairs, above which the
-#: text is not what the recording says. Measured (docs/align.md): matching texts 0.59-0.63,
-#: another sentence 0.72-0.78, half the text 0.75-0.77 (a single wrong word, 0.62-0.67, is not
-#: told apart).
-MISMATCH_RATIO = 0.70
+#: text is not what the recording says. Measured (docs/align.md): matching texts 0.56-0.63,
+#: another sentence 0.70-0.78 (a single wrong word, 0.59-0.68, is not told apart).
+MISMATCH_RATIO = 0.68
+#: Speech in a pause: this long a stretch of loud frames (over half-way in dB from the noise
+#: floor to the loud frames) inside one silence phone means the text lacks words the recording
+#: says (half the text, measured, left the rest of the speech to the final pause at a path
+#: distance a match can have).
+SPEECH_IN_PAUSE = 0.3
 SILENCE = {"it": "#", "en": "pau"}   # the voices' silence phone
 
 #: Fine passes at most, and the change of rate below which another is not worth it.
@@ -103,6 +107,7 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
     edges = np.concatenate([[0.0], np.clip(inner, 0.0, duration), [duration]])
     edges = refine(edges, labels, model_features(target_power), target_hop,
                    model_features(template_power), template_edges, template_hop, duration, silence)
+    _check_pauses(edges, labels, silence, target_power, target_hop)
     report(1.0)
     phones = [Segment(label, float(edges[i]), float(edges[i + 1])) for i, label in enumerate(labels)]
     words = [(float(edges[first]), float(edges[last + 1]), word) for word, first, last in template.words]
@@ -114,3 +119,18 @@ def _recording_time(template_times: np.ndarray, template_hop: float, mapped: np.
     """The recording times the fine path pairs with `template_times`."""
     frames = (template_times - WINDOW / 2) / template_hop
     return frame_time(np.interp(frames, np.arange(len(mapped)), mapped), target_hop)
+
+
+def _check_pauses(edges: np.ndarray, labels: list[str], silence: str, power: np.ndarray,
+                  hop: float) -> None:
+    """TimingError if a silence phone holds SPEECH_IN_PAUSE seconds of loud frames."""
+    level = 10 * np.log10(power.sum(axis=1))
+    floor, loud = np.percentile(level, [5, 95])
+    speech = level > 0.5 * (floor + loud)
+    for i, label in enumerate(labels):
+        if label != silence:
+            continue
+        f0, f1 = (int(round((t - WINDOW / 2) / hop)) for t in (edges[i], edges[i + 1]))
+        if speech[max(f0, 0):max(f1, 0)].sum() * hop >= SPEECH_IN_PAUSE:
+            raise TimingError(f"the audio does not say the text: there is speech from "
+                              f"{edges[i]:.2f} s to {edges[i + 1]:.2f} s where the text has none")
