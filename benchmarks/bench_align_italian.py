@@ -1,6 +1,7 @@
 """Italian alignment by synthesis, measured on audio with known phone timings it did not make.
 
     python benchmarks/bench_align_italian.py [--quick] [--cases tune|held-out|all] [--no-baseline]
+    python benchmarks/bench_align_italian.py --steps
 
 No labelled Italian recordings are public, so each case is built here: Festival's `lp_diphone`
 voice (the aligner's template is the other voice, `pc_diphone`, so the two never share a
@@ -251,12 +252,50 @@ def speed_10s(runs: int = 3) -> dict[str, float]:
     return {"audio": audio, "seconds": float(np.median(spent)), "ratio": audio / float(np.median(spent))}
 
 
+def steps(cases: list[Case]) -> None:
+    """What each step gives: the aligner with one step taken out at a time (module attributes
+    patched for the run, then restored)."""
+    from contextlib import ExitStack
+    from unittest import mock
+
+    import dtw
+
+    from animatronic.align import synth_path, synth_refine, synthesis
+    from animatronic.align.synthesis import align_by_synthesis
+
+    variants = [
+        ("all steps", []),
+        ("no refinement (the path's boundaries)",
+         [(synthesis, "refine", lambda edges, *a, **k: edges)]),
+        ("refinement without the closure step",
+         [(synth_refine, "closures_after_pauses", lambda edges, *a, **k: edges)]),
+        ("refinement without the geminate split",
+         [(synth_refine, "split_geminates", lambda edges, *a, **k: edges)]),
+        ("no slope constraint (symmetric2 steps)", [(synth_path, "symmetricP2", dtw.symmetric2)]),
+        ("slope constraint P=1 (local rate 1/2-2)", [(synth_path, "symmetricP2", dtw.symmetricP1)]),
+    ]
+    for name, patches in variants:
+        with ExitStack() as stack:
+            for module, attr, value in patches:
+                stack.enter_context(mock.patch.object(module, attr, value))
+            try:
+                print(_line(name, run(cases, align_by_synthesis)))
+            except Exception as e:     # a variant may fail outright: say so
+                print(f"  {name:22s} failed: {e}")
+        sys.stdout.flush()
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--cases", choices=["tune", "held-out", "all"], default="all")
     p.add_argument("--quick", action="store_true", help="one text per set")
     p.add_argument("--no-baseline", action="store_true")
+    p.add_argument("--steps", action="store_true",
+                   help="what each step gives, on the tuned-on texts")
     args = p.parse_args(argv)
+    if args.steps:
+        steps(build(TUNE_TEXTS, 100))
+        return 0
     from animatronic.align.synthesis import align_by_synthesis
 
     sets = []
