@@ -1,7 +1,7 @@
 """Italian alignment by synthesis, measured on audio with known phone timings it did not make.
 
     python benchmarks/bench_align_italian.py [--quick] [--cases tune|held-out|all] [--no-baseline]
-    python benchmarks/bench_align_italian.py --steps
+    python benchmarks/bench_align_italian.py --steps | --robustness | --mismatch
 
 No labelled Italian recordings are public, so each case is built here: Festival's `lp_diphone`
 voice (the aligner's template is the other voice, `pc_diphone`, so the two never share a
@@ -263,8 +263,21 @@ def steps(cases: list[Case]) -> None:
     from animatronic.align import synth_path, synth_refine, synthesis
     from animatronic.align.synthesis import align_by_synthesis
 
+    from animatronic.align import synth_features
+
+    def cepstra(power):
+        return synth_features.model_features(power)
+
+    def unnormalised(power):
+        f = np.log(power)
+        return np.hstack([f, synth_features.delta(f)])
+
     variants = [
         ("all steps", []),
+        ("path on normalised cepstra (13, deltas, delta-deltas)",
+         [(synthesis, "path_features", cepstra), (synth_path, "path_features", cepstra)]),
+        ("path on log-mel bands not normalised",
+         [(synthesis, "path_features", unnormalised), (synth_path, "path_features", unnormalised)]),
         ("no refinement (the path's boundaries)",
          [(synthesis, "refine", lambda edges, *a, **k: edges)]),
         ("refinement without the closure step",
@@ -276,6 +289,8 @@ def steps(cases: list[Case]) -> None:
     ]
     for name, patches in variants:
         with ExitStack() as stack:
+            # the mismatch score's threshold holds for the shipped features only
+            stack.enter_context(mock.patch.object(synthesis, "MISMATCH_RATIO", np.inf))
             for module, attr, value in patches:
                 stack.enter_context(mock.patch.object(module, attr, value))
             try:
@@ -285,6 +300,110 @@ def steps(cases: list[Case]) -> None:
         sys.stdout.flush()
 
 
+def with_pause(case: Case, after: int, pause: float, lead: float = 0.0) -> Case:
+    """`case` with `lead` s of its own noise before the speech and `pause` s after phone `after`."""
+    rng = np.random.default_rng(0)
+    rate = case.rate
+    noise_sd = float(np.std(case.samples[:int(0.1 * rate)]))
+    k = int(round(case.truth[after].end * rate))
+    noise = lambda seconds: (rng.standard_normal(int(round(seconds * rate))) * noise_sd).astype(np.float32)
+    samples = np.concatenate([noise(lead), case.samples[:k], noise(pause), case.samples[k:]])
+    lead, pause = int(round(lead * rate)) / rate, int(round(pause * rate)) / rate
+    truth = []
+    for i, s in enumerate(case.truth):
+        start = 0.0 if i == 0 else s.start + lead + (pause if i > after else 0.0)
+        end = s.end + lead + (pause if i > after else 0.0)
+        truth.append(Segment(s.label, start, end))
+    # the phone before the pause ends where it began; the pause goes to the next phone's start
+    return Case(case.text, samples, rate, truth)
+
+
+def resampled(case: Case, rate: int) -> Case:
+    """`case` at another sample rate (sox `rate`), its times unchanged."""
+    with tempfile.TemporaryDirectory(prefix="bench-align-it-") as tmp:
+        src, dst = Path(tmp, "a.wav"), Path(tmp, "b.wav")
+        _write(src, case.samples, case.rate)
+        _sox([str(src), "-b", "32", "-e", "floating-point", str(dst), "rate", "-v", str(rate)])
+        samples, new_rate = _read(dst)
+    return Case(case.text, samples.astype(np.float32), new_rate, case.truth)
+
+
+def robustness(cases: list[Case]) -> None:
+    """Pauses the template lacks or has shorter, and other sample rates."""
+    from animatronic.align.synth_template import synthesize_template
+    from animatronic.align.synthesis import align_by_synthesis
+
+    # the pause goes after the third word (its last phone, from the template's word spans)
+    after = [synthesize_template(c.text, "it").words[2][2] for c in cases]
+
+    def with_comma(c: Case) -> Case:
+        words = c.text.split()
+        words[2] = words[2].rstrip(",") + ","
+        return Case(" ".join(words), c.samples, c.rate, c.truth)
+
+    variants = [
+        ("as built", lambda c, a: c),
+        ("1 s of noise before the speech", lambda c, a: with_pause(c, a, 0.0, 1.0)),
+        ("1 s pause after word 3", lambda c, a: with_pause(c, a, 1.0)),
+        ("... and a comma there in the text", lambda c, a: with_comma(with_pause(c, a, 1.0))),
+        ("22.05 kHz", lambda c, a: resampled(c, 22050)),
+        ("44.1 kHz", lambda c, a: resampled(c, 44100)),
+    ]
+    from unittest import mock
+
+    from animatronic.align import synthesis
+    unfitted = mock.patch.object(synthesis, "fit_pauses", lambda template, *a: (template, lambda t: t))
+    variants.insert(2, ("... with the pauses not fitted", lambda c, a: with_pause(c, a, 0.0, 1.0)))
+    for name, make in variants:
+        try:
+            if "not fitted" in name:
+                with unfitted:
+                    result = run([make(c, a) for c, a in zip(cases, after)], align_by_synthesis)
+            else:
+                result = run([make(c, a) for c, a in zip(cases, after)], align_by_synthesis)
+            print(_line(name, result))
+        except Exception as e:     # a variant may be refused outright: say so
+            print(f"  {name:22s} refused: {e}")
+        sys.stdout.flush()
+
+
+def mismatch(cases: list[Case]) -> None:
+    """The path's distance ratio (the mismatch score) for the right text, another sentence, and
+    the right text with its middle word replaced; the aligner's threshold beside."""
+    from unittest import mock
+
+    from animatronic.align import synthesis
+
+    scores: list[float] = []
+    real = synthesis.fine_path
+
+    def recording(*args):
+        fine = real(*args)
+        scores.append(fine.distance_ratio)
+        return fine
+
+    def wrong_word(text: str) -> str:
+        words = text.split()
+        words[len(words) // 2] = "cioccolato"
+        return " ".join(words)
+
+    others = [c.text for c in cases[2:]] + [c.text for c in cases[:2]]
+    with mock.patch.object(synthesis, "fine_path", recording), \
+            mock.patch.object(synthesis, "MISMATCH_RATIO", np.inf):
+        for name, texts in [("the right text", [c.text for c in cases]), ("another sentence", others),
+                            ("one word replaced", [wrong_word(c.text) for c in cases])]:
+            scores.clear()
+            refused = 0
+            for c, text in zip(cases, texts):
+                try:
+                    synthesis.align_by_synthesis(c.samples, c.rate, text, "it")
+                except Exception:
+                    refused += 1      # by another of its checks (rate, speech in a pause)
+            print(f"  {name:22s} score {min(scores):.3f}-{max(scores):.3f} "
+                  f"(refused anyway by another check: {refused} of {len(cases)})")
+    print(f"  threshold: {synthesis.MISMATCH_RATIO}")
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--cases", choices=["tune", "held-out", "all"], default="all")
@@ -292,9 +411,19 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--no-baseline", action="store_true")
     p.add_argument("--steps", action="store_true",
                    help="what each step gives, on the tuned-on texts")
+    p.add_argument("--robustness", action="store_true",
+                   help="lead-in, pauses and sample rates, on the tuned-on texts (one case each)")
+    p.add_argument("--mismatch", action="store_true",
+                   help="the mismatch score for right and wrong texts, on the tuned-on texts")
     args = p.parse_args(argv)
+    if args.mismatch:
+        mismatch(build(TUNE_TEXTS, 100))
+        return 0
     if args.steps:
         steps(build(TUNE_TEXTS, 100))
+        return 0
+    if args.robustness:
+        robustness(build(TUNE_TEXTS, 100, per_text=1))
         return 0
     from animatronic.align.synthesis import align_by_synthesis
 
