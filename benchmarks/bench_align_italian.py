@@ -365,6 +365,9 @@ def robustness(cases: list[Case]) -> None:
         except Exception as e:     # a variant may be refused outright: say so
             print(f"  {name:22s} refused: {e}")
         sys.stdout.flush()
+    # long recordings: the eight texts as one (about 30 s), aligned in chunks cut at pauses
+    long_cases = [make_case(" ".join(TUNE_TEXTS), 500 + k, pitch_cents=250 * (-1) ** k) for k in (0, 1)]
+    print(_line("eight texts as one (~30 s)", run(long_cases, align_by_synthesis)))
 
 
 def mismatch(cases: list[Case]) -> None:

@@ -134,3 +134,26 @@ def test_progress_is_reported_up_to_done(case) -> None:
     seen: list[float] = []
     align_by_synthesis(case.samples, case.rate, case.text, "it", progress=seen.append)
     assert seen == sorted(seen) and seen[-1] == 1.0 and len(seen) >= 3
+
+
+def test_a_long_recording_is_aligned_in_chunks_cut_at_pauses(bench) -> None:
+    """About 30 s (eight sentences as one recording): the fine path runs in chunks of at most
+    12 s. Cut inside speech, the path was forced 100-140 ms off around the cut; cut at pauses
+    no boundary is 80 ms off."""
+    from animatronic.align import synthesis
+    long_case = bench.make_case(" ".join(bench.TUNE_TEXTS), seed=500, pitch_cents=250)
+    cuts = []
+    real = synthesis.anchors
+
+    def recorded(*args):
+        cuts.extend(real(*args))
+        return cuts
+
+    import unittest.mock
+    with unittest.mock.patch.object(synthesis, "anchors", recorded):
+        phones, _words = synthesis.align_by_synthesis(long_case.samples, long_case.rate,
+                                                      long_case.text, "it")
+    assert len(cuts) >= 4                            # both ends and at least two cuts
+    errors = bench.score(long_case.truth, phones)["errors"]
+    assert (errors <= 0.020).mean() >= 0.80          # measured 89 %
+    assert errors.max() <= 0.080                     # measured 71 ms

@@ -88,19 +88,28 @@ def global_rate(template_speech: float, target_speech: float) -> float:
     return ratio
 
 
-def anchors(coarse: Coarse, target_power: np.ndarray, duration: float) -> list[tuple[float, float]]:
-    """(template time, recording time) pairs where the fine pass is cut: every CHUNK seconds of
-    recording, at the quietest coarse path point nearby (a pause, ideally), plus both ends."""
+def anchors(coarse: Coarse, target_power: np.ndarray, duration: float,
+            pauses: list[float]) -> list[tuple[float, float]]:
+    """(template time, recording time) pairs where the fine pass is cut, about every CHUNK
+    seconds of recording, plus both ends: at the middle of a template pause (`pauses`, template
+    times), where both recordings are silent, so a coarse pairing a little off there costs
+    nothing (a cut inside speech, measured, forced the path 100-140 ms off for a second around
+    it); failing that, at the quietest coarse path point near the nominal cut."""
     hop1, hop2 = coarse.factor * coarse.template_hop, coarse.factor * coarse.target_hop
     level = pool(target_power, coarse.factor).sum(axis=1)
+    in_recording = [(t, coarse.target_of(t)) for t in pauses]
     cuts = [(0.0, 0.0)]
-    nominal = CHUNK
-    while duration - nominal > 0.5 * CHUNK:
+    while duration - (cuts[-1][1] + CHUNK) > 0.5 * CHUNK:
+        last = cuts[-1][1]
+        nominal = last + CHUNK
+        fitting = [(t, r) for t, r in in_recording if last + CHUNK / 3 < r <= nominal + ANCHOR_SEARCH]
+        if fitting:
+            cuts.append(max(fitting, key=lambda pair: pair[1]))
+            continue
         lo, hi = (nominal - ANCHOR_SEARCH) / hop2, (nominal + ANCHOR_SEARCH) / hop2
         near = np.nonzero((coarse.index2 >= lo) & (coarse.index2 <= hi))[0]
         k = near[np.argmin(level[np.minimum(coarse.index2[near], len(level) - 1)])]
         cuts.append((coarse.index1[k] * hop1 + WINDOW / 2, coarse.index2[k] * hop2 + WINDOW / 2))
-        nominal = cuts[-1][1] + CHUNK
     cuts.append((np.inf, np.inf))
     return cuts
 

@@ -77,6 +77,7 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
                          effective_hop(HOP, template.rate), target_power, target_hop)
     speech = [s for s in template.segments if s.label != silence] or template.segments
     r0, r1 = speech_span(coarse, speech[0].start, speech[-1].end)
+    pauses = [0.5 * (s.start + s.end) for s in template.segments[1:-1] if s.label == silence]
     template, moved = fit_pauses(template, coarse, duration, silence)
     speech = [s for s in template.segments if s.label != silence] or template.segments
     template_speech = speech[-1].end - speech[0].start
@@ -84,7 +85,7 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
     labels = [s.label for s in template.segments]
     template_edges = np.array([0.0] + [s.end for s in template.segments])
     template_edges[-1] = max(template_edges[-1], len(template.samples) / template.rate)
-    cuts = [(moved(t), r) for t, r in anchors(coarse, target_power, duration)]
+    cuts = [(moved(t), r) for t, r in anchors(coarse, target_power, duration, pauses)]
     report(0.35)
     for _pass in range(RATE_PASSES):
         template_power = mel_power(template.samples, template.rate, top, template_hop)
