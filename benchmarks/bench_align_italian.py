@@ -260,10 +260,8 @@ def steps(cases: list[Case]) -> None:
 
     import dtw
 
-    from animatronic.align import synth_path, synth_refine, synthesis
+    from animatronic.align import synth_features, synth_path, synth_refine, synthesis
     from animatronic.align.synthesis import align_by_synthesis
-
-    from animatronic.align import synth_features
 
     def cepstra(power):
         return synth_features.model_features(power)
@@ -275,11 +273,11 @@ def steps(cases: list[Case]) -> None:
     variants = [
         ("all steps", []),
         ("path on normalised cepstra (13, deltas, delta-deltas)",
-         [(synthesis, "path_features", cepstra), (synth_path, "path_features", cepstra)]),
+         [(synth_features, "path_features", cepstra), (synth_path, "path_features", cepstra)]),
         ("path on log-mel bands not normalised",
-         [(synthesis, "path_features", unnormalised), (synth_path, "path_features", unnormalised)]),
+         [(synth_features, "path_features", unnormalised), (synth_path, "path_features", unnormalised)]),
         ("no refinement (the path's boundaries)",
-         [(synthesis, "refine", lambda edges, *a, **k: edges)]),
+         [(synth_refine, "refine", lambda edges, *a, **k: edges)]),
         ("refinement without the closure step",
          [(synth_refine, "closures_after_pauses", lambda edges, *a, **k: edges)]),
         ("refinement without the geminate split",
@@ -351,8 +349,8 @@ def robustness(cases: list[Case]) -> None:
     ]
     from unittest import mock
 
-    from animatronic.align import synthesis
-    unfitted = mock.patch.object(synthesis, "fit_pauses", lambda template, *a: (template, lambda t: t))
+    from animatronic.align import synth_pauses
+    unfitted = mock.patch.object(synth_pauses, "fit_pauses", lambda template, *a: (template, lambda t: t))
     variants.insert(2, ("... with the pauses not fitted", lambda c, a: with_pause(c, a, 0.0, 1.0)))
     for name, make in variants:
         try:
@@ -375,10 +373,10 @@ def mismatch(cases: list[Case]) -> None:
     the right text with its middle word replaced; the aligner's threshold beside."""
     from unittest import mock
 
-    from animatronic.align import synthesis
+    from animatronic.align import synth_path, synthesis
 
     scores: list[float] = []
-    real = synthesis.fine_path
+    real = synth_path.fine_path
 
     def recording(*args):
         fine = real(*args)
@@ -391,7 +389,7 @@ def mismatch(cases: list[Case]) -> None:
         return " ".join(words)
 
     others = [c.text for c in cases[2:]] + [c.text for c in cases[:2]]
-    with mock.patch.object(synthesis, "fine_path", recording), \
+    with mock.patch.object(synth_path, "fine_path", recording), \
             mock.patch.object(synthesis, "MISMATCH_RATIO", np.inf):
         for name, texts in [("the right text", [c.text for c in cases]), ("another sentence", others),
                             ("one word replaced", [wrong_word(c.text) for c in cases])]:

@@ -140,17 +140,17 @@ def test_a_long_recording_is_aligned_in_chunks_cut_at_pauses(bench) -> None:
     """About 30 s (eight sentences as one recording): the fine path runs in chunks of at most
     12 s. Cut inside speech, the path was forced 100-140 ms off around the cut; cut at pauses
     no boundary is 80 ms off."""
-    from animatronic.align import synthesis
+    from animatronic.align import synth_path, synthesis
     long_case = bench.make_case(" ".join(bench.TUNE_TEXTS), seed=500, pitch_cents=250)
     cuts = []
-    real = synthesis.anchors
+    real = synth_path.anchors
 
     def recorded(*args):
         cuts.extend(real(*args))
         return cuts
 
     import unittest.mock
-    with unittest.mock.patch.object(synthesis, "anchors", recorded):
+    with unittest.mock.patch.object(synth_path, "anchors", recorded):
         phones, _words = synthesis.align_by_synthesis(long_case.samples, long_case.rate,
                                                       long_case.text, "it")
     assert len(cuts) >= 4                            # both ends and at least two cuts

@@ -47,27 +47,62 @@ def voices_for(lang: str) -> list[str]:
 def synthesize_template(text: str, lang: str, voice: str | None = None,
                         timeout: float = 30.0) -> Template:
     """Festival's rendering of `text` in `lang` (its default voice unless `voice`)."""
-    import soundfile
+    return start_template(text, lang, voice, timeout).result()
 
-    latin1, voice, speed = checked_request(text, lang, voice, 1.0)
-    binary = festival_binary()
-    with tempfile.TemporaryDirectory(prefix="animatronic-align-", ignore_cleanup_errors=True) as tmp:
-        segs_path, wav_path, words_path = Path(tmp, "t.segs"), Path(tmp, "t.wav"), Path(tmp, "t.words")
-        script = (build_script(latin1, voice, speed, segs_path, wav_path)
-                  + f"(utt.save.words utt {scheme_string(str(words_path))})\n")
+
+class PendingTemplate:
+    """A Festival run under way (`start_template`): `result()` waits for it and reads what it
+    wrote. Started first, it runs on the other core while the caller imports its libraries and
+    frames the recording (0.1-0.25 s of Festival, about as long as those imports)."""
+
+    def __init__(self, text: str, lang: str, voice: str | None, timeout: float) -> None:
+        latin1, self.voice, speed = checked_request(text, lang, voice, 1.0)
+        self.lang, self.timeout = lang, timeout
+        binary = festival_binary()
+        self._tmp = tempfile.TemporaryDirectory(prefix="animatronic-align-", ignore_cleanup_errors=True)
+        tmp = self._tmp.name
+        self._segs, self._wav, self._words = Path(tmp, "t.segs"), Path(tmp, "t.wav"), Path(tmp, "t.words")
+        script = (build_script(latin1, self.voice, speed, self._segs, self._wav)
+                  + f"(utt.save.words utt {scheme_string(str(self._words))})\n")
         Path(tmp, "t.scm").write_bytes(script.encode("latin-1"))
         try:
-            run = subprocess.run(festival_command(binary, "-b", "t.scm"), cwd=tmp, capture_output=True,
-                                 timeout=timeout)
-        except subprocess.TimeoutExpired:
-            raise TTSError(f"Festival did not finish within {timeout:g} s (voice {voice})") from None
+            self._proc = subprocess.Popen(festival_command(binary, "-b", "t.scm"), cwd=tmp,
+                                          stdout=subprocess.PIPE, stderr=subprocess.PIPE)
         except OSError as e:
+            self._tmp.cleanup()
             raise TTSError(f"Festival could not be started ({binary}): {e.strerror or e}") from None
-        output = (run.stdout + b"\n" + run.stderr).decode("latin-1", errors="replace")
-        segments = read_result(run.returncode, output, voice, segs_path, wav_path, None)
-        samples, rate = soundfile.read(str(wav_path), dtype="float32", always_2d=True)
-        words = _word_spans(segments, words_path)
-    return Template(samples.mean(axis=1), int(rate), segments, words, voice, lang)
+
+    def result(self) -> Template:
+        import soundfile
+
+        try:
+            try:
+                out, err = self._proc.communicate(timeout=self.timeout)
+            except subprocess.TimeoutExpired:
+                self._proc.kill()
+                self._proc.communicate()
+                raise TTSError(f"Festival did not finish within {self.timeout:g} s (voice {self.voice})") from None
+            output = (out + b"\n" + err).decode("latin-1", errors="replace")
+            segments = read_result(self._proc.returncode, output, self.voice, self._segs, self._wav, None)
+            samples, rate = soundfile.read(str(self._wav), dtype="float32", always_2d=True)
+            words = _word_spans(segments, self._words)
+        finally:
+            self._tmp.cleanup()
+        return Template(samples.mean(axis=1), int(rate), segments, words, self.voice, self.lang)
+
+    def cancel(self) -> None:
+        """End the run (the caller failed before it needed the template)."""
+        if self._proc.poll() is None:
+            self._proc.kill()
+        self._proc.communicate()
+        self._tmp.cleanup()
+
+
+def start_template(text: str, lang: str, voice: str | None = None,
+                   timeout: float = 30.0) -> PendingTemplate:
+    """Start Festival on `text` (the checks of `synthesize` first: a text it cannot say is a
+    TTSError now); `.result()` is the Template."""
+    return PendingTemplate(text, lang, voice, timeout)
 
 
 def _word_spans(segments: list[Segment], words_path: Path) -> list[tuple[str, int, int]]:

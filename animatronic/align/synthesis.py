@@ -27,13 +27,11 @@ from typing import Callable
 
 import numpy as np
 
-from animatronic.align.synth_features import (HOP, WINDOW, effective_hop, frame_time, mel_power,
-                                              model_features,
-                                              path_features, with_noise_of)
-from animatronic.align.synth_path import anchors, coarse_path, fine_path, global_rate, speech_span
-from animatronic.align.synth_pauses import fit_pauses
-from animatronic.align.synth_refine import refine
-from animatronic.align.synth_template import synthesize_template, voices_for
+# The numerical modules (dtw-python, scipy, python_speech_features: 0.2-0.5 s to import) are
+# imported inside align_by_synthesis, after Festival has been started: it runs on the other core
+# meanwhile. They are used through their modules (synth_path.fine_path, ...), which is also
+# where benchmarks/bench_align_italian.py swaps a step out.
+from animatronic.align.synth_template import start_template, voices_for
 from animatronic.errors import TimingError
 from animatronic.segments import Segment
 
@@ -52,6 +50,12 @@ SILENCE = {"it": "#", "en": "pau"}   # the voices' silence phone
 RATE_PASSES = 2
 RATE_TOLERANCE = 0.02
 
+MIN_DURATION = 0.1   # s: four analysis windows; shorter holds no phone to align
+
+#: The sample rate of the shipped Festival voices: the recording is framed for it while
+#: Festival runs (and again, should a voice give another).
+TEMPLATE_RATE = 16000
+
 Progress = Callable[[float], None]
 
 
@@ -63,39 +67,49 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
     report = progress or (lambda _fraction: None)
     samples = np.asarray(samples, dtype=np.float64).reshape(-1)
     duration = len(samples) / rate
-    if duration < 4 * WINDOW or not np.any(np.abs(samples) > 1e-4):
+    if duration < MIN_DURATION or not np.any(np.abs(samples) > 1e-4):
         raise TimingError("the audio is too short or silent: there is no speech to align the text to")
-    template = synthesize_template(text, lang, voices_for(lang)[0])
+    pending = start_template(text, lang, voices_for(lang)[0])
+    try:
+        from animatronic.align import synth_features as F
+        from animatronic.align import synth_path as P
+        from animatronic.align import synth_pauses, synth_refine
+        target_hop = F.effective_hop(F.HOP, rate)
+        target_power = F.mel_power(samples, rate, min(rate, TEMPLATE_RATE) / 2)
+    except BaseException:
+        pending.cancel()
+        raise
+    template = pending.result()
     report(0.2)
     silence = SILENCE.get(lang, "#")
     top = min(rate, template.rate) / 2     # the band both recordings have
-    target_hop = effective_hop(HOP, rate)
-    target_power = mel_power(samples, rate, top)
+    if template.rate != TEMPLATE_RATE:
+        target_power = F.mel_power(samples, rate, top)
     # The coarse pass pairs pauses with pauses: the template's digital silence made as noisy as
     # the recording's (the fine pass, measured, does better on the spectra as they are).
-    coarse = coarse_path(with_noise_of(mel_power(template.samples, template.rate, top), target_power),
-                         effective_hop(HOP, template.rate), target_power, target_hop)
+    coarse = P.coarse_path(F.with_noise_of(F.mel_power(template.samples, template.rate, top), target_power),
+                           F.effective_hop(F.HOP, template.rate), target_power, target_hop)
     speech = [s for s in template.segments if s.label != silence] or template.segments
-    r0, r1 = speech_span(coarse, speech[0].start, speech[-1].end)
+    r0, r1 = P.speech_span(coarse, speech[0].start, speech[-1].end)
     pauses = [0.5 * (s.start + s.end) for s in template.segments[1:-1] if s.label == silence]
-    template, moved = fit_pauses(template, coarse, duration, silence)
+    template, moved = synth_pauses.fit_pauses(template, coarse, duration, silence)
     speech = [s for s in template.segments if s.label != silence] or template.segments
     template_speech = speech[-1].end - speech[0].start
-    template_hop = effective_hop(HOP * global_rate(template_speech, r1 - r0), template.rate)
+    template_hop = F.effective_hop(F.HOP * P.global_rate(template_speech, r1 - r0), template.rate)
     labels = [s.label for s in template.segments]
     template_edges = np.array([0.0] + [s.end for s in template.segments])
     template_edges[-1] = max(template_edges[-1], len(template.samples) / template.rate)
-    cuts = [(moved(t), r) for t, r in anchors(coarse, target_power, duration, pauses)]
+    cuts = [(moved(t), r) for t, r in P.anchors(coarse, target_power, duration, pauses)]
     report(0.35)
     for _pass in range(RATE_PASSES):
-        template_power = mel_power(template.samples, template.rate, top, template_hop)
-        fine = fine_path(path_features(template_power), template_hop, path_features(target_power),
-                         target_hop, cuts)
+        template_power = F.mel_power(template.samples, template.rate, top, template_hop)
+        fine = P.fine_path(F.path_features(template_power), template_hop, F.path_features(target_power),
+                           target_hop, cuts)
         # The fine path's own speech span: if it says another rate than the coarse one did,
         # frame the template again at that rate (the slope constraint works around it).
         f0, f1 = _recording_time(np.array([speech[0].start, speech[-1].end]), template_hop,
                                  fine.mapped, target_hop)
-        new_hop = effective_hop(HOP * global_rate(template_speech, f1 - f0), template.rate)
+        new_hop = F.effective_hop(F.HOP * P.global_rate(template_speech, f1 - f0), template.rate)
         if abs(new_hop / template_hop - 1) < RATE_TOLERANCE:
             break
         template_hop = new_hop
@@ -106,8 +120,9 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
     report(0.7)
     inner = _recording_time(template_edges[1:-1], template_hop, fine.mapped, target_hop)
     edges = np.concatenate([[0.0], np.clip(inner, 0.0, duration), [duration]])
-    edges = refine(edges, labels, model_features(target_power), target_hop,
-                   model_features(template_power), template_edges, template_hop, duration, silence)
+    edges = synth_refine.refine(edges, labels, F.model_features(target_power), target_hop,
+                                F.model_features(template_power), template_edges, template_hop,
+                                duration, silence)
     _check_pauses(edges, labels, silence, target_power, target_hop)
     report(1.0)
     phones = [Segment(label, float(edges[i]), float(edges[i + 1])) for i, label in enumerate(labels)]
@@ -118,6 +133,7 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
 def _recording_time(template_times: np.ndarray, template_hop: float, mapped: np.ndarray,
                     target_hop: float) -> np.ndarray:
     """The recording times the fine path pairs with `template_times`."""
+    from animatronic.align.synth_features import WINDOW, frame_time
     frames = (template_times - WINDOW / 2) / template_hop
     return frame_time(np.interp(frames, np.arange(len(mapped)), mapped), target_hop)
 
@@ -125,6 +141,7 @@ def _recording_time(template_times: np.ndarray, template_hop: float, mapped: np.
 def _check_pauses(edges: np.ndarray, labels: list[str], silence: str, power: np.ndarray,
                   hop: float) -> None:
     """TimingError if a silence phone holds SPEECH_IN_PAUSE seconds of loud frames."""
+    from animatronic.align.synth_features import WINDOW
     level = 10 * np.log10(power.sum(axis=1))
     floor, loud = np.percentile(level, [5, 95])
     speech = level > 0.5 * (floor + loud)
