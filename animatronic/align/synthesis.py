@@ -116,7 +116,8 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
     if fine.distance_ratio > MISMATCH_RATIO:
         raise TimingError(f"the audio does not say the text: its best alignment is "
                           f"{fine.distance_ratio:.2f} as far as unrelated frames (a match is at "
-                          f"most {MISMATCH_RATIO:.2f})")
+                          f"most {MISMATCH_RATIO:.2f}); if the speaker pauses where the text has "
+                          "no punctuation, a comma there lets the alignment follow")
     report(0.7)
     inner = _recording_time(template_edges[1:-1], template_hop, fine.mapped, target_hop)
     edges = np.concatenate([[0.0], np.clip(inner, 0.0, duration), [duration]])
