@@ -7,10 +7,11 @@ Two passes, both dynamic time warping (the `dtw-python` library) on normalised l
   global rate, and gives the anchors where a long recording is cut into chunks.
 * fine: 5 ms frames, the template respaced to the global rate, Sakoe and Chiba's slope
   constraint P=2 (after a step off the diagonal, two diagonal steps: a local rate between 2/3 and
-  3/2 of the global one). Without it the path slid across stretches of similar syllables
-  ("primavera porta profumi") by up to 400 ms in noise; with it every boundary landed within
-  40 ms but a few (docs/align.md). Chunks of at most CHUNK seconds between anchors keep the
-  distance and cost matrices small (their size grows with the square of the length).
+  3/2 of the global one), inside a band of BAND seconds around the diagonal. Without the
+  constraint the path slid across stretches of similar syllables ("primavera porta profumi") by
+  up to 400 ms in noise: 61.5 % of boundaries within 20 ms, against 87.5 % (docs/align.md).
+  Chunks of about CHUNK seconds, cut in template pauses, keep the distance and cost matrices
+  small (their size grows with the square of the length).
 """
 
 from __future__ import annotations

@@ -3,8 +3,8 @@
 The fine path's slope constraint (synth_path) keeps the local rate within 2/3-3/2 of the global
 one, which speech keeps to but pauses do not: a recording opens with a second of silence, or
 a speaker pauses longer at a comma than Festival does. Measured without this step, a 1 s
-lead-in before the speech made the path fail (refused as a mismatch); with it, 82 % of
-boundaries within 20 ms (docs/align.md). So before the fine pass each template pause (the
+lead-in before the speech made the path fail (refused as a mismatch); with it, 86.9 % of
+boundaries came within 20 ms (docs/performance.md, "Alignment, Italian"). So before the fine pass each template pause (the
 voice's silence phone: the lead-in, the tail, and those at punctuation) is made as long as the
 stretch of recording the coarse path (no slope constraint) pairs with it, by adding silence to
 its middle or cutting silence out of it (MIN_KEPT always remains). Differences under

@@ -6,19 +6,20 @@ No acoustic model of Italian is packaged anywhere, but the project's own Festiva
 the text and knows exactly where each of its phones is. So (docs/align.md says why each step):
 
 1. Festival speaks the text (synth_template): the template, with its phones and words.
-2. Both are framed every 5 ms into normalised log-mel spectra with deltas (synth_features); the
-   template's frames are spaced so its speech lasts as long as the recording's (one global rate),
-   which leaves the path only the local differences of rate to find.
-3. A dynamic time warping path between the two (the DTW library, Sakoe-Chiba slope constraint
-   P=2: locally at most 3:2 faster or slower than the global rate, so the path cannot slide
-   across a stretch of similar syllables) carries each template boundary to the recording.
-4. The boundaries are refined on the recording's own spectra (synth_refine): phone models
+2. Both are framed every 5 ms into normalised log-mel spectra with deltas (synth_features).
+3. A coarse path (synth_path, 20 ms, unconstrained) says where the recording's speech and pauses
+   are: the template's pauses are made as long as the recording's (synth_pauses) and its frames
+   spaced so its speech lasts as long as the recording's (one global rate).
+4. The fine path (dynamic time warping, Sakoe-Chiba slope constraint P=2: locally at most 3:2
+   faster or slower than the global rate, so it cannot slide across a stretch of similar
+   syllables) carries each template boundary to the recording.
+5. The boundaries are refined on the recording's own spectra (synth_refine): phone models
    learnt from the recording as the path cut it, plus the template, and a Viterbi pass.
 
 A text the recording does not say has no good path: the path's mean frame distance, relative to
 the mean distance between any two frames of the pair, is then far above what a match gives, and
-the alignment is refused (TimingError) rather than made up. So are silent audio and a recording
-whose length cannot be the text's (the slope constraint finds no path).
+the alignment is refused (TimingError) rather than made up. So are silent audio, a recording whose
+speech cannot last as long as the text's, and speech left inside a pause of the result.
 """
 
 from __future__ import annotations
