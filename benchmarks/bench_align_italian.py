@@ -1,6 +1,7 @@
 """Italian alignment by synthesis, measured on audio with known phone timings it did not make.
 
-    python benchmarks/bench_align_italian.py [--quick] [--cases tune|held-out|all]
+    python benchmarks/bench_align_italian.py [--quick] [--cases tune|held-out|all] [--no-baseline]
+    python benchmarks/bench_align_italian.py --steps | --robustness | --mismatch
 
 No labelled Italian recordings are public, so each case is built here: Festival's `lp_diphone`
 voice (the aligner's template is the other voice, `pc_diphone`, so the two never share a
@@ -16,7 +17,9 @@ Printed per case set: phone boundaries within 20 ms of the truth (and 40 ms), th
 bilabials found (the reference /p b m/ midpoint inside a produced /p b m/), and the speed as a
 multiple of real time (audio seconds / seconds aligning, template synthesis included), beside the
 same numbers for the plain MFCC DTW baseline (13 MFCCs, mean-normalised, 10 ms frames,
-symmetric DTW, no refinement). The texts are split into those the method was tuned on and those held out.
+symmetric DTW, no refinement). The texts are split into those the method was tuned on and those held out; each
+text gives two cases, pitch shifted up (200-400 cents) in one and down in the other. Last, the
+time to align about 10 s of speech (two texts as one recording).
 """
 
 from __future__ import annotations
@@ -233,12 +236,196 @@ def _line(name: str, r: dict[str, float]) -> str:
             f"{r['speed']:5.1f}x real time  [{r['boundaries']} boundaries]")
 
 
+def speed_10s(runs: int = 3) -> dict[str, float]:
+    """Seconds to align about 10 s of speech (two texts as one recording), template synthesis
+    included, the median of `runs` after one warm-up (imports, Festival's files in the cache)."""
+    from animatronic.align.synthesis import align_by_synthesis
+
+    case = make_case(" ".join(TUNE_TEXTS[4:6]), 300, pitch_cents=-250)
+    align_by_synthesis(case.samples, case.rate, case.text, "it")
+    spent = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        align_by_synthesis(case.samples, case.rate, case.text, "it")
+        spent.append(time.perf_counter() - t0)
+    audio = len(case.samples) / case.rate
+    return {"audio": audio, "seconds": float(np.median(spent)), "ratio": audio / float(np.median(spent))}
+
+
+def steps(cases: list[Case]) -> None:
+    """What each step gives: the aligner with one step taken out at a time (module attributes
+    patched for the run, then restored)."""
+    from contextlib import ExitStack
+    from unittest import mock
+
+    import dtw
+
+    from animatronic.align import synth_features, synth_path, synth_refine, synthesis
+    from animatronic.align.synthesis import align_by_synthesis
+
+    def cepstra(power):
+        return synth_features.model_features(power)
+
+    def unnormalised(power):
+        f = np.log(power)
+        return np.hstack([f, synth_features.delta(f)])
+
+    variants = [
+        ("all steps", []),
+        ("path on normalised cepstra (13, deltas, delta-deltas)",
+         [(synth_features, "path_features", cepstra), (synth_path, "path_features", cepstra)]),
+        ("path on log-mel bands not normalised",
+         [(synth_features, "path_features", unnormalised), (synth_path, "path_features", unnormalised)]),
+        ("no refinement (the path's boundaries)",
+         [(synth_refine, "refine", lambda edges, *a, **k: edges)]),
+        ("refinement without the closure step",
+         [(synth_refine, "closures_after_pauses", lambda edges, *a, **k: edges)]),
+        ("refinement without the geminate split",
+         [(synth_refine, "split_geminates", lambda edges, *a, **k: edges)]),
+        ("no slope constraint (symmetric2 steps)", [(synth_path, "symmetricP2", dtw.symmetric2)]),
+        ("slope constraint P=1 (local rate 1/2-2)", [(synth_path, "symmetricP2", dtw.symmetricP1)]),
+    ]
+    for name, patches in variants:
+        with ExitStack() as stack:
+            # the mismatch score's threshold holds for the shipped features only
+            stack.enter_context(mock.patch.object(synthesis, "MISMATCH_RATIO", np.inf))
+            for module, attr, value in patches:
+                stack.enter_context(mock.patch.object(module, attr, value))
+            try:
+                print(_line(name, run(cases, align_by_synthesis)))
+            except Exception as e:     # a variant may fail outright: say so
+                print(f"  {name:22s} failed: {e}")
+        sys.stdout.flush()
+
+
+def with_pause(case: Case, after: int, pause: float, lead: float = 0.0) -> Case:
+    """`case` with `lead` s of its own noise before the speech and `pause` s after phone `after`."""
+    rng = np.random.default_rng(0)
+    rate = case.rate
+    noise_sd = float(np.std(case.samples[:int(0.1 * rate)]))
+    k = int(round(case.truth[after].end * rate))
+    noise = lambda seconds: (rng.standard_normal(int(round(seconds * rate))) * noise_sd).astype(np.float32)
+    samples = np.concatenate([noise(lead), case.samples[:k], noise(pause), case.samples[k:]])
+    lead, pause = int(round(lead * rate)) / rate, int(round(pause * rate)) / rate
+    truth = []
+    for i, s in enumerate(case.truth):
+        start = 0.0 if i == 0 else s.start + lead + (pause if i > after else 0.0)
+        end = s.end + lead + (pause if i > after else 0.0)
+        truth.append(Segment(s.label, start, end))
+    # the phone before the pause ends where it began; the pause goes to the next phone's start
+    return Case(case.text, samples, rate, truth)
+
+
+def resampled(case: Case, rate: int) -> Case:
+    """`case` at another sample rate (sox `rate`), its times unchanged."""
+    with tempfile.TemporaryDirectory(prefix="bench-align-it-") as tmp:
+        src, dst = Path(tmp, "a.wav"), Path(tmp, "b.wav")
+        _write(src, case.samples, case.rate)
+        _sox([str(src), "-b", "32", "-e", "floating-point", str(dst), "rate", "-v", str(rate)])
+        samples, new_rate = _read(dst)
+    return Case(case.text, samples.astype(np.float32), new_rate, case.truth)
+
+
+def robustness(cases: list[Case]) -> None:
+    """Pauses the template lacks or has shorter, and other sample rates."""
+    from animatronic.align.synth_template import synthesize_template
+    from animatronic.align.synthesis import align_by_synthesis
+
+    # the pause goes after the third word (its last phone, from the template's word spans)
+    after = [synthesize_template(c.text, "it").words[2][2] for c in cases]
+
+    def with_comma(c: Case) -> Case:
+        words = c.text.split()
+        words[2] = words[2].rstrip(",") + ","
+        return Case(" ".join(words), c.samples, c.rate, c.truth)
+
+    variants = [
+        ("as built", lambda c, a: c),
+        ("1 s of noise before the speech", lambda c, a: with_pause(c, a, 0.0, 1.0)),
+        ("1 s pause after word 3", lambda c, a: with_pause(c, a, 1.0)),
+        ("... and a comma there in the text", lambda c, a: with_comma(with_pause(c, a, 1.0))),
+        ("22.05 kHz", lambda c, a: resampled(c, 22050)),
+        ("44.1 kHz", lambda c, a: resampled(c, 44100)),
+    ]
+    from unittest import mock
+
+    from animatronic.align import synth_pauses
+    unfitted = mock.patch.object(synth_pauses, "fit_pauses", lambda template, *a: (template, lambda t: t))
+    variants.insert(2, ("... with the pauses not fitted", lambda c, a: with_pause(c, a, 0.0, 1.0)))
+    for name, make in variants:
+        try:
+            if "not fitted" in name:
+                with unfitted:
+                    result = run([make(c, a) for c, a in zip(cases, after)], align_by_synthesis)
+            else:
+                result = run([make(c, a) for c, a in zip(cases, after)], align_by_synthesis)
+            print(_line(name, result))
+        except Exception as e:     # a variant may be refused outright: say so
+            print(f"  {name:22s} refused: {e}")
+        sys.stdout.flush()
+    # long recordings: the eight texts as one (about 30 s), aligned in chunks cut at pauses
+    long_cases = [make_case(" ".join(TUNE_TEXTS), 500 + k, pitch_cents=250 * (-1) ** k) for k in (0, 1)]
+    print(_line("eight texts as one (~30 s)", run(long_cases, align_by_synthesis)))
+
+
+def mismatch(cases: list[Case]) -> None:
+    """The path's distance ratio (the mismatch score) for the right text, another sentence, and
+    the right text with its middle word replaced; the aligner's threshold beside."""
+    from unittest import mock
+
+    from animatronic.align import synth_path, synthesis
+
+    scores: list[float] = []
+    real = synth_path.fine_path
+
+    def recording(*args):
+        fine = real(*args)
+        scores.append(fine.distance_ratio)
+        return fine
+
+    def wrong_word(text: str) -> str:
+        words = text.split()
+        words[len(words) // 2] = "cioccolato"
+        return " ".join(words)
+
+    others = [c.text for c in cases[2:]] + [c.text for c in cases[:2]]
+    with mock.patch.object(synth_path, "fine_path", recording), \
+            mock.patch.object(synthesis, "MISMATCH_RATIO", np.inf):
+        for name, texts in [("the right text", [c.text for c in cases]), ("another sentence", others),
+                            ("one word replaced", [wrong_word(c.text) for c in cases])]:
+            scores.clear()
+            refused = 0
+            for c, text in zip(cases, texts):
+                try:
+                    synthesis.align_by_synthesis(c.samples, c.rate, text, "it")
+                except Exception:
+                    refused += 1      # by another of its checks (rate, speech in a pause)
+            print(f"  {name:22s} score {min(scores):.3f}-{max(scores):.3f} "
+                  f"(refused anyway by another check: {refused} of {len(cases)})")
+    print(f"  threshold: {synthesis.MISMATCH_RATIO}")
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--cases", choices=["tune", "held-out", "all"], default="all")
     p.add_argument("--quick", action="store_true", help="one text per set")
     p.add_argument("--no-baseline", action="store_true")
+    p.add_argument("--steps", action="store_true",
+                   help="what each step gives, on the tuned-on texts")
+    p.add_argument("--robustness", action="store_true",
+                   help="lead-in, pauses and sample rates, on the tuned-on texts (one case each)")
+    p.add_argument("--mismatch", action="store_true",
+                   help="the mismatch score for right and wrong texts, on the tuned-on texts")
     args = p.parse_args(argv)
+    if args.mismatch:
+        mismatch(build(TUNE_TEXTS, 100))
+        return 0
+    if args.steps:
+        steps(build(TUNE_TEXTS, 100))
+        return 0
+    if args.robustness:
+        robustness(build(TUNE_TEXTS, 100, per_text=1))
+        return 0
     from animatronic.align.synthesis import align_by_synthesis
 
     sets = []
@@ -253,6 +440,11 @@ def main(argv: list[str] | None = None) -> int:
         if not args.no_baseline:
             print(_line("plain MFCC DTW", run(cases, plain_mfcc_dtw)))
         sys.stdout.flush()
+    if not args.quick:
+        r = speed_10s()
+        print(f"speed: {r['audio']:.1f} s of speech aligned in {r['seconds']:.2f} s "
+              f"({r['ratio']:.1f}x real time, template synthesis included; "
+              f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
     return 0
 
 

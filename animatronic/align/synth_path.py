@@ -7,10 +7,11 @@ Two passes, both dynamic time warping (the `dtw-python` library) on normalised l
   global rate, and gives the anchors where a long recording is cut into chunks.
 * fine: 5 ms frames, the template respaced to the global rate, Sakoe and Chiba's slope
   constraint P=2 (after a step off the diagonal, two diagonal steps: a local rate between 2/3 and
-  3/2 of the global one). Without it the path slid across stretches of similar syllables
-  ("primavera porta profumi") by up to 400 ms in noise; with it every boundary landed within
-  40 ms but a few (docs/align.md). Chunks of at most CHUNK seconds between anchors keep the
-  distance and cost matrices small (their size grows with the square of the length).
+  3/2 of the global one), inside a band of BAND seconds around the diagonal. Without the
+  constraint the path slid across stretches of similar syllables ("primavera porta profumi") by
+  up to 400 ms in noise: 61.5 % of boundaries within 20 ms, against 87.5 % (docs/align.md).
+  Chunks of about CHUNK seconds, cut in template pauses, keep the distance and cost matrices
+  small (their size grows with the square of the length).
 """
 
 from __future__ import annotations
@@ -28,9 +29,16 @@ COARSE = 4              # frames pooled in the coarse pass, at least
 COARSE_MAX = 3000       # coarse frames per side, at most (memory: the square of it, three times)
 CHUNK = 12.0            # s of recording per fine pass, at most
 ANCHOR_SEARCH = 1.0     # s either side of a nominal cut where a quieter point is looked for
-#: The global rate normalisation: beyond these ratios of speech lengths the recording and the
-#: text cannot be the same utterance.
-RATE_LIMITS = (0.4, 2.5)
+#: s either side of a chunk's diagonal the fine path may go: the template is respaced to the
+#: global rate and its pauses fitted, so the path keeps near it; outside, no distance is computed
+#: (the distance matrix and the path search were two thirds of the time on 10 s of speech).
+BAND = 1.0
+SAMPLED_PAIRS = 20000   # frame pairs drawn for the mean distance of all pairs
+#: Seconds of Festival's speech per second of the recording's, beyond which the two cannot be the
+#: same words: people speak up to about 1.6 times as fast or as slow as the voice's rate. (Half
+#: the text, measured, was otherwise stretched over the whole recording at a path distance a
+#: match can have.)
+RATE_LIMITS = (0.6, 1.7)
 
 
 @dataclass(frozen=True)
@@ -81,19 +89,28 @@ def global_rate(template_speech: float, target_speech: float) -> float:
     return ratio
 
 
-def anchors(coarse: Coarse, target_power: np.ndarray, duration: float) -> list[tuple[float, float]]:
-    """(template time, recording time) pairs where the fine pass is cut: every CHUNK seconds of
-    recording, at the quietest coarse path point nearby (a pause, ideally), plus both ends."""
+def anchors(coarse: Coarse, target_power: np.ndarray, duration: float,
+            pauses: list[float]) -> list[tuple[float, float]]:
+    """(template time, recording time) pairs where the fine pass is cut, about every CHUNK
+    seconds of recording, plus both ends: at the middle of a template pause (`pauses`, template
+    times), where both recordings are silent, so a coarse pairing a little off there costs
+    nothing (a cut inside speech, measured, forced the path 100-140 ms off for a second around
+    it); failing that, at the quietest coarse path point near the nominal cut."""
     hop1, hop2 = coarse.factor * coarse.template_hop, coarse.factor * coarse.target_hop
     level = pool(target_power, coarse.factor).sum(axis=1)
+    in_recording = [(t, coarse.target_of(t)) for t in pauses]
     cuts = [(0.0, 0.0)]
-    nominal = CHUNK
-    while duration - nominal > 0.5 * CHUNK:
+    while duration - (cuts[-1][1] + CHUNK) > 0.5 * CHUNK:
+        last = cuts[-1][1]
+        nominal = last + CHUNK
+        fitting = [(t, r) for t, r in in_recording if last + CHUNK / 3 < r <= nominal + ANCHOR_SEARCH]
+        if fitting:
+            cuts.append(max(fitting, key=lambda pair: pair[1]))
+            continue
         lo, hi = (nominal - ANCHOR_SEARCH) / hop2, (nominal + ANCHOR_SEARCH) / hop2
         near = np.nonzero((coarse.index2 >= lo) & (coarse.index2 <= hi))[0]
         k = near[np.argmin(level[np.minimum(coarse.index2[near], len(level) - 1)])]
         cuts.append((coarse.index1[k] * hop1 + WINDOW / 2, coarse.index2[k] * hop2 + WINDOW / 2))
-        nominal = cuts[-1][1] + CHUNK
     cuts.append((np.inf, np.inf))
     return cuts
 
@@ -114,21 +131,47 @@ def fine_path(template_feats: np.ndarray, template_hop: float, target_feats: np.
     along = pairs = 0.0
     edges1 = [_frame(t, template_hop, len(template_feats)) for t, _ in cuts]
     edges2 = [_frame(t, target_hop, len(target_feats)) for _, t in cuts]
+    rng = np.random.default_rng(0)
     for (a0, a1), (b0, b1) in zip(zip(edges1[:-1], edges1[1:]), zip(edges2[:-1], edges2[1:])):
-        local = cdist(template_feats[a0:a1], target_feats[b0:b1])
+        a, b = template_feats[a0:a1], target_feats[b0:b1]
+        width = int(np.ceil(BAND / target_hop))
+        local = _banded_distances(a, b, width)
+        # The library's window keeps the search in the band (measured faster than letting it
+        # search every cell of OUT_OF_BAND distances: 0.09 s against 0.13 s on 10 s of speech).
         try:
-            path = dtw(local, step_pattern=symmetricP2)
+            path = dtw(local, step_pattern=symmetricP2, window_type="slantedband",
+                       window_args={"window_size": width})
         except ValueError:
-            # The slope constraint admits no path: one is far longer than the other can be.
+            # The slope constraint admits no path in the band: one is far longer than the other can be.
             raise TimingError("the audio does not say the text: no alignment of the text fits "
                               "the recording's length") from None
         counts = np.bincount(path.index1, minlength=a1 - a0)
         sums = np.bincount(path.index1, weights=path.index2, minlength=a1 - a0)
         mapped[a0:a1] = b0 + sums / np.maximum(counts, 1)
-        d = local[path.index1, path.index2] / local.mean()
-        along += d.sum()
+        # the mean distance of all pairs, from a sample of them (most were never computed)
+        i, j = rng.integers(0, len(a), SAMPLED_PAIRS), rng.integers(0, len(b), SAMPLED_PAIRS)
+        typical = np.sqrt(((a[i] - b[j]) ** 2).sum(axis=1)).mean()
+        along += local[path.index1, path.index2].sum() / typical
         pairs += len(path.index1)
     return Fine(mapped, along / pairs)
+
+
+def _banded_distances(a: np.ndarray, b: np.ndarray, width: int) -> np.ndarray:
+    """Distances between the rows of `a` and `b` within `width` columns of the diagonal from
+    corner to corner; elsewhere a distance no path takes."""
+    n, m = len(a), len(b)
+    local = np.full((n, m), OUT_OF_BAND)
+    slope = (m - 1) / (n - 1) if n > 1 else 0.0
+    for r0 in range(0, n, ROWS_PER_BLOCK):
+        r1 = min(r0 + ROWS_PER_BLOCK, n)
+        c0 = max(int(np.floor(r0 * slope)) - width, 0)
+        c1 = min(int(np.ceil((r1 - 1) * slope)) + width + 1, m)
+        local[r0:r1, c0:c1] = cdist(a[r0:r1], b[c0:c1])
+    return local
+
+
+OUT_OF_BAND = 1e9
+ROWS_PER_BLOCK = 64
 
 
 def _frame(t: float, hop: float, n: int) -> int:
