@@ -129,7 +129,7 @@ def compare_with_bus(robot: Robot, pings: dict[int, int | None],
             out.append(BusFinding(name, False, f"id {s.id} does not answer"))
             continue
         if s.spec.model_number and number != s.spec.model_number:
-            found = models.by_model_number(number) or f"model number {number}"
+            found = models.by_model_number(number, robot.bus.kind) or f"model number {number}"
             out.append(BusFinding(name, False, f"id {s.id} is a {found}, the file says {s.model} "
                                                f"(model number {s.spec.model_number})"))
             continue

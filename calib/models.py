@@ -21,10 +21,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-BUS_KINDS: tuple[str, ...] = ("dynamixel", "maestro", "ssc32")
+BUS_KINDS: tuple[str, ...] = ("dynamixel", "maestro", "ssc32", "feetech")
 
 #: What one device unit is, per bus kind (used in messages and tables).
-UNIT_NAMES: dict[str, str] = {"dynamixel": "ticks", "maestro": "quarter-µs", "ssc32": "µs"}
+UNIT_NAMES: dict[str, str] = {"dynamixel": "ticks", "maestro": "quarter-µs", "ssc32": "µs", "feetech": "steps"}
 
 
 @dataclass(frozen=True)
@@ -32,8 +32,8 @@ class ServoModel:
     """One servo model on one kind of bus."""
 
     name: str
-    kind: str                      # dynamixel | maestro | ssc32
-    protocols: tuple[int, ...]     # Dynamixel protocol versions the project drives it with; () for hobby
+    kind: str                      # dynamixel | maestro | ssc32 | feetech
+    protocols: tuple[int | str, ...]  # protocols it is driven with (Dynamixel 1/2, Feetech sts/scs); () for hobby
     model_number: int              # what a ping reports (0: the device has none)
     units_min: int                 # lowest position the model can be commanded to
     units_max: int                 # highest
@@ -78,6 +78,17 @@ _DYNAMIXEL = (
     ServoModel("AX-12A", "dynamixel", (1,), 12, 0, 1023, _rpm_to_ticks(59, 1024 * 360 / 300), 2, 20, 6, True),
 )
 
+# Feetech: STS 4096 steps per revolution; SCS0009 1024 steps over 300 degrees. Model numbers as a
+# ping reads them (addresses 3-4 in the bus's byte order; STS3032's as Feetech's tool shows it).
+# Datasheet no-load speeds: STS3215 0.222 s/60 deg at 7.4 V, STS3032 0.09 s/60 deg at 6 V, STS3250
+# 0.133 s/60 deg at 12 V, SCS0009 0.1 s/60 deg at 6 V.
+_FEETECH = (
+    ServoModel("STS3215", "feetech", ("sts",), 777, 0, 4095, 4096 * 60 / 0.222 / 360, 4, 40, 20, True),
+    ServoModel("STS3032", "feetech", ("sts",), 521, 0, 4095, 4096 * 60 / 0.09 / 360, 4, 40, 20, True),
+    ServoModel("STS3250", "feetech", ("sts",), 2825, 0, 4095, 4096 * 60 / 0.133 / 360, 4, 40, 20, True),
+    ServoModel("SCS0009", "feetech", ("scs",), 1284, 0, 1023, 1024 / 300 * 60 / 0.1, 2, 20, 6, True),
+)
+
 # Hobby servos: (name, seconds per 60 degrees at 4.8 V). Pulse range 500..2500 µs on both controllers.
 # `hobby` and `hobby-fast` are the generic models the simulator (firmware_sim.hobby) knows.
 _HOBBY = (("hobby", 0.12), ("hobby-fast", 0.06), ("SG90", 0.10), ("MG90S", 0.10), ("MG996R", 0.17))
@@ -94,7 +105,7 @@ def _hobby(name: str, s_per_60: float, kind: str) -> ServoModel:
                       has_feedback=False)
 
 
-MODELS: dict[tuple[str, str], ServoModel] = {(m.kind, m.name): m for m in _DYNAMIXEL}
+MODELS: dict[tuple[str, str], ServoModel] = {(m.kind, m.name): m for m in _DYNAMIXEL + _FEETECH}
 for _kind in ("maestro", "ssc32"):
     for _name, _s in _HOBBY:
         MODELS[(_kind, _name)] = _hobby(_name, _s, _kind)
@@ -111,7 +122,7 @@ LOAD_DERATING = 0.85
 #: stall torque over the gearbox's reflected rotor inertia, slowed by the linkage and the position
 #: loop), hobby servos (lighter gear trains, bang-bang drive) ~30 ms. Estimates on the slow side,
 #: so the plan stays followable.
-RISE_S = {"dynamixel": 0.050, "hobby": 0.030}
+RISE_S = {"dynamixel": 0.050, "feetech": 0.050, "hobby": 0.030}
 #: Response lag (s) from a goal reaching the servo to the horn following it, before the motion
 #: limits above: Dynamixel X: the 1 ms control loop plus the PID's rise (a few ms at the factory
 #: gains); AX-12A: a slower loop and a softer compliance slope. A hobby servo: its amplifier
@@ -119,20 +130,22 @@ RISE_S = {"dynamixel": 0.050, "hobby": 0.030}
 #: shaping stage's controller model adds: animatronic/shaping/plant.py). Estimates; `calibrate`
 #: measures Dynamixels.
 LAG_S = {"XL330-M288-T": 0.004, "XL430-W250-T": 0.004, "XM430-W350-T": 0.004, "XM430-W210-T": 0.004,
-         "AX-12A": 0.008, "hobby": 0.003}
+         "AX-12A": 0.008, "hobby": 0.003,
+         # Feetech: a slower position loop than the X series' (and, on SCS, a potentiometer).
+         "STS3215": 0.006, "STS3032": 0.006, "STS3250": 0.006, "SCS0009": 0.008}
 #: Deadband: Dynamixel X hold their goal to about a tick (e-manual: Moving Threshold default 10
 #: is for the Moving flag, the position loop itself settles within 1-2 ticks); AX-12A's compliance
 #: margin default is 1 unit. Hobby servos: the datasheets' "dead band width" (SG90 10 µs, MG90S and
 #: MG996R 5 µs; the generic `hobby` 5 µs, `hobby-fast` a digital servo's 2 µs), in device units.
 DEADBAND_DYNAMIXEL = {"XL330-M288-T": 1.0, "XL430-W250-T": 1.0, "XM430-W350-T": 1.0, "XM430-W210-T": 1.0,
-                      "AX-12A": 1.0}
+                      "AX-12A": 1.0, "STS3215": 1.0, "STS3032": 1.0, "STS3250": 1.0, "SCS0009": 1.0}
 DEADBAND_HOBBY_US = {"hobby": 5.0, "hobby-fast": 2.0, "SG90": 10.0, "MG90S": 5.0, "MG996R": 5.0}
 
 
 def _datasheet_dynamics(m: ServoModel) -> ServoDynamics:
     speed = m.no_load_speed * LOAD_DERATING
-    if m.kind == "dynamixel":
-        return ServoDynamics(speed=speed, accel=speed / RISE_S["dynamixel"], lag_s=LAG_S[m.name],
+    if m.kind in ("dynamixel", "feetech"):
+        return ServoDynamics(speed=speed, accel=speed / RISE_S[m.kind], lag_s=LAG_S[m.name],
                              deadband=DEADBAND_DYNAMIXEL[m.name])
     scale = 4 if m.kind == "maestro" else 1
     return ServoDynamics(speed=speed, accel=speed / RISE_S["hobby"], lag_s=LAG_S["hobby"],
@@ -152,9 +165,9 @@ def lookup(kind: str, name: str) -> ServoModel | None:
     return MODELS.get((kind, name))
 
 
-def by_model_number(number: int) -> str | None:
-    """The Dynamixel model name a ping's model number stands for."""
-    for m in _DYNAMIXEL:
-        if m.model_number == number:
+def by_model_number(number: int, kind: str = "dynamixel") -> str | None:
+    """The model name a ping's model number stands for on a bus of `kind`."""
+    for m in MODELS.values():
+        if m.kind == kind and m.model_number and m.model_number == number:
             return m.name
     return None

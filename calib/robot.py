@@ -9,11 +9,13 @@ Unknown keys are errors too, so a typo (`neutal:`) never passes silently.
 
 Defaults (documented for users in the shipped examples):
 - `bus.port`: "sim"; `bus.baud`: dynamixel 57600 (the X series' factory setting), maestro 115200,
-  ssc32 9600 (the SSC-32U's factory setting); `bus.protocol` (dynamixel only): 2.
+  ssc32 9600 (the SSC-32U's factory setting), feetech 1000000 (the STS factory setting);
+  `bus.protocol`: dynamixel 2, feetech sts.
 - `rate_hz`: 100 (at most 1000); `lead_s`: 0.0; `on_exit`: hold.
 - `neutral_speed` (device units/s, the gentle move to neutral at start, exit and on faults):
   dynamixel protocol 2: 400 ticks/s (~35 deg/s), protocol 1 (AX-12A): 120 units/s (~35 deg/s),
-  maestro: 2000 quarter-µs/s, ssc32: 500 µs/s (both 500 µs/s, ~45 deg/s on a 180 deg servo).
+  maestro: 2000 quarter-µs/s, ssc32: 500 µs/s (both 500 µs/s, ~45 deg/s on a 180 deg servo),
+  feetech sts: 400 steps/s (~35 deg/s), scs: 100 steps/s (~30 deg/s).
 - a servo's `neutral`: the calibration curve's units at 0 mm (the rest pose), inside the limits.
 - a servo's `dynamics` (speed, accel, lag_s, deadband; device units and seconds): every key the
   block leaves out, or the whole block, from the model's datasheet table (`calib.models.DYNAMICS`).
@@ -41,9 +43,12 @@ DEFAULT_CHANNELS: tuple[str, ...] = ("ULO", "LLO", "ULP", "LLP", "LW", "JO")
 DYNAMIXEL_BAUDS = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000, 576000, 921600,
                    1000000, 1152000, 2000000, 2500000, 3000000, 3500000, 4000000)
 SSC32_BAUDS = (2400, 9600, 38400, 115200)
-DEFAULT_BAUD = {"dynamixel": 57600, "maestro": 115200, "ssc32": 9600}
+#: feetech-servo-sdk's PortHandler opens only these (76800, a servo baud, is not among them).
+FEETECH_BAUDS = (4800, 9600, 14400, 19200, 38400, 57600, 115200, 128000, 250000, 500000, 1000000)
+FEETECH_PROTOCOLS = ("sts", "scs")
+DEFAULT_BAUD = {"dynamixel": 57600, "maestro": 115200, "ssc32": 9600, "feetech": 1000000}
 #: Highest ID / channel number per bus kind (Dynamixel 0-252; Mini Maestro 24 channels; SSC-32 32).
-MAX_ID = {"dynamixel": 252, "maestro": 23, "ssc32": 31}
+MAX_ID = {"dynamixel": 252, "maestro": 23, "ssc32": 31, "feetech": 253}
 ON_EXIT = ("hold", "release")
 
 #: Calibration points are millimetres of a face: anything beyond a metre is a typo, and points
@@ -64,20 +69,22 @@ MAX_DYNAMICS = {"speed": 1e7, "accel": 1e9, "lag_s": 0.5}
 MAX_RATE_HZ = 1000.0
 
 
-def default_neutral_speed(kind: str, protocol: int | None) -> float:
+def default_neutral_speed(kind: str, protocol: int | str | None) -> float:
     """Device units per second for the gentle move to neutral, when the file does not say."""
     if kind == "dynamixel":
         return 120.0 if protocol == 1 else 400.0
+    if kind == "feetech":     # ~35 deg/s: STS 4096 steps a turn, SCS 1024 over 300 deg
+        return 100.0 if protocol == "scs" else 400.0
     return 2000.0 if kind == "maestro" else 500.0
 
 
 @dataclass(frozen=True)
 class BusConfig:
     """The `bus:` section of a robot file."""
-    kind: str                 # dynamixel | maestro | ssc32
+    kind: str                 # dynamixel | maestro | ssc32 | feetech
     port: str                 # a device path or "sim"
     baud: int
-    protocol: int | None      # 1 or 2 for dynamixel; None for the hobby controllers
+    protocol: int | str | None  # 1 or 2 for dynamixel, "sts" or "scs" for feetech; None for hobby
     #: Where `port` came from, for error messages: the file's key, or the option the user typed.
     port_from: str = "bus.port"
 
@@ -178,7 +185,7 @@ def _load_bus(w: _Where, doc: Any) -> BusConfig:
     baud = bus.get("baud", DEFAULT_BAUD[kind])
     if isinstance(baud, bool) or not isinstance(baud, int) or baud <= 0:
         raise w.error(f"must be a positive integer, not {baud!r}", bus, "baud", what="bus: baud")
-    allowed = DYNAMIXEL_BAUDS if kind == "dynamixel" else SSC32_BAUDS if kind == "ssc32" else None
+    allowed = {"dynamixel": DYNAMIXEL_BAUDS, "ssc32": SSC32_BAUDS, "feetech": FEETECH_BAUDS}.get(kind)
     if allowed is not None and baud not in allowed:
         raise w.error(f"{baud} is not a {kind} baud rate (one of: {', '.join(map(str, allowed))})",
                       bus, "baud", what="bus: baud")
@@ -188,8 +195,13 @@ def _load_bus(w: _Where, doc: Any) -> BusConfig:
         if protocol not in (1, 2) or isinstance(protocol, bool) or float(protocol) != int(protocol):
             raise w.error(f"must be 1 or 2, not {protocol!r}", bus, "protocol", what="bus: protocol")
         protocol = int(protocol)
+    elif kind == "feetech":
+        protocol = bus.get("protocol", "sts")
+        if protocol not in FEETECH_PROTOCOLS:
+            raise w.error(f"must be sts (STS/SMS series) or scs (SCS series), not {protocol!r}", bus,
+                          "protocol", what="bus: protocol")
     elif "protocol" in bus:
-        raise w.error("only Dynamixel buses have a protocol version", bus, "protocol", what="bus: protocol")
+        raise w.error("only Dynamixel buses have a protocol version (and Feetech ones: sts or scs)", bus, "protocol", what="bus: protocol")
     return BusConfig(kind=kind, port=port, baud=int(baud), protocol=protocol)
 
 
@@ -261,7 +273,7 @@ def _load_servo(w: _Where, servos: Any, name: Any, bus: BusConfig,
 
     sid = node["id"]
     if isinstance(sid, bool) or not isinstance(sid, int) or not 0 <= sid <= MAX_ID[bus.kind]:
-        what = "Dynamixel ID" if bus.kind == "dynamixel" else "channel number"
+        what = {"dynamixel": "Dynamixel ID", "feetech": "Feetech ID"}.get(bus.kind, "channel number")
         raise w.error(f"must be a {what} 0..{MAX_ID[bus.kind]}, not {sid!r}", node, "id", name, "id")
 
     spec = models.lookup(bus.kind, str(node["model"]))
@@ -388,7 +400,7 @@ def load_robot(path: str | os.PathLike[str], channels: Sequence[str] | None = No
     for sname in servos_node:
         servo = _load_servo(w, servos_node, sname, bus, channels)
         if servo.id in by_id:
-            what = "ID" if bus.kind == "dynamixel" else "channel"
+            what = "ID" if bus.kind in ("dynamixel", "feetech") else "channel"
             raise w.error(f"{what} {servo.id} is already used by servo '{by_id[servo.id]}'",
                           servos_node[sname], "id", sname, "id")
         by_id[servo.id] = sname

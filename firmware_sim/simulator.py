@@ -26,7 +26,9 @@ from firmware_sim.servo import SimContext, SimServo, SimServoSpec
 from firmware_sim.trace import with_voice_mark
 from firmware_sim.wire import Wire
 
-KINDS = ("dynamixel", "maestro", "ssc32")
+KINDS = ("dynamixel", "maestro", "ssc32", "feetech")
+#: Kinds whose servos report hardware errors and reset on a brown-out one by one (bus servos).
+BUS_SERVO_KINDS = ("dynamixel", "feetech")
 MAX_SLEEP_S = 0.05
 #: How much later than its timeout a wait may end before the thread counts as starved of CPU.
 STARVED_SLACK_S = 0.002
@@ -47,7 +49,8 @@ class Simulator:
         if not (stream_rate_hz > 0 and math.isfinite(stream_rate_hz)):
             raise ConfigError(f"stream rate {stream_rate_hz}: must be a finite number > 0 Hz")
         self.kind = kind
-        self.baud = int({"dynamixel": 1_000_000, "maestro": 115_200, "ssc32": 115_200}[kind] if baud is None else baud)
+        self.baud = int({"dynamixel": 1_000_000, "maestro": 115_200, "ssc32": 115_200,
+                          "feetech": 1_000_000}[kind] if baud is None else baud)
         if self.baud <= 0:
             raise ConfigError(f"--baud {baud}: must be a positive number of bits per second")
         self.stream_rate_hz = float(stream_rate_hz)
@@ -92,12 +95,12 @@ class Simulator:
         self._serving.wait(2.0)
 
     # -- construction ---------------------------------------------------------------------------
-    def _check_specs(self, servos: Sequence[SimServoSpec], protocol: int | None) -> int:
+    def _check_specs(self, servos: Sequence[SimServoSpec], protocol: int | str | None) -> int | str:
         seen: set[int] = set()
         protocols: set[int] = set()
-        id_max = {"dynamixel": 252, "maestro": 23, "ssc32": 31}[self.kind]
+        id_max = {"dynamixel": 252, "maestro": 23, "ssc32": 31, "feetech": 253}[self.kind]
         for spec in servos:
-            what = "channel" if self.kind != "dynamixel" else "servo id"
+            what = "channel" if self.kind not in BUS_SERVO_KINDS else "servo id"
             if not isinstance(spec.id, int) or not 0 <= spec.id <= id_max:
                 raise ConfigError(f"{what} {spec.id}: must be an integer 0-{id_max} on a {self.kind} bus")
             if spec.id in seen:
@@ -107,7 +110,7 @@ class Simulator:
                 raise ConfigError(f"{what} {spec.id}: hard_stops must be [lo, hi] with lo <= hi")
             reach = self._reach(spec)
             if spec.position is not None and reach is not None and not (
-                    reach[0] <= spec.position <= reach[1] or (self.kind != "dynamixel" and spec.position == 0)):
+                    reach[0] <= spec.position <= reach[1] or (self.kind not in BUS_SERVO_KINDS and spec.position == 0)):
                 raise ConfigError(f"{what} {spec.id}: start position {spec.position} is outside what a "
                                   f"{spec.model} can reach ({reach[0]}..{reach[1]})")
             if self.kind == "dynamixel":
@@ -118,9 +121,14 @@ class Simulator:
                 if baud_code(spec.model, self.baud) is None:
                     rates = ", ".join(str(b) for b in MODELS[spec.model].baud_codes.values())
                     raise ConfigError(f"--baud {self.baud}: {spec.model} cannot run at that rate ({rates})")
+            elif self.kind == "feetech":
+                pass      # checked below, by the Feetech firmware
             elif canonical_model(spec.model) is None:
                 raise ConfigError(f"channel {spec.id}: unknown hobby servo model '{spec.model}' "
                                   f"(known: {', '.join(HOBBY_MODELS)}, maestro-channel, ssc32-channel)")
+        if self.kind == "feetech":
+            from firmware_sim import feetech
+            return feetech.check_specs(servos, protocol, self.baud)
         if self.kind != "dynamixel":
             return 0
         if protocol is not None and protocol not in (1, 2):
@@ -138,6 +146,10 @@ class Simulator:
         Hobby servos: the 500-2500 us pulse range (0, pulses off, is allowed as well)."""
         if self.kind == "dynamixel":
             return (0, MODELS[spec.model].position_max) if spec.model in MODELS else None
+        if self.kind == "feetech":
+            from firmware_sim.feetech.tables import MODELS as FEETECH_MODELS
+            info = FEETECH_MODELS.get(spec.model)
+            return None if info is None else (0, info.position_max)
         scale = 4 if self.kind == "maestro" else 1
         return 500 * scale, 2500 * scale
 
@@ -147,7 +159,7 @@ class Simulator:
             if fault.servo is not None and fault.servo not in ids:
                 raise ConfigError(f"--faults: {fault.kind}={fault.servo}@{fault.at_s:g}: no servo {fault.servo} "
                                   f"on the bus (ids: {','.join(map(str, sorted(ids)))})")
-            if fault.kind in ("overload", "overheat") and self.kind != "dynamixel":
+            if fault.kind in ("overload", "overheat") and self.kind not in BUS_SERVO_KINDS:
                 raise ConfigError(f"--faults: {fault.kind}: hobby servos on a {self.kind} report no hardware "
                                   "errors (use unplug= or brownout=)")
 
@@ -159,6 +171,10 @@ class Simulator:
             built = [DynamixelServo(self.ctx, spec, self.baud) for spec in servos]
             self._servos = {s.spec.id: s for s in built}
             return (Protocol2Bus if self.protocol == 2 else Protocol1Bus)(built, self.wire)
+        if self.kind == "feetech":
+            from firmware_sim import feetech
+            device, self._servos = feetech.build(self.ctx, servos, self.baud, self.wire, self.protocol)
+            return device
         if self.kind == "maestro":
             from firmware_sim.maestro import MaestroFirmware
             homes = {s.id: (6000 if s.position is None else s.position) for s in servos}
@@ -233,7 +249,7 @@ class Simulator:
             now = self.now()
             for s in self._servos.values():
                 s.advance(now)
-            if self.kind == "dynamixel":
+            if self.kind in BUS_SERVO_KINDS:
                 for s in self._servos.values():
                     if not s.unplugged:
                         s.reset()
@@ -330,6 +346,7 @@ def start_sim(kind: str = "dynamixel", servos: Sequence[SimServoSpec] | None = N
     Without `servos`, one servo with id 1 (channel 0 on a Maestro/SSC-32) of the default model.
     """
     if servos is None:
-        servos = [SimServoSpec(id=1)] if kind == "dynamixel" else [SimServoSpec(id=0, model="hobby")]
+        servos = ([SimServoSpec(id=1)] if kind == "dynamixel" else [SimServoSpec(id=1, model="STS3215")]
+                  if kind == "feetech" else [SimServoSpec(id=0, model="hobby")])
     return Simulator(kind, servos, protocol=protocol, baud=baud, faults=faults, trace_path=trace_path,
                      stream_rate_hz=stream_rate_hz, events=events, infer_voice=infer_voice)

@@ -15,14 +15,17 @@ from typing import Any
 from animatronic.bus.base import StreamingBus
 from animatronic.errors import BusError, ConfigError
 
-KINDS = ("dynamixel", "maestro", "ssc32")
+KINDS = ("dynamixel", "maestro", "ssc32", "feetech")
 
 
-def _driver(kind: str, port: str, baud: int, protocol: int | None, names: dict[int, str],
+def _driver(kind: str, port: str, baud: int, protocol: int | str | None, names: dict[int, str],
             trace_path: str | None) -> StreamingBus:
     if kind == "dynamixel":
         from animatronic.bus.dynamixel import DynamixelBus
         return DynamixelBus(port, baud, protocol or 2, names, trace_path=trace_path)
+    if kind == "feetech":
+        from animatronic.bus.feetech import FeetechBus
+        return FeetechBus(port, baud, protocol or "sts", names, trace_path=trace_path)
     if kind == "maestro":
         from animatronic.bus.maestro import MaestroBus
         # Set Multiple Targets exists on the Mini Maestro (12/18/24 channels) only; a head that
@@ -70,6 +73,11 @@ def silence_hint(bus_config: Any) -> str:
         tried = bus_config.protocol or 2
         return (f"; tried Dynamixel protocol {tried} at {line}: servos set to protocol {3 - tried} "
                 f"(bus.protocol) or to a different baud (bus.baud) do not answer")
+    if bus_config.kind == "feetech":
+        tried = bus_config.protocol or "sts"
+        other = "scs" if tried == "sts" else "sts"
+        return (f"; tried Feetech {tried.upper()} at {line}: {other.upper()} servos (bus.protocol) "
+                f"or servos set to a different baud (bus.baud; STS factory: 1000000) do not answer")
     return f"; tried {line}: a controller set to a different baud (bus.baud) does not answer"
 
 

@@ -202,3 +202,23 @@ def port_gone(port: str, e: BaseException) -> "BusFault":
     """The fault of a port that stopped working (USB adapter unplugged, pty closed): exit 1."""
     text = port_error(e) if isinstance(e, OSError) else (e.args[-1] if e.args else str(e))
     return BusFault(f"bus {port}: input/output failed: {text}", None, "bus", answering=False)
+
+
+def serial_ports() -> list[str]:
+    """The serial ports this machine has (pyserial's list_ports), as "device (description)"."""
+    try:
+        from serial.tools import list_ports
+        found = sorted(list_ports.comports(), key=lambda p: p.device)
+    except Exception:  # noqa: BLE001 - a listing that fails must not hide the real error
+        return []
+    return [p.device + (f" ({p.description})" if p.description and p.description != "n/a" else "")
+            for p in found]
+
+
+def open_failure(port: str, e: BaseException) -> "BusError":
+    """The error of a port that does not open, with the serial ports that do exist: the usual
+    mistake is a wrong name (/dev/ttyUSB1 for /dev/ttyUSB0, an adapter that enumerated as ACM)."""
+    from animatronic.errors import BusError
+    ports = serial_ports()
+    listing = ("; serial ports here: " + ", ".join(ports)) if ports else "; no serial ports found here"
+    return BusError(f"bus.port: cannot open {port}: {port_error(e)}{listing}")

@@ -15,7 +15,7 @@ from collections.abc import Iterable, Mapping
 
 import dynamixel_sdk as sdk
 
-from animatronic.bus.base import BusFault, StreamingBus, DriverTrace, port_error
+from animatronic.bus.base import BusFault, StreamingBus, DriverTrace, open_failure
 from animatronic.bus.dynamixel_port import PortHandler, default_latency_ms
 from animatronic.bus.dynamixel_table import (ALERT_BIT, AX_SERIES, P1_ERROR_BITS,
                                              WATCHDOG_UNIT_S, X_SERIES, describe_hardware_error)
@@ -56,7 +56,7 @@ class DynamixelBus(StreamingBus):
         try:
             opened = self._port.setBaudRate(self.baud)
         except Exception as e:  # pyserial raises SerialException/OSError; the SDK lets it through
-            raise BusError(f"bus.port: cannot open {port}: {port_error(e)}") from None
+            raise open_failure(port, e) from None
         if not opened:
             raise BusError(f"bus.baud: {baud} is not a baud rate dynamixel-sdk supports")
         self._open = True

@@ -17,7 +17,7 @@ from __future__ import annotations
 import time
 from collections.abc import Iterable, Mapping
 
-from animatronic.bus.base import PORT_ERRORS, BusFault, StreamingBus, DriverTrace, port_error, port_gone
+from animatronic.bus.base import PORT_ERRORS, BusFault, StreamingBus, DriverTrace, open_failure, port_error, port_gone
 
 
 def open_serial(port: str, baud: int, timeout_s: float):  # -> serial.Serial
@@ -28,7 +28,7 @@ def open_serial(port: str, baud: int, timeout_s: float):  # -> serial.Serial
     try:
         return serial.Serial(port, baudrate=int(baud), timeout=timeout_s, write_timeout=1.0)
     except (serial.SerialException, OSError, ValueError) as e:
-        raise BusError(f"bus.port: cannot open {port}: {port_error(e)}") from None
+        raise open_failure(port, e) from None
 
 
 #: Tries of a ping before the controller is declared silent.

@@ -31,7 +31,7 @@ if TYPE_CHECKING:
     from calib.transmission import Calibration
 
 #: The controller's share of the delay, in frames (see the module docstring).
-HOLD_FRAMES = {"dynamixel": 0.5, "maestro": 0.5, "ssc32": 1.0}
+HOLD_FRAMES = {"dynamixel": 0.5, "maestro": 0.5, "ssc32": 1.0, "feetech": 0.5}
 #: The prediction integrates each horn's motion in steps of at most this (s), and at least this many
 #: per frame: 5 ms at 100 Hz, 6.7 ms at 50 Hz. With the braking speed exact for the step (below),
 #: that is as close to the continuous motion (0.06-0.14 mm RMS on the shipped heads' shaped
@@ -41,7 +41,7 @@ MIN_SUBSTEPS = 2
 #: Hobby servo pulses repeat every 20 ms (the Maestro's default period; analog servos expect 50 Hz).
 PULSE_PERIOD_S = 0.020
 #: ... and the share of that period a new target waits for its pulse, on average, per controller.
-PULSE_WAIT = {"dynamixel": 0.0, "maestro": 0.5, "ssc32": 0.0}
+PULSE_WAIT = {"dynamixel": 0.0, "maestro": 0.5, "ssc32": 0.0, "feetech": 0.0}
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,401 @@
+"""Feetech bus driver (STS/SMS and SCS series) over `feetech-servo-sdk` (module `scservo_sdk`).
+
+Owns: one SYNC_WRITE of every Goal_Position per frame; present positions at the telemetry rate,
+by SYNC_READ on STS (sent after a frame's write, collected before the next one) and on SCS, which
+has no SYNC_READ, by reading the servos in turn as the frame's budget allows; the streaming
+settings (Return_Delay_Time 0); torque with the EEPROM Lock; Goal_Velocity and Acceleration for the
+gentle moves; and turning silence and the status byte's error bits (voltage, angle sensor,
+overheat, current, overload) into a `BusFault` that names the servo.
+
+The SDK keeps the byte order in a process-wide switch (`PacketHandler(protocol_end)` sets it for
+every handler in the process). This driver never reads or sets it: it builds the handler without
+the switch, moves bytes only (`readTxRx`, `writeTxRx`, sync writes of byte lists), and encodes
+and decodes values itself with its own bus's byte order (`feetech_table`), so an STS and an SCS
+bus can be open in one process. Values are device steps; clamping and calibration happen before
+values reach this module.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Iterable, Mapping
+
+import scservo_sdk as sdk
+from scservo_sdk.protocol_packet_handler import protocol_packet_handler
+
+from animatronic.bus.base import (PORT_ERRORS, BusFault, DriverTrace, StreamingBus, open_failure,
+                                  port_gone)
+from animatronic.bus.feetech_table import (ERROR_MASK, SDK_BAUDS, TABLES, describe_error,
+                                           from_bytes, to_bytes)
+from animatronic.errors import BusError
+
+#: Longest time without telemetry (fault detection) even when the bus never has time for it.
+MAX_TELEMETRY_GAP_S = 0.5
+#: A servo is declared gone after `silent_limit` missed reads spanning at least this long.
+SILENT_MIN_S = 0.25
+#: Setup transactions are retried: a lost reply is not a fault.
+RETRIES = 5
+#: Pause between polls of an empty receive buffer (about 1 byte time at 115200 baud).
+POLL_S = 0.0001
+#: The gentle moves (homing, the way to neutral) ramp up to their speed over this long.
+HOMING_RAMP_S = 0.2
+COMM_NAMES = {sdk.COMM_RX_TIMEOUT: "no reply", sdk.COMM_RX_CORRUPT: "corrupted reply",
+              sdk.COMM_TX_FAIL: "write failed", sdk.COMM_PORT_BUSY: "port busy"}
+
+
+def default_latency_ms(port: str) -> float:
+    """The USB-serial latency timer of `port` (sysfs), 4 ms for a pseudo-terminal, else 16 ms.
+
+    The SDK's receive timeout assumes 16 ms; with the real value a lost reply costs a few ms."""
+    real = os.path.realpath(port)
+    if real.startswith("/dev/pts/"):
+        return 4.0
+    try:
+        with open(f"/sys/bus/usb-serial/devices/{os.path.basename(real)}/latency_timer") as f:
+            return float(f.read().strip())
+    except (OSError, ValueError):
+        return float(sdk.port_handler.LATENCY_TIMER)
+
+
+class PortHandler(sdk.PortHandler):
+    """The SDK's port with real receive timeouts, polite polling, and port faults as `BusFault`."""
+
+    latency_ms: float = 16.0
+
+    def readPort(self, length: int) -> bytes:  # noqa: N802 (SDK's name)
+        try:
+            data = self.ser.read(length)
+        except PORT_ERRORS as e:
+            raise port_gone(self.port_name, e) from None
+        if not data:
+            time.sleep(POLL_S)   # the SDK polls in a tight loop; let the other threads run
+        return data
+
+    def writePort(self, packet) -> int:  # noqa: N802 (SDK's name)
+        try:
+            return self.ser.write(bytes(packet))
+        except PORT_ERRORS as e:
+            raise port_gone(self.port_name, e) from None
+
+    def clearPort(self) -> None:  # noqa: N802 (SDK's name)
+        # The SDK only flushes output here; a late reply left in the input buffer would then pass
+        # for the answer to the next request, so drop it (as dynamixel-sdk does).
+        try:
+            self.ser.reset_input_buffer()
+        except PORT_ERRORS as e:
+            raise port_gone(self.port_name, e) from None
+
+    def setPacketTimeout(self, packet_length: int) -> None:  # noqa: N802 (SDK's name)
+        self.packet_start_time = self.getCurrentTime()
+        self.packet_timeout = self.tx_time_per_byte * packet_length + 2.0 * self.latency_ms + 2.0
+
+
+class FeetechBus(StreamingBus):
+    """One Feetech bus of one family (`protocol`: "sts" or "scs"). `names`: id -> servo name."""
+
+    has_feedback = True
+    can_release = True
+
+    def __init__(self, port: str, baud: int = 1_000_000, protocol: str = "sts",
+                 names: Mapping[int, str] | None = None, *, latency_ms: float | None = None,
+                 telemetry_hz: float | None = None, silent_limit: int = 5,
+                 trace_path: str | None = None) -> None:
+        if protocol not in TABLES:
+            raise BusError(f"bus.protocol: {protocol!r} is not a Feetech protocol (sts or scs)")
+        if int(baud) not in SDK_BAUDS:
+            raise BusError(f"bus.baud: {baud} is not a baud rate feetech-servo-sdk opens "
+                           f"({', '.join(map(str, SDK_BAUDS))})")
+        self.protocol = protocol
+        self.table = TABLES[protocol]
+        self.names = dict(names or {})
+        self.port_name = port
+        self.baud = int(baud)
+        self._port = PortHandler(port)
+        self._port.latency_ms = default_latency_ms(port) if latency_ms is None else float(latency_ms)
+        # Not sdk.PacketHandler(end): that sets the process-wide byte order (see the docstring).
+        self._ph = protocol_packet_handler()
+        try:
+            self._port.setBaudRate(self.baud)
+        except Exception as e:  # pyserial raises SerialException/OSError; the SDK lets it through
+            raise open_failure(port, e) from None
+        self._open = True
+        self.trace = DriverTrace(trace_path) if trace_path else None
+        if telemetry_hz is None:
+            telemetry_hz = 10.0 if self.baud >= 500_000 else 2.0
+        self.telemetry_hz = float(telemetry_hz)
+        self.silent_limit = int(silent_limit)
+        self._ids: list[int] = []
+        self._rate_hz = 100.0
+        self._silent: dict[int, int] = {}
+        self._first_miss: dict[int, float] = {}
+        self._telemetry_count = 0
+        self._turn = 0                     # SCS: the next servo to read in turn
+        self._last_read = time.monotonic()
+        self._pending: tuple[list[int], str] | None = None    # a sync read in flight (ids, item)
+        self._collected: tuple[str, dict[int, tuple[int, int]]] | None = None
+        self.counters = {"telemetry_reads": 0, "missing_replies": 0, "corrupt_replies": 0}
+
+    # ---- small transactions -------------------------------------------------------------------
+    def _check_error_byte(self, servo_id: int, error: int) -> None:
+        if error & ERROR_MASK:
+            raise BusFault(f"{self.who(servo_id)}: {describe_error(error)} (status 0x{error:02X})",
+                           servo_id, "hardware")
+
+    def _write(self, servo_id: int, address: int, data: list[int], what: str,
+               command: str | None = None, value: int | None = None) -> None:
+        self._finish_pending()
+        for _ in range(RETRIES):   # a write is idempotent: repeating it after a lost reply is safe
+            result, error = self._ph.writeTxRx(self._port, servo_id, address, len(data), data)
+            if result == sdk.COMM_SUCCESS:
+                break
+        if self.trace and command:
+            self.trace.record(servo_id, command, data[0] if value is None else value)
+        if result != sdk.COMM_SUCCESS:
+            raise BusFault(f"{self.who(servo_id)}: stopped answering ({what}: "
+                           f"{COMM_NAMES.get(result, result)})", servo_id, "silent", answering=False)
+        self._check_error_byte(servo_id, error)
+
+    def _read(self, servo_id: int, address: int, size: int) -> tuple[list[int], int] | None:
+        """One READ: (bytes, status error byte), or None when no good reply came."""
+        data, result, error = self._ph.readTxRx(self._port, servo_id, address, size)
+        if result == sdk.COMM_SUCCESS and len(data) == size:
+            return list(data), error
+        self.counters["missing_replies"] += 1
+        if result == sdk.COMM_RX_CORRUPT:
+            self.counters["corrupt_replies"] += 1
+        return None
+
+    # ---- Bus interface ------------------------------------------------------------------------
+    def close(self) -> None:
+        try:
+            if self._open:
+                self._open = False
+                self._port.closePort()
+                if self.trace:
+                    self.trace.close()
+        finally:
+            self.run_closers()
+
+    def ping(self, ids: Iterable[int]) -> dict[int, int | None]:
+        """PING, then the model number (addresses 3-4) in this bus's byte order, per id."""
+        found: dict[int, int | None] = {}
+        self._finish_pending()
+        for i in ids:
+            found[i] = None
+            for _ in range(RETRIES):
+                _, result, _ = self._ph.txRxPacket(self._port, [0xFF, 0xFF, i, 2, sdk.INST_PING, 0])
+                if result != sdk.COMM_SUCCESS:
+                    continue
+                got = self._read(i, self.table.model_number, 2)
+                if got is not None:
+                    found[i] = from_bytes(got[0], self.table, sign_bit=None)
+                    break
+        return found
+
+    def write_goals(self, goals: Mapping[int, int]) -> None:
+        self._finish_pending()
+        params: list[int] = []
+        for servo_id, value in goals.items():
+            params += [servo_id] + to_bytes(value, self.table)
+            if self.trace:
+                self.trace.record(servo_id, "goal", value)
+        result = self._ph.syncWriteTxOnly(self._port, self.table.goal_position, 2, params, len(params))
+        if result != sdk.COMM_SUCCESS:
+            self._port.is_using = False
+            raise BusFault(f"bus {self.port_name}: sync write failed: {COMM_NAMES.get(result, result)}",
+                           None, "bus")
+
+    def read_positions(self, ids: Iterable[int]) -> dict[int, int | None]:
+        ids = list(ids)
+        out: dict[int, int | None] = {i: None for i in ids}
+        for _ in range(RETRIES):
+            missing = [i for i in ids if out[i] is None]
+            if not missing:
+                break
+            for i, (data, _) in self._read_block(missing, self.table.present_position, 2).items():
+                out[i] = from_bytes(data, self.table)
+        return out
+
+    def set_torque(self, ids: Iterable[int], on: bool) -> None:
+        """Torque on holds Goal_Position (the caller has sent it); EEPROM stays locked either way:
+        nothing this driver writes is meant to outlive a power cycle."""
+        for i in ids:
+            self._write(i, self.table.torque_enable, [1 if on else 0], "torque", "torque")
+            self._write(i, self.table.lock, [1], "lock", "lock")
+
+    def set_speed(self, ids: Iterable[int], units_per_s: float | None) -> None:
+        """Goal_Velocity (0: the servo's own speed) and, for a gentle move, an Acceleration ramp
+        (0: none, the shaping stage plans the ramps of the stream itself)."""
+        unit = self.table.steps_per_speed_unit
+        raw = 0 if not units_per_s else max(1, min(32767, round(units_per_s / unit)))
+        acc = 0 if not units_per_s else max(1, min(254, round(units_per_s / HOMING_RAMP_S / 100)))
+        for i in ids:
+            self._write(i, self.table.goal_velocity, to_bytes(raw, self.table), "speed",
+                        "velocity", raw)
+            if self.table.acceleration is not None:
+                self._write(i, self.table.acceleration, [acc], "acceleration", "acceleration")
+
+    # ---- streaming hooks ----------------------------------------------------------------------
+    def prepare_streaming(self, ids: Iterable[int], rate_hz: float) -> None:
+        """Return_Delay_Time 0 (factory: 500 us per reply). EEPROM on Feetech servos is writable
+        with torque on; locked, the change holds until the next power cycle, which is enough."""
+        self._ids = list(ids)
+        self._rate_hz = float(rate_hz)
+        self._silent = {i: 0 for i in self._ids}
+        self._first_miss = {}
+        for i in self._ids:
+            self._write(i, self.table.return_delay, [0], "return delay", "return_delay_time")
+
+    def recover(self) -> None:
+        # An exception inside an SDK transaction leaves the port marked busy and maybe half a
+        # reply in the buffer.
+        self._port.is_using = False
+        self._pending = None
+        self._collected = None
+        try:
+            self._port.clearPort()
+        except Exception:
+            pass
+
+    def read_estimate_s(self, n: int, size: int) -> float:
+        """Typical time of reading `n` servos x `size` bytes: bytes on the wire plus one latency
+        period per transaction (one for a SYNC_READ, one per servo without it)."""
+        per_reply = 6 + size
+        if self.table.has_sync_read:
+            nbytes = 8 + n + n * per_reply
+            transactions = 1
+        else:
+            nbytes = n * (8 + per_reply)
+            transactions = n
+        return nbytes * self._port.tx_time_per_byte / 1000 + transactions * self._port.latency_ms / 1000
+
+    def service(self, frame: int, budget_s: float = float("inf")) -> dict[int, int] | None:
+        """Telemetry without blocking the frame: on STS the SYNC_READ requested after frame k's
+        write is collected just before frame k+1's; on SCS servos are read in turn, as many as
+        the frame's budget allows (at least one when a read is overdue)."""
+        if not self._ids or self.telemetry_hz <= 0:
+            return None
+        positions = None
+        if self._pending is not None:
+            self._finish_pending()
+        if self._collected is not None:
+            item, replies = self._collected
+            self._collected = None
+            positions = self._check_replies(replies, item, self._asked)
+        every = max(1, round(self._rate_hz / self.telemetry_hz))
+        suspect = any(self._silent.values())
+        if frame % every and not suspect:
+            return positions
+        overdue = time.monotonic() - self._last_read > MAX_TELEMETRY_GAP_S
+        one = self.read_estimate_s(1 if not self.table.has_sync_read else len(self._ids), 2)
+        if one > budget_s and not suspect and not overdue:
+            return positions
+        self._last_read = time.monotonic()
+        self._telemetry_count += 1
+        item = "position" if self._telemetry_count % 5 else "torque"
+        address, size = ((self.table.present_position, 2) if item == "position"
+                         else (self.table.torque_enable, 1))
+        self.counters["telemetry_reads"] += 1
+        if self.table.has_sync_read:
+            self._request(self._ids, address, size, item)
+            return positions
+        # SCS: in turn, within the budget.
+        fits = int(budget_s / one) if budget_s != float("inf") else len(self._ids)
+        asked = [self._ids[(self._turn + k) % len(self._ids)]
+                 for k in range(max(1, min(len(self._ids), fits)))]
+        self._turn += len(asked)
+        replies = self._read_each(asked, address, size)
+        return self._check_replies(replies, item, asked) or positions
+
+    _asked: list[int] = []
+
+    def _check_replies(self, replies: dict[int, tuple[list[int], int]], item: str,
+                       asked: list[int]) -> dict[int, int] | None:
+        """Silence, error bits and torque state from one telemetry read; positions if it read them."""
+        positions: dict[int, int] = {}
+        for i in asked:
+            if i not in replies:
+                self._silent[i] = self._silent.get(i, 0) + 1
+                quiet_s = time.monotonic() - self._first_miss.setdefault(i, time.monotonic())
+                if self._silent[i] >= self.silent_limit and quiet_s >= SILENT_MIN_S:
+                    raise BusFault(f"{self.who(i)}: stopped answering "
+                                   f"({self._silent[i]} telemetry reads without a reply)",
+                                   i, "silent", answering=False)
+                continue
+            self._silent[i] = 0
+            self._first_miss.pop(i, None)
+            data, error = replies[i]
+            self._check_error_byte(i, error)
+            if item == "torque" and data[0] == 0:
+                raise BusFault(f"{self.who(i)}: torque switched off by the servo (reset or power loss)",
+                               i, "reset")
+            if item == "position":
+                positions[i] = from_bytes(data, self.table)
+        if positions and self.trace:
+            for i, p in positions.items():
+                self.trace.record(i, "present", p)
+        return positions or None
+
+    def _request(self, ids: list[int], address: int, size: int, item: str = "position") -> None:
+        """Send a SYNC_READ; its replies are read by `_receive` (now, or before the next write)."""
+        result = self._ph.syncReadTx(self._port, address, size, list(ids), len(ids))
+        if result != sdk.COMM_SUCCESS:
+            self._port.is_using = False
+            raise BusFault(f"bus {self.port_name}: sync read failed: {COMM_NAMES.get(result, result)}",
+                           None, "bus")
+        self._port.is_using = False
+        self._pending = (list(ids), item)
+        self._pending_size = size
+
+    def _receive(self) -> dict[int, tuple[list[int], int]]:
+        """The replies to the pending SYNC_READ: {id: (bytes, error byte)}, whatever their order,
+        until the read's timeout (the SDK's GroupSyncRead stops at the first servo missing)."""
+        assert self._pending is not None
+        ids, _ = self._pending
+        size = self._pending_size
+        self._pending = None
+        got: dict[int, tuple[list[int], int]] = {}
+        wanted = set(ids)
+        while wanted - got.keys():
+            packet, result = self._ph.rxPacket(self._port)
+            if result == sdk.COMM_RX_TIMEOUT:
+                break
+            if result != sdk.COMM_SUCCESS:
+                self.counters["corrupt_replies"] += 1
+                if self._port.isPacketTimeout():
+                    break
+                continue
+            sid = packet[2]
+            # Only a status with `size` parameters (LEN = size + 2) answers this read: a late
+            # reply to an earlier read of another item must not pass for it.
+            if sid in wanted and packet[3] == size + 2:
+                got[sid] = (list(packet[5:5 + size]), packet[4])
+        self._port.is_using = False
+        self.counters["missing_replies"] += len(wanted - got.keys())
+        return got
+
+    def _finish_pending(self) -> None:
+        """Before any other transaction: collect the replies of a telemetry read in flight."""
+        if self._pending is not None:
+            self._asked = list(self._pending[0])
+            item = self._pending[1]
+            self._collected = (item, self._receive())
+
+    def _read_block(self, ids: list[int], address: int, size: int) -> dict[int, tuple[list[int], int]]:
+        self._finish_pending()
+        if self.table.has_sync_read:
+            self._request(ids, address, size)
+            return self._receive()
+        return self._read_each(ids, address, size)
+
+    def _read_each(self, ids: list[int], address: int, size: int) -> dict[int, tuple[list[int], int]]:
+        got: dict[int, tuple[list[int], int]] = {}
+        for i in ids:
+            reply = self._read(i, address, size)
+            if reply is not None:
+                got[i] = reply
+        return got
+
+    def telemetry_stats(self) -> dict[str, int]:
+        return dict(self.counters)
