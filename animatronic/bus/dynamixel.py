@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterable, Mapping
+from typing import Any
 
 import dynamixel_sdk as sdk
 
@@ -82,6 +83,11 @@ class DynamixelBus(StreamingBus):
                          "watchdog_trips": 0}
         self._write = sdk.GroupSyncWrite(self._port, self._ph, self.table.goal_position,
                                          self.table.goal_size)
+
+    @classmethod
+    def from_config(cls, port: str, bus_config: Any, names: dict[int, str],
+                    trace_path: str | None = None) -> "DynamixelBus":
+        return cls(port, bus_config.baud, bus_config.protocol or 2, names, trace_path=trace_path)
 
     # ---- small transactions -------------------------------------------------------------------
     def _check(self, servo_id: int, result: int, error: int, what: str) -> None:
@@ -176,6 +182,25 @@ class DynamixelBus(StreamingBus):
             replies = self._read_block(missing, self.table.present_position, self.table.present_size)
             for i, (value, _) in replies.items():
                 out[i] = _signed(value, self.table.present_size)
+        return out
+
+    def read_position_limits(self, ids: Iterable[int]) -> dict[int, tuple[int, int]] | None:
+        """Min/Max Position Limit per id (X series; None on Protocol 1.0), each read tried
+        `RETRIES` times: a reply lost on a busy bus must not pass for "nothing to compare"."""
+        if self.table.position_limits is None:
+            return None
+        self._finish_pending()
+        out: dict[int, tuple[int, int]] = {}
+        for i in ids:
+            values = []
+            for address in self.table.position_limits:
+                for _ in range(RETRIES):
+                    value, result, _ = self._ph.read4ByteTxRx(self._port, i, address)
+                    if result == sdk.COMM_SUCCESS:
+                        values.append(int(value))
+                        break
+            if len(values) == 2:
+                out[i] = (values[0], values[1])
         return out
 
     def set_torque(self, ids: Iterable[int], on: bool) -> None:

@@ -20,6 +20,7 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Iterable, Mapping
+from typing import Any
 
 import scservo_sdk as sdk
 from scservo_sdk.protocol_packet_handler import protocol_packet_handler
@@ -136,6 +137,11 @@ class FeetechBus(StreamingBus):
         self._collected: tuple[str, dict[int, tuple[int, int]]] | None = None
         self.counters = {"telemetry_reads": 0, "missing_replies": 0, "corrupt_replies": 0}
 
+    @classmethod
+    def from_config(cls, port: str, bus_config: Any, names: dict[int, str],
+                    trace_path: str | None = None) -> "FeetechBus":
+        return cls(port, bus_config.baud, bus_config.protocol or "sts", names, trace_path=trace_path)
+
     # ---- small transactions -------------------------------------------------------------------
     def _check_error_byte(self, servo_id: int, error: int) -> None:
         if error & ERROR_MASK:
@@ -235,6 +241,19 @@ class FeetechBus(StreamingBus):
                         "velocity", raw)
             if self.table.acceleration is not None:
                 self._write(i, self.table.acceleration, [acc], "acceleration", "acceleration")
+
+    def read_position_limits(self, ids: Iterable[int]) -> dict[int, tuple[int, int]] | None:
+        """Min/Max_Position_Limit (addresses 9 and 11, one READ of 4 bytes) per id that answers."""
+        self._finish_pending()
+        out: dict[int, tuple[int, int]] = {}
+        for i in ids:
+            for _ in range(RETRIES):
+                got = self._read(i, self.table.min_position_limit, 4)
+                if got is not None:
+                    data = got[0]
+                    out[i] = (from_bytes(data[0:2], self.table, None), from_bytes(data[2:4], self.table, None))
+                    break
+        return out
 
     # ---- streaming hooks ----------------------------------------------------------------------
     def prepare_streaming(self, ids: Iterable[int], rate_hz: float) -> None:

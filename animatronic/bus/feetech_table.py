@@ -19,6 +19,7 @@ class ControlTable:
     has_sync_read: bool
     model_number: int = 3
     return_delay: int = 7
+    min_position_limit: int = 9     # then Max_Position_Limit at 11
     torque_enable: int = 40
     acceleration: int | None = 41   # 100 steps/s^2 per unit, 0 = no ramp (STS only)
     goal_position: int = 42
