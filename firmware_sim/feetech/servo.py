@@ -221,6 +221,7 @@ class FeetechServo(SimServo):
             if name == "Torque_Enable" and value == 128:
                 # Calibrate the middle: the present position is called 2048 from now on.
                 self.set("Homing_Offset", round(self.motion.position) - 2048)
+                self.set("Goal_Position", 2048)       # hold where it is, in the new frame
                 value = 1
             self.set(name, value)
             self.ctx.trace.record(now, self.spec.id, _trace_name(name), value)
