@@ -1,6 +1,6 @@
 """Closure benchmark (issue 10): do the lips close on the simulated robot, with and without shaping?
 
-    python3 benchmarks/bench_closure.py [--heads dynamixel,maestro,ssc32] [--speeds 1,1.5,2]
+    python3 benchmarks/bench_closure.py [--heads dynamixel,maestro,ssc32,feetech] [--speeds 1,1.5,2]
                                         [--texts it,en] [--repeat 2] [--solve-repeat 5] [--solve-only]
 
 For each text (issue 10's Italian paragraph; an English one as dense in /p b m/), Festival's timing at
@@ -99,7 +99,7 @@ def solve_times(head: str, lang: str, segments, repeat: int) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--heads", default="dynamixel,maestro,ssc32")
+    ap.add_argument("--heads", default="dynamixel,maestro,ssc32,feetech")
     ap.add_argument("--speeds", default="1,1.5,2")
     ap.add_argument("--texts", default="it,en")
     ap.add_argument("--repeat", type=int, default=2, help="streams per case; the best counts (default 2)")

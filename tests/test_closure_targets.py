@@ -3,8 +3,8 @@ never the plan. Festival's timing of issue 10's Italian paragraph and of an Engl
 in /p b m/, streamed with shaping on through `--port sim` on every shipped head.
 
 - Closure of /p b m/ (lip aperture ULO + LLO <= 0.5 mm inside the acoustic segment): 100 % at 1x
-  and 1.5x on every head; at 2x 100 % on the Dynamixel head and at least 27 of 29 (the same share
-  of the English text's 34) on the hobby heads.
+  and 1.5x on every head; at 2x 100 % on the Dynamixel and Feetech heads and at least 27 of 29 (the
+  same share of the English text's 34) on the hobby heads.
 - Model fidelity: the shaper's predicted motion within 0.3 mm RMS of the present positions.
 
 Each utterance is streamed once (real time, ~2.5 minutes in all) and shared by both tests.
@@ -31,7 +31,7 @@ from animatronic.engine.params import load_default_params
 from calib.robot import load_robot
 
 ROOT = Path(__file__).resolve().parents[1]
-HEADS = ("dynamixel", "maestro", "ssc32")
+HEADS = ("dynamixel", "maestro", "ssc32", "feetech")
 SPEEDS = (1.0, 1.5, 2.0)
 FIDELITY_MM = 0.3
 
@@ -130,7 +130,7 @@ def judge(run, ok: bool, measured: str) -> None:
 
 
 def required(head: str, speed: float, total: int) -> int:
-    if speed < 2.0 or head == "dynamixel":
+    if speed < 2.0 or head in ("dynamixel", "feetech"):     # the bus servos: every one at 2x too
         return total
     return math.ceil(27 / 29 * total)
 
