@@ -204,3 +204,31 @@ def test_the_port_listing_names_the_ports_pyserial_finds(monkeypatch):
     text = str(open_failure("/dev/ttyUSB1", FileNotFoundError(2, "No such file or directory")))
     assert text == ("bus.port: cannot open /dev/ttyUSB1: No such file or directory; serial ports here: "
                     "/dev/ttyACM0, /dev/ttyUSB0 (FT232R USB UART)")
+
+
+@pytest.mark.parametrize("family", sorted(FAMILIES))
+def test_a_scan_finds_exactly_the_ids_that_answer(family):
+    model, centre, number = FAMILIES[family]
+    with start_sim("feetech", [SimServoSpec(id=i, model=model, position=centre) for i in (0, 4, 7, 253)]) as sim:
+        bus = FeetechBus(sim.port, 1_000_000, family)
+        try:
+            sim.trigger("unplug", 7)
+            before = sim.device.packets
+            assert bus.scan(range(0, 254)) == {0: number, 4: number, 253: number}
+            # STS: one broadcast ping, then the model of each of the three (PING + READ);
+            # SCS, with no broadcast reply, pings every id once first.
+            asked = sim.device.packets - before
+            assert asked == (1 + 3 * 2 if family == "sts" else 254 + 3 * 2), asked
+        finally:
+            bus.close()
+
+
+def test_check_scan_lists_the_ids_on_the_bus(capsys):
+    from animatronic.cli import main
+    from animatronic.paths import shipped
+    assert main(["check", str(shipped("robots", "feetech-head.yaml")), "--port", "sim", "--scan"]) == 0
+    out = capsys.readouterr().out
+    assert ("scan of ids 0-253 on sim: 5 answer: 1 (STS3215), 2 (STS3215), 3 (STS3215), 4 (STS3215), "
+            "5 (STS3215)") in out
+    assert main(["check", str(shipped("robots", "feetech-head.yaml")), "--scan"]) == 2
+    assert capsys.readouterr().err.strip() == "error: --scan: needs --port (the bus to scan)"

@@ -193,6 +193,11 @@ class StreamingBus(Bus):
         """The ids that answer a ping right now (all of them on a bus without feedback)."""
         return [i for i, model in self.ping(ids).items() if model is not None]
 
+    def scan(self, ids: Iterable[int]) -> dict[int, int]:
+        """A bus scan (`check --scan`): {id: model number} for each of `ids` that answers. A
+        driver whose bus has a faster way (a broadcast ping) overrides this."""
+        return {i: m for i, m in self.ping(ids).items() if m is not None}
+
     def read_position_limits(self, ids: Iterable[int]) -> dict[int, tuple[int, int]] | None:
         """The position limits each servo itself holds (Dynamixel's control table): {id: (lo, hi)},
         an id missing where they could not be read; None where the devices hold no such limits."""

@@ -199,6 +199,32 @@ class FeetechBus(StreamingBus):
                     break
         return found
 
+    def scan(self, ids: Iterable[int]) -> dict[int, int]:
+        """STS: one broadcast PING, which every servo answers in turn (SCS servos do not answer a
+        broadcast: each id is pinged once); then the model number of each that answered."""
+        wanted = list(ids)
+        self._finish_pending()
+        found: list[int] = []
+        if self.table.has_sync_read:
+            result = self._ph.txPacket(self._port, [0xFF, 0xFF, 0xFE, 2, sdk.INST_PING, 0])
+            if result == sdk.COMM_SUCCESS:
+                self._port.setPacketTimeout(6 * len(wanted))
+                while True:
+                    packet, result = self._ph.rxPacket(self._port)
+                    if result == sdk.COMM_RX_TIMEOUT or (result != sdk.COMM_SUCCESS
+                                                         and self._port.isPacketTimeout()):
+                        break
+                    if result == sdk.COMM_SUCCESS and packet[2] in wanted and packet[2] not in found:
+                        found.append(packet[2])
+            self._port.is_using = False
+        else:
+            for i in wanted:
+                _, result, _ = self._ph.txRxPacket(self._port, [0xFF, 0xFF, i, 2, sdk.INST_PING, 0])
+                if result == sdk.COMM_SUCCESS:
+                    found.append(i)
+        models = self.ping(sorted(found))
+        return {i: m for i, m in models.items() if m is not None}
+
     def write_goals(self, goals: Mapping[int, int]) -> None:
         self._finish_pending()
         params: list[int] = []

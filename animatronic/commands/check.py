@@ -1,11 +1,12 @@
 """`animatronic check ROBOT.yaml`: validate a robot file, print its servo table, optionally ping the bus.
 
-    animatronic check ROBOT.yaml [--params P.yaml | --lang it|en] [--port PORT|sim]
+    animatronic check ROBOT.yaml [--params P.yaml | --lang it|en] [--port PORT|sim [--scan]]
 
 The drive channels are checked against the parameter set's channels (the shipped set for `--lang`
 unless `--params` is given). With `--port`, every servo is pinged and its model number (and, on a
 Dynamixel X-series bus, the position limits in its control table) compared with the file; any
-mismatch is an error (exit 2) after the whole report is printed. Below the table: the mm each
+mismatch is an error (exit 2) after the whole report is printed. `--scan` also lists every id of
+the bus that answers, and its model (bus servos; a hobby controller answers for every channel). Below the table: the mm each
 servo's limits leave, the smallest lip aperture, the largest jaw opening and whether the lips can
 close; `warning:` lines (stderr, exit 0) only where something is wrong or surprising.
 """
@@ -22,12 +23,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--params", metavar="PARAMS.yaml", help="parameter file whose channels the servos are driven by")
     p.add_argument("--lang", default="it", choices=("it", "en"), help="shipped parameter set (default it)")
     p.add_argument("--port", metavar="PORT|sim", help="also ping every servo on this port ('sim': the simulator)")
+    p.add_argument("--scan", action="store_true",
+                   help="with --port: also list every id on the bus that answers, and its model")
 
 
 def run(args: argparse.Namespace) -> int:
     import dataclasses
 
-    from animatronic.errors import BusError
+    from animatronic.errors import BusError, ConfigError
     from animatronic.engine.params import load_default_params, load_params
     import sys
 
@@ -45,7 +48,11 @@ def run(args: argparse.Namespace) -> int:
     for text in warnings:
         print(f"warning: {text}", file=sys.stderr)
     if not args.port:
+        if args.scan:
+            raise ConfigError("--scan: needs --port (the bus to scan)")
         return 0
+    import animatronic.families as families
+    family = families.get(robot.bus.kind)
 
     from animatronic.bus import silence_hint
     from animatronic.calibrate.busio import open_robot_bus, read_position_limits
@@ -54,6 +61,17 @@ def run(args: argparse.Namespace) -> int:
         ids = [s.id for s in robot.servos.values()]
         pings = bus.ping(ids)
         limits = read_position_limits(bus, robot, [i for i in ids if pings.get(i) is not None])
+        # A hobby controller answers for every channel, servo or not: nothing to scan there.
+        scannable = args.scan and any(m.model_number for m in family.models)
+        scanned = bus.scan(range(family.ids.lo, family.ids.hi + 1)) if scannable else None
+    if args.scan and scanned is None:
+        print(f"\nscan: a {family.title} controller answers for every channel; it cannot tell "
+              "which have a servo")
+    if scanned is not None:
+        named = ", ".join(f"{i} ({family.by_model_number(m) or (f'model number {m}' if m else 'answers')})"
+                          for i, m in sorted(scanned.items()))
+        print(f"\nscan of ids {family.ids.lo}-{family.ids.hi} on {args.port}: "
+              + (f"{len(scanned)} answer: {named}" if scanned else "none answers"))
     findings = compare_with_bus(robot, pings, limits)
     print(f"\nbus {robot.bus.kind} on {args.port}:")
     for f in findings:
