@@ -5,7 +5,9 @@ by SYNC_READ on STS (sent after a frame's write, collected before the next one) 
 has no SYNC_READ, by reading the servos in turn as the frame's budget allows; the streaming
 settings (Return_Delay_Time 0); torque with the EEPROM Lock; Goal_Velocity and Acceleration for the
 gentle moves; and turning silence and the status byte's error bits (voltage, angle sensor,
-overheat, current, overload) into a `BusFault` that names the servo.
+overheat, current, overload) into a `BusFault` that names the servo. The telemetry schedule
+within the frame's budget, silence counting and the counters are `packet_bus.PacketBus`'s,
+shared with the Dynamixel driver.
 
 The SDK keeps the byte order in a process-wide switch (`PacketHandler(protocol_end)` sets it for
 every handler in the process). This driver never reads or sets it: it builds the handler without
@@ -25,18 +27,12 @@ from typing import Any
 import scservo_sdk as sdk
 from scservo_sdk.protocol_packet_handler import protocol_packet_handler
 
-from animatronic.bus.base import (PORT_ERRORS, BusFault, DriverTrace, StreamingBus, open_failure,
-                                  port_gone)
+from animatronic.bus.base import PORT_ERRORS, BusFault, DriverTrace, open_failure, port_gone
+from animatronic.bus.packet_bus import RETRIES, PacketBus
 from animatronic.bus.feetech_table import (ERROR_MASK, SDK_BAUDS, TABLES, describe_error,
                                            from_bytes, to_bytes)
 from animatronic.errors import BusError
 
-#: Longest time without telemetry (fault detection) even when the bus never has time for it.
-MAX_TELEMETRY_GAP_S = 0.5
-#: A servo is declared gone after `silent_limit` missed reads spanning at least this long.
-SILENT_MIN_S = 0.25
-#: Setup transactions are retried: a lost reply is not a fault.
-RETRIES = 5
 #: Pause between polls of an empty receive buffer (about 1 byte time at 115200 baud).
 POLL_S = 0.0001
 #: The gentle moves (homing, the way to neutral) ramp up to their speed over this long.
@@ -92,11 +88,13 @@ class PortHandler(sdk.PortHandler):
         self.packet_timeout = self.tx_time_per_byte * packet_length + 2.0 * self.latency_ms + 2.0
 
 
-class FeetechBus(StreamingBus):
-    """One Feetech bus of one family (`protocol`: "sts" or "scs"). `names`: id -> servo name."""
+class FeetechBus(PacketBus):
+    """One Feetech bus of one family (`protocol`: "sts" or "scs"). `names`: id -> servo name.
 
-    has_feedback = True
-    can_release = True
+    The telemetry schedule, silence counting and counters are `PacketBus`'s; this class says how
+    Feetech reads: a SYNC_READ in flight between frames (STS), or servos read in turn (SCS)."""
+
+    telemetry_size = 2
 
     def __init__(self, port: str, baud: int = 1_000_000, protocol: str = "sts",
                  names: Mapping[int, str] | None = None, *, latency_ms: float | None = None,
@@ -109,7 +107,6 @@ class FeetechBus(StreamingBus):
                            f"({', '.join(map(str, SDK_BAUDS))})")
         self.protocol = protocol
         self.table = TABLES[protocol]
-        self.names = dict(names or {})
         self.port_name = port
         self.baud = int(baud)
         self._port = PortHandler(port)
@@ -122,20 +119,14 @@ class FeetechBus(StreamingBus):
             raise open_failure(port, e) from None
         self._open = True
         self.trace = DriverTrace(trace_path) if trace_path else None
-        if telemetry_hz is None:
-            telemetry_hz = 10.0 if self.baud >= 500_000 else 2.0
-        self.telemetry_hz = float(telemetry_hz)
-        self.silent_limit = int(silent_limit)
-        self._ids: list[int] = []
-        self._rate_hz = 100.0
-        self._silent: dict[int, int] = {}
-        self._first_miss: dict[int, float] = {}
-        self._telemetry_count = 0
+        # Telemetry: 10 Hz where a read of every servo takes about a millisecond, 2 Hz below.
+        super().__init__(names, telemetry_hz=10.0 if telemetry_hz is None and self.baud >= 500_000
+                         else 2.0 if telemetry_hz is None else telemetry_hz, silent_limit=silent_limit)
         self._turn = 0                     # SCS: the next servo to read in turn
-        self._last_read = time.monotonic()
-        self._pending: tuple[list[int], str] | None = None    # a sync read in flight (ids, item)
-        self._collected: tuple[str, dict[int, tuple[int, int]]] | None = None
-        self.counters = {"telemetry_reads": 0, "missing_replies": 0, "corrupt_replies": 0}
+        self._budget_s = float("inf")      # SCS: this frame's budget, for how many fit
+        self._pending: tuple[list[int], str] | None = None    # a SYNC_READ in flight (ids, item)
+        self._pending_size = 2
+        self._collected: tuple[list[int], str, dict[int, tuple[list[int], int]]] | None = None
 
     @classmethod
     def from_config(cls, port: str, bus_config: Any, names: dict[int, str],
@@ -285,12 +276,11 @@ class FeetechBus(StreamingBus):
     def prepare_streaming(self, ids: Iterable[int], rate_hz: float) -> None:
         """Return_Delay_Time 0 (factory: 500 us per reply). EEPROM on Feetech servos is writable
         with torque on; locked, the change holds until the next power cycle, which is enough."""
-        self._ids = list(ids)
-        self._rate_hz = float(rate_hz)
-        self._silent = {i: 0 for i in self._ids}
-        self._first_miss = {}
-        for i in self._ids:
-            self._write(i, self.table.return_delay, [0], "return delay", "return_delay_time")
+        self.start_streaming(ids, rate_hz)
+        delays = self._read_block(self.streaming_ids, self.table.return_delay, 1)
+        for i in self.streaming_ids:
+            if delays.get(i, ([None], 0))[0][0] != 0:     # only where it is not 0 already
+                self._write(i, self.table.return_delay, [0], "return delay", "return_delay_time")
 
     def recover(self) -> None:
         # An exception inside an SDK transaction leaves the port marked busy and maybe half a
@@ -315,45 +305,40 @@ class FeetechBus(StreamingBus):
             transactions = n
         return nbytes * self._port.tx_time_per_byte / 1000 + transactions * self._port.latency_ms / 1000
 
-    def service(self, frame: int, budget_s: float = float("inf")) -> dict[int, int] | None:
-        """Telemetry without blocking the frame: on STS the SYNC_READ requested after frame k's
-        write is collected just before frame k+1's; on SCS servos are read in turn, as many as
-        the frame's budget allows (at least one when a read is overdue)."""
-        if not self._ids or self.telemetry_hz <= 0:
+    def telemetry_due(self, frame: int, budget_s: float) -> bool:
+        """SCS reads its servos in turn, as many as the frame's budget holds: a read is due when
+        one servo's fits (the estimate is linear in the servos, hence the budget times their number)."""
+        self._budget_s = budget_s
+        if self.table.has_sync_read:
+            return super().telemetry_due(frame, budget_s)
+        return super().telemetry_due(frame, budget_s * max(1, len(self.streaming_ids)))
+
+    def collect_telemetry(self) -> dict[int, int] | None:
+        """STS: the SYNC_READ requested after frame k's write, collected before frame k+1's
+        (its replies have long arrived), checked here."""
+        self._finish_pending()
+        if self._collected is None:
             return None
-        positions = None
-        if self._pending is not None:
-            self._finish_pending()
-        if self._collected is not None:
-            item, replies = self._collected
-            self._collected = None
-            positions = self._check_replies(replies, item, self._asked)
-        every = max(1, round(self._rate_hz / self.telemetry_hz))
-        suspect = any(self._silent.values())
-        if frame % every and not suspect:
-            return positions
-        overdue = time.monotonic() - self._last_read > MAX_TELEMETRY_GAP_S
-        one = self.read_estimate_s(1 if not self.table.has_sync_read else len(self._ids), 2)
-        if one > budget_s and not suspect and not overdue:
-            return positions
-        self._last_read = time.monotonic()
-        self._telemetry_count += 1
-        item = "position" if self._telemetry_count % 5 else "torque"
+        asked, item, replies = self._collected
+        self._collected = None
+        return self._check_replies(replies, item, asked)
+
+    def request_telemetry(self) -> dict[int, int] | None:
+        """Present positions, and every fifth read Torque_Enable (0 after a reset or brown-out).
+        STS: a SYNC_READ, collected before the next write; SCS: the next servos in turn, now."""
+        item = "position" if self.telemetry_count % 5 else "torque"
         address, size = ((self.table.present_position, 2) if item == "position"
                          else (self.table.torque_enable, 1))
         self.counters["telemetry_reads"] += 1
+        ids = self.streaming_ids
         if self.table.has_sync_read:
-            self._request(self._ids, address, size, item)
-            return positions
-        # SCS: in turn, within the budget.
-        fits = int(budget_s / one) if budget_s != float("inf") else len(self._ids)
-        asked = [self._ids[(self._turn + k) % len(self._ids)]
-                 for k in range(max(1, min(len(self._ids), fits)))]
+            self._request(ids, address, size, item)
+            return None
+        one = self.read_estimate_s(1, size)
+        fits = len(ids) if self._budget_s == float("inf") else int(self._budget_s / one)
+        asked = [ids[(self._turn + k) % len(ids)] for k in range(max(1, min(len(ids), fits)))]
         self._turn += len(asked)
-        replies = self._read_each(asked, address, size)
-        return self._check_replies(replies, item, asked) or positions
-
-    _asked: list[int] = []
+        return self._check_replies(self._read_each(asked, address, size), item, asked)
 
     def _check_replies(self, replies: dict[int, tuple[list[int], int]], item: str,
                        asked: list[int]) -> dict[int, int] | None:
@@ -361,15 +346,9 @@ class FeetechBus(StreamingBus):
         positions: dict[int, int] = {}
         for i in asked:
             if i not in replies:
-                self._silent[i] = self._silent.get(i, 0) + 1
-                quiet_s = time.monotonic() - self._first_miss.setdefault(i, time.monotonic())
-                if self._silent[i] >= self.silent_limit and quiet_s >= SILENT_MIN_S:
-                    raise BusFault(f"{self.who(i)}: stopped answering "
-                                   f"({self._silent[i]} telemetry reads without a reply)",
-                                   i, "silent", answering=False)
+                self.missed(i)
                 continue
-            self._silent[i] = 0
-            self._first_miss.pop(i, None)
+            self.answered(i)
             data, error = replies[i]
             self._check_error_byte(i, error)
             if item == "torque" and data[0] == 0:
@@ -423,9 +402,8 @@ class FeetechBus(StreamingBus):
     def _finish_pending(self) -> None:
         """Before any other transaction: collect the replies of a telemetry read in flight."""
         if self._pending is not None:
-            self._asked = list(self._pending[0])
-            item = self._pending[1]
-            self._collected = (item, self._receive())
+            asked, item = self._pending
+            self._collected = (list(asked), item, self._receive())
 
     def _read_block(self, ids: list[int], address: int, size: int) -> dict[int, tuple[list[int], int]]:
         self._finish_pending()
@@ -441,6 +419,3 @@ class FeetechBus(StreamingBus):
             if reply is not None:
                 got[i] = reply
         return got
-
-    def telemetry_stats(self) -> dict[str, int]:
-        return dict(self.counters)
