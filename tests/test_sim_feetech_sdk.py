@@ -126,3 +126,44 @@ def test_sign_magnitude_goal_velocity_as_the_sdk_encodes_it():
         finally:
             port.closePort()
             scservo_def.SCS_END = saved
+
+
+@pytest.mark.parametrize("protocol, model, end, number", [("sts", "STS3250", 0, 2825), ("scs", "SCS0009", 1, 1284)])
+def test_the_sim_command_serves_the_real_sdk_from_another_process(tmp_path, monkeypatch, protocol, model,
+                                                                  end, number):
+    """`animatronic sim feetech` as users run it: one `port:` line, the SDK's ping and a goal
+    answered by a separate process, exit 0 on SIGTERM with the trace written."""
+    import csv
+    import select
+    import signal
+    import subprocess
+    import sys
+    # The simulator runs in its own process on a shared machine: give each reply the time a
+    # starved process may need (the SDK's own 16 ms timer would count scheduling stalls as loss).
+    monkeypatch.setattr(scs.port_handler, "LATENCY_TIMER", 40)
+    trace = tmp_path / "trace.csv"
+    proc = subprocess.Popen([sys.executable, "-m", "animatronic", "sim", "feetech", "--protocol", protocol,
+                             "--ids", "1,4", "--model", model, "--trace", str(trace)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    saved = scservo_def.SCS_END
+    try:
+        ready, _, _ = select.select([proc.stdout], [], [], 30)
+        assert ready, "no port line"
+        line = proc.stdout.readline()
+        assert line.startswith("port: /dev/pts/"), line
+        port = scs.PortHandler(line[len("port: "):].strip())
+        assert port.openPort()
+        ph = scs.PacketHandler(end)
+        assert ph.ping(port, 1) == (number, scs.COMM_SUCCESS, 0)
+        assert ph.ping(port, 4) == (number, scs.COMM_SUCCESS, 0)
+        assert ph.write2ByteTxRx(port, 4, 42, 600) == (scs.COMM_SUCCESS, 0)
+        port.closePort()
+    finally:
+        scservo_def.SCS_END = saved
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=30)
+    assert proc.returncode == 0, err
+    with open(trace, newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [(r["servo"], r["command"]) for r in rows if r["command"] == "ping"] == [("1", "ping"), ("4", "ping")]
+    assert [(r["servo"], r["value"]) for r in rows if r["command"] == "goal"] == [("4", "600")]
