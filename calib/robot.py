@@ -194,7 +194,10 @@ def _load_bus(w: _Where, doc: Any) -> BusConfig:
             raise w.error(str(e), bus, key.name, what=f"bus: {key.name}") from None
     for other in sorted(_BUS_KEYS - {"kind", "port", "baud"} - set(options)):
         if other in bus:
-            refused = next(k.refused for f in families.all_families() for k in f.bus_keys if k.name == other)
+            having = [(f, k) for f in families.all_families() for k in f.bus_keys if k.name == other]
+            # One family with the key words the refusal its own way; several are named together.
+            refused = (having[0][1].refused if len(having) == 1 else
+                       f"only {' and '.join(f.title for f, _ in having)} buses have a {other}")
             raise w.error(refused, bus, other, what=f"bus: {other}")
     return BusConfig(kind=kind, port=port, baud=int(baud), protocol=options.get("protocol"), options=options)
 

@@ -232,3 +232,35 @@ def test_check_scan_lists_the_ids_on_the_bus(capsys):
             "5 (STS3215)") in out
     assert main(["check", str(shipped("robots", "feetech-head.yaml")), "--scan"]) == 2
     assert capsys.readouterr().err.strip() == "error: --scan: needs --port (the bus to scan)"
+
+
+@pytest.mark.parametrize("bus_text, words", [
+    ("{kind: feetech, protocol: scs}", r"servo 'jaw': model: a STS3215 is driven with protocol sts, "
+                                       r"but bus.protocol is scs"),
+    ("{kind: feetech, protocol: 2}", r"bus: protocol: must be sts \(STS/SMS series\) or scs \(SCS series\), not 2"),
+    ("{kind: feetech, baud: 76800}", r"bus: baud: 76800 is not a feetech baud rate \(one of: 38400, 57600, "
+                                     r"115200, 128000, 250000, 500000, 1000000\)"),
+    ("{kind: maestro, protocol: sts}", r"bus: protocol: only Dynamixel and Feetech buses have a protocol"),
+])
+def test_the_robot_file_s_feetech_bus_is_checked(tmp_path, bus_text, words):
+    from animatronic.errors import ConfigError
+    from calib.robot import load_robot
+    model = "hobby" if "maestro" in bus_text else "STS3215"
+    p = tmp_path / "r.yaml"
+    p.write_text(f"bus: {bus_text}\nservos:\n  jaw:\n    id: 1\n    model: {model}\n    drive: {{JO: 1.0}}\n"
+                 f"    calibration: [[0, 2048], [10, 2300]]\n    limits: [2000, 2400]\n")
+    with pytest.raises(ConfigError, match=words):
+        load_robot(p)
+
+
+def test_the_shipped_feetech_head_loads_with_the_family_s_defaults():
+    from animatronic.paths import shipped
+    from calib.robot import load_robot
+    robot = load_robot(shipped("robots", "feetech-head.yaml"))
+    assert (robot.bus.kind, robot.bus.baud, robot.bus.protocol) == ("feetech", 1_000_000, "sts")
+    assert robot.neutral_speed == 400.0 and len(robot.servos) == 5
+    assert {s.model for s in robot.servos.values()} == {"STS3215"}
+    jaw = robot.servos["jaw"]
+    # Datasheet dynamics: 0.222 s/60 deg = 3075 steps/s no-load, derated to 85 % under load.
+    assert jaw.dynamics.speed == pytest.approx(4096 * 60 / 0.222 / 360 * 0.85)
+    assert jaw.dynamics.lag_s == 0.006

@@ -175,7 +175,7 @@ def test_hobby_channels_and_units(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match=r"servo 'lip_corners': id: channel 2 is already used by servo 'lower_lip'"):
         load_robot(write(tmp_path, bad))
     bad = text.replace("  baud: 115200 ", "  protocol: 2\n  baud: 115200 ")
-    with pytest.raises(ConfigError, match="only Dynamixel buses have a protocol"):
+    with pytest.raises(ConfigError, match="only Dynamixel and Feetech buses have a protocol"):
         load_robot(write(tmp_path, bad))
 
 
