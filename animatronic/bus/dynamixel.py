@@ -221,7 +221,7 @@ class DynamixelBus(PacketBus):
             return
         units = max(1, min(127, round(self.watchdog_s / WATCHDOG_UNIT_S)))
         for i in ids:
-            # Writing 0 first clears a tripped watchdog (HARDWARE.md: goals refused until cleared).
+            # Writing 0 first clears a tripped watchdog (docs/hardware.md: goals refused until cleared).
             self._write_item(i, self.table.bus_watchdog, 1, 0, "bus watchdog", "bus_watchdog")
             self._write_item(i, self.table.bus_watchdog, 1, units, "bus watchdog", "bus_watchdog")
         self._armed = ids
