@@ -1,5 +1,5 @@
-"""The simulated servo bus: Dynamixel (Protocol 1.0 and 2.0), Pololu Maestro and Lynxmotion SSC-32
-firmware serving a real pseudo-terminal, with servo physics, faults on demand and a trace.
+"""The simulated servo bus: Dynamixel (Protocol 1.0 and 2.0), Feetech (STS and SCS), Pololu Maestro
+and Lynxmotion SSC-32 firmware serving a real pseudo-terminal, with servo physics, faults on demand and a trace.
 
     from firmware_sim import start_sim, SimServoSpec
     with start_sim("dynamixel", [SimServoSpec(id=1, model="XL330-M288-T", position=2048)]) as sim:
@@ -12,6 +12,9 @@ firmware serving a real pseudo-terminal, with servo physics, faults on demand an
 Kinds, ids and models:
 - `dynamixel`: ids 0-252; models XL330-M288-T, XL430-W250-T, XM430-W350-T, XM430-W210-T (Protocol
   2.0) and AX-12A (Protocol 1.0); control tables are data in `control_tables.py`. Units: ticks.
+- `feetech`: ids 0-253; models STS3215, STS3032, STS3250 (protocol sts: little-endian, SYNC_READ)
+  and SCS0009 (protocol scs: big-endian); control tables are data in `feetech/tables.py`. Units:
+  steps.
 - `maestro`: a Mini Maestro 24, channels 0-23, device number 12. Units: quarter-microseconds.
 - `ssc32`: channels 0-31. Units: microseconds.
   Hobby servo models: `hobby` (0.12 s/60 deg, 5 us deadband), `hobby-fast` (0.06 s/60 deg), SG90,
@@ -24,7 +27,7 @@ baud (10 bits a byte): replies arrive when their last byte would, after the retu
 after another for broadcasts; a client writing faster than the wire sees its replies queue up
 behind the backlog, as behind a real adapter's buffer. Byte-level details of each firmware are
 in the module docstrings: `dynamixel/servo.py` (control-table rules), `dynamixel/protocol2.py`,
-`dynamixel/protocol1.py`, `maestro.py`, `ssc32.py` (their common base: `controller.py`); physics in `physics.py` and `hobby.py`;
+`dynamixel/protocol1.py`, `feetech/servo.py` and `feetech/bus.py`, `maestro.py`, `ssc32.py` (their common base: `controller.py`); physics in `physics.py` and `hobby.py`;
 faults in `faults.py`; scenario files in `scenario.py`; the trace in `trace.py`.
 
 Not simulated: Dynamixel operating modes other than position (the servo holds position), Drive

@@ -2,7 +2,7 @@
 
 ```yaml
 kind: dynamixel            # a servo family: dynamixel | maestro | ssc32 ... (optional; the CLI's argument wins)
-protocol: 2                # optional
+protocol: 2                # optional: Dynamixel 1 or 2, Feetech sts or scs
 baud: 1000000              # optional
 faults: "seed=3,drop=0.02" # optional, the --faults grammar
 servos:

@@ -255,3 +255,16 @@ def test_the_simulator_refuses_mixed_families_and_unknown_models():
         start_sim("feetech", [SimServoSpec(id=1, model="STS3215")], baud=9600)
     with pytest.raises(ConfigError, match="--protocol scs: the models given speak sts"):
         start_sim("feetech", [SimServoSpec(id=1, model="STS3215")], protocol="scs")
+
+
+def test_a_scenario_file_of_a_feetech_bus(tmp_path):
+    from firmware_sim.scenario import load_scenario
+    path = tmp_path / "s.yaml"
+    path.write_text("kind: feetech\nprotocol: scs\nservos:\n  - {id: 3, position: 400}\n"
+                    "events:\n  - {at: 0.1, fault: overload, id: 3}\n")
+    sc = load_scenario(path)
+    assert (sc.kind, sc.protocol) == ("feetech", "scs")
+    assert [(s.id, s.model, s.position) for s in sc.servos] == [(3, "SCS0009", 400)]   # the SCS default
+    with start_sim("feetech", sc.servos, protocol=sc.protocol, events=sc.timed_actions()) as sim:
+        time.sleep(0.3)
+        assert sim.servo(3).error_bits == 0x20 and not sim.servo(3).torque_enabled

@@ -19,8 +19,8 @@ other than the speed unit, the potentiometer's dead zone of the SCS series.
 
 from __future__ import annotations
 
-from firmware_sim.feetech.tables import (EEPROM_END, ERROR_BITS, MODELS, TABLES, UNLOADING, Item,
-                                         baud_code)
+from firmware_sim.feetech.tables import (BAUD_CODES, EEPROM_END, ERROR_BITS, MODELS, TABLES,
+                                         UNLOADING, Item, baud_code)
 from firmware_sim.physics import Motion
 from firmware_sim.servo import SimContext, SimServo, SimServoSpec
 
@@ -103,7 +103,6 @@ class FeetechServo(SimServo):
 
     def listening(self, now: float) -> bool:
         """Powered, plugged, booted, and at the bus's baud rate."""
-        from firmware_sim.feetech.tables import BAUD_CODES
         if self.unplugged or now < self.deaf_until:
             return False
         return BAUD_CODES.get(self.get("Baud_Rate")) == self.bus_baud
