@@ -99,3 +99,15 @@ def test_a_brownout_resets_every_servo_and_they_are_brought_back_to_neutral(setu
     assert isinstance(error, BusFault)
     assert "torque switched off by the servo" in str(error)
     assert_safe_pose(session, setup[1])
+
+
+def test_servos_that_never_answer_are_refused_before_anything_moves_naming_the_line_settings(setup):
+    from animatronic.errors import BusError
+    robot, cal, traj = setup
+    session = RobotSession(robot, cal, opener=open_robot_bus, port="sim", sim_faults="delay=200", log=lambda s: None)
+    with pytest.raises(BusError, match=r"^servo 'jaw' \(id 1\) does not answer on sim \(nor 4 more\); "
+                                       r"tried Feetech STS at 1000000 baud: SCS servos \(bus.protocol\)"):
+        with session:
+            pytest.fail("the session must not open")
+    assert session.bus is None
+    assert not any(session.sim.servo(i).torque_enabled for i in cal.ids)
