@@ -111,3 +111,31 @@ def test_servos_that_never_answer_are_refused_before_anything_moves_naming_the_l
             pytest.fail("the session must not open")
     assert session.bus is None
     assert not any(session.sim.servo(i).torque_enabled for i in cal.ids)
+
+
+SCS_HEAD = """name: scs-head
+bus: {kind: feetech, port: sim, baud: 1000000, protocol: scs}
+servos:
+  jaw: {id: 1, model: SCS0009, drive: {JO: 1.0}, calibration: [[0.0, 512], [16.0, 640]], limits: [500, 650]}
+  upper_lip: {id: 2, model: SCS0009, drive: {ULO: 1.0}, calibration: [[-2.0, 550], [6.0, 430]], limits: [420, 560]}
+  lower_lip: {id: 3, model: SCS0009, drive: {LLO: 1.0, JO: -0.5}, calibration: [[-5.0, 440], [6.0, 605]],
+              limits: [430, 610]}
+"""
+
+
+@pytest.mark.parametrize("faults, silent", [("", None), (f"unplug=3@{FAULT_AT}", 3)])
+def test_an_scs_head_reads_its_servos_in_turn_and_ends_in_the_safe_pose(tmp_path, faults, silent):
+    params = load_default_params("it")
+    path = tmp_path / "scs-head.yaml"
+    path.write_text(SCS_HEAD)
+    robot = load_robot(path, channels=params.channels)
+    traj = plan([Segment(lab, s, e) for lab, s, e in PHRASE], params, rate=robot.rate_hz)
+    cal = Calibration(robot, channels=traj.channels)
+    session, result, error = run((robot, cal, traj), faults)
+    if silent is None:
+        assert error is None and result.telemetry["telemetry_reads"] > 0
+        assert result.telemetry["missing_replies"] == 0
+    else:
+        assert isinstance(error, BusFault) and error.servo_id == silent
+        assert str(error).startswith("servo 'lower_lip' (id 3): stopped answering")
+    assert_safe_pose(session, cal, skip={silent} if silent else ())
