@@ -119,9 +119,10 @@ class FeetechBus(PacketBus):
             raise open_failure(port, e) from None
         self._open = True
         self.trace = DriverTrace(trace_path) if trace_path else None
-        # Telemetry: 10 Hz where a read of every servo takes about a millisecond, 2 Hz below.
-        super().__init__(names, telemetry_hz=10.0 if telemetry_hz is None and self.baud >= 500_000
-                         else 2.0 if telemetry_hz is None else telemetry_hz, silent_limit=silent_limit)
+        if telemetry_hz is None:
+            # 10 Hz where a read of every servo takes about a millisecond on the wire, 2 Hz below.
+            telemetry_hz = 10.0 if self.baud >= 500_000 else 2.0
+        super().__init__(names, telemetry_hz=telemetry_hz, silent_limit=silent_limit)
         self._turn = 0                     # SCS: the next servo to read in turn
         self._budget_s = float("inf")      # SCS: this frame's budget, for how many fit
         self._pending: tuple[list[int], str] | None = None    # a SYNC_READ in flight (ids, item)
@@ -153,11 +154,15 @@ class FeetechBus(PacketBus):
                            f"{COMM_NAMES.get(result, result)})", servo_id, "silent", answering=False)
         self._check_error_byte(servo_id, error)
 
-    def _read(self, servo_id: int, address: int, size: int) -> tuple[list[int], int] | None:
-        """One READ: (bytes, status error byte), or None when no good reply came."""
+    def _read(self, servo_id: int, address: int, size: int,
+              counted: bool = True) -> tuple[list[int], int] | None:
+        """One READ: (bytes, status error byte), or None when no good reply came (counted among
+        the ridden-out trouble unless `counted` is False: a ping's retries are not telemetry)."""
         data, result, error = self._ph.readTxRx(self._port, servo_id, address, size)
         if result == sdk.COMM_SUCCESS and len(data) == size:
             return list(data), error
+        if not counted:
+            return None
         self.counters["missing_replies"] += 1
         if result == sdk.COMM_RX_CORRUPT:
             self.counters["corrupt_replies"] += 1
@@ -184,7 +189,7 @@ class FeetechBus(PacketBus):
                 _, result, _ = self._ph.txRxPacket(self._port, [0xFF, 0xFF, i, 2, sdk.INST_PING, 0])
                 if result != sdk.COMM_SUCCESS:
                     continue
-                got = self._read(i, self.table.model_number, 2)
+                got = self._read(i, self.table.model_number, 2, counted=False)
                 if got is not None:
                     found[i] = from_bytes(got[0], self.table, sign_bit=None)
                     break
