@@ -3,10 +3,12 @@
 Memory is bytes as the servo stores them: 16-bit items little-endian on STS/SMS and big-endian on
 SCS, signed items sign-magnitude (`|v|` with the item's sign bit set, never two's complement).
 Rules (docs/hardware.md, "Feetech bus servos"):
-- A write outside an item's range is clamped to it (the servo does not refuse it); a Goal_Position
-  is clamped to Min/Max_Position_Limit. A write that starts inside an item, or to a read-only or
-  unknown address, changes nothing.
-- EEPROM (addresses below 40) takes effect at once; it survives a power cycle only if Lock was 0.
+- A Goal_Position is clamped to Min/Max_Position_Limit. Where Feetech's documents are silent the
+  simulator chooses: any other value outside its item's range is clamped too (the status byte has
+  no range-error bit to refuse it with), and a write that starts inside an item, or to a
+  read-only or unknown address, changes nothing.
+- EEPROM (addresses below 40) takes effect at once; it survives a power cycle only if Lock was 0
+  (Feetech's "unlock, write, lock" for saving an ID).
 - Torque_Enable 1 drives the horn to Goal_Position (which powers up as the present position);
   0 lets it go limp; 128 makes the present position read 2048 (Homing_Offset) and keeps torque.
 - Goal_Velocity limits the speed (0: the motor's own), Acceleration the ramp (0: none).
