@@ -1,4 +1,4 @@
-"""The small interface every bus driver implements (Dynamixel, Maestro, SSC-32).
+"""The small interface every bus driver implements (Dynamixel, Feetech, Maestro, SSC-32).
 
 Values are device units (ticks, quarter-microseconds, microseconds) keyed by servo id/channel.
 Drivers never clamp or calibrate: that is `calib`'s job, done before values reach a driver.
