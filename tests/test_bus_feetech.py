@@ -264,3 +264,29 @@ def test_the_shipped_feetech_head_loads_with_the_family_s_defaults():
     # Datasheet dynamics: 0.222 s/60 deg = 3075 steps/s no-load, derated to 85 % under load.
     assert jaw.dynamics.speed == pytest.approx(4096 * 60 / 0.222 / 360 * 0.85)
     assert jaw.dynamics.lag_s == 0.006
+
+
+@pytest.mark.parametrize("family, wire", [
+    # The document's example: SYNC_WRITE addr 42, len 2, {1: 1000, 2: 3000}, little-endian (STS)...
+    ("sts", "fffffe0a832a0201e80302b80b97"),
+    # ... and the same goals big-endian (SCS): each value's high byte first, the checksum unchanged.
+    ("scs", "fffffe0a832a020103e8020bb897"),
+])
+def test_a_frame_is_the_document_s_sync_write_bytes(family, wire):
+    import os
+    import pty
+    import select
+    import tty
+    master, slave = pty.openpty()
+    tty.setraw(slave)
+    bus = FeetechBus(os.ttyname(slave), 1_000_000, family)
+    try:
+        bus.write_goals({1: 1000, 2: 3000})
+        got = b""
+        while select.select([master], [], [], 0.5)[0] and len(got) < len(wire) // 2:
+            got += os.read(master, 256)
+        assert got.hex() == wire
+    finally:
+        bus.close()
+        os.close(master)
+        os.close(slave)
