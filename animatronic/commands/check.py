@@ -6,9 +6,10 @@ The drive channels are checked against the parameter set's channels (the shipped
 unless `--params` is given). With `--port`, every servo is pinged and its model number (and, on a
 Dynamixel X-series bus, the position limits in its control table) compared with the file; any
 mismatch is an error (exit 2) after the whole report is printed. `--scan` also lists every id of
-the bus that answers, and its model (bus servos; a hobby controller answers for every channel). Below the table: the mm each
-servo's limits leave, the smallest lip aperture, the largest jaw opening and whether the lips can
-close; `warning:` lines (stderr, exit 0) only where something is wrong or surprising.
+the bus that answers, and its model (bus servos; a hobby controller answers for every channel).
+Below the table: the mm each servo's limits leave, the smallest lip aperture, the largest jaw
+opening and whether the lips can close; `warning:` lines (stderr, exit 0) only where something is
+wrong or surprising.
 """
 
 from __future__ import annotations
