@@ -33,7 +33,7 @@ def stream_once(head: str, rate: float, seconds: float) -> dict:
     from bench_stream import synthetic_trajectory
     from animatronic.paths import shipped
     from animatronic.simbus import open_robot_bus
-    from animatronic.stream.session import RobotSession
+    from animatronic.stream.session import RobotSession, unshaped
     from calib.robot import load_robot
     from calib.transmission import Calibration
 
@@ -41,7 +41,7 @@ def stream_once(head: str, rate: float, seconds: float) -> dict:
     cal = Calibration(robot)
     traj = synthetic_trajectory(seconds, rate, robot.channels)
     with RobotSession(robot, cal, opener=open_robot_bus, port="sim", log=lambda s: None) as session:
-        result = session.stream(traj, status=False)
+        result = session.stream(unshaped(traj, cal, robot), status=False)
     s = result.stats
     p50, p99 = s.period_jitter_ms()
     return dict(late=s.late, skipped=s.skipped, sent=s.frames_sent, total=s.frames_total, p50=p50,

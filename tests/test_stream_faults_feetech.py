@@ -20,7 +20,7 @@ from animatronic.errors import FaultError
 from animatronic.paths import shipped
 from animatronic.segments import Segment
 from animatronic.simbus import open_robot_bus
-from animatronic.stream.session import RobotSession
+from animatronic.stream.session import RobotSession, unshaped
 from calib.robot import load_robot
 from calib.transmission import Calibration
 
@@ -47,7 +47,7 @@ def run(setup, faults: str):
     error = result = None
     try:
         with session:
-            result = session.stream(traj, status=False)
+            result = session.stream(unshaped(traj, cal, robot), status=False)
     except FaultError as e:
         error = e
     assert {t for t in threading.enumerate() if t.is_alive()} <= before, "a thread outlived the session"
