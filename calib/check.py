@@ -104,7 +104,10 @@ def reach_report(robot: Robot, cal: Calibration | None = None) -> tuple[list[str
 def robot_summary(robot: Robot, port: str | None = None) -> str:
     b = robot.bus if port is None else dataclasses.replace(robot.bus, port=port)
     proto = f", protocol {b.protocol}" if b.protocol is not None else ""
-    return (f"robot '{robot.name}' ({robot.path}): {b.kind} bus on {b.port}, {b.baud} baud{proto}; "
+    line = f"{b.baud} baud{proto}"
+    if b.i2c is not None:       # an I2C board: no baud, its bus, address and pulse rate instead
+        line = f"I2C bus {b.i2c.i2c_bus} address 0x{b.i2c.address:02X}, {b.i2c.pwm_hz:g} Hz pulses"
+    return (f"robot '{robot.name}' ({robot.path}): {b.kind} bus on {b.port}, {line}; "
             f"{robot.rate_hz:g} Hz, lead {robot.lead_s:g} s, on exit: {robot.on_exit}; "
             f"{len(robot.servos)} servo{'s' if len(robot.servos) != 1 else ''}"
             + ("".join(f"; {k} {v:g} mm" for k, v in robot.fapu.items()) if robot.fapu else ""))

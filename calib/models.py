@@ -21,10 +21,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-BUS_KINDS: tuple[str, ...] = ("dynamixel", "maestro", "ssc32")
+BUS_KINDS: tuple[str, ...] = ("dynamixel", "maestro", "ssc32", "pca9685")
 
 #: What one device unit is, per bus kind (used in messages and tables).
-UNIT_NAMES: dict[str, str] = {"dynamixel": "ticks", "maestro": "quarter-µs", "ssc32": "µs"}
+UNIT_NAMES: dict[str, str] = {"dynamixel": "ticks", "maestro": "quarter-µs", "ssc32": "µs", "pca9685": "µs"}
 
 
 @dataclass(frozen=True)
@@ -78,7 +78,7 @@ _DYNAMIXEL = (
     ServoModel("AX-12A", "dynamixel", (1,), 12, 0, 1023, _rpm_to_ticks(59, 1024 * 360 / 300), 2, 20, 6, True),
 )
 
-# Hobby servos: (name, seconds per 60 degrees at 4.8 V). Pulse range 500..2500 µs on both controllers.
+# Hobby servos: (name, seconds per 60 degrees at 4.8 V). Pulse range 500..2500 µs on every controller.
 # `hobby` and `hobby-fast` are the generic models the simulator (firmware_sim.hobby) knows.
 _HOBBY = (("hobby", 0.12), ("hobby-fast", 0.06), ("SG90", 0.10), ("MG90S", 0.10), ("MG996R", 0.17))
 _PULSE_MIN_US, _PULSE_MAX_US = 500, 2500
@@ -90,12 +90,13 @@ def _hobby(name: str, s_per_60: float, kind: str) -> ServoModel:
     speed_us = _US_PER_60_DEG / s_per_60
     return ServoModel(name, kind, (), 0, _PULSE_MIN_US * scale, _PULSE_MAX_US * scale, speed_us * scale,
                       jog_fine=5 * scale, jog_coarse=50 * scale, margin=10 * scale,
-                      # A Maestro reports only the pulse it is sending, an SSC-32 likewise: no feedback.
+                      # A Maestro reports only the pulse it is sending, an SSC-32 and a PCA9685
+                      # likewise: no feedback.
                       has_feedback=False)
 
 
 MODELS: dict[tuple[str, str], ServoModel] = {(m.kind, m.name): m for m in _DYNAMIXEL}
-for _kind in ("maestro", "ssc32"):
+for _kind in ("maestro", "ssc32", "pca9685"):
     for _name, _s in _HOBBY:
         MODELS[(_kind, _name)] = _hobby(_name, _s, _kind)
 

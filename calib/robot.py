@@ -10,6 +10,10 @@ Unknown keys are errors too, so a typo (`neutal:`) never passes silently.
 Defaults (documented for users in the shipped examples):
 - `bus.port`: "sim"; `bus.baud`: dynamixel 57600 (the X series' factory setting), maestro 115200,
   ssc32 9600 (the SSC-32U's factory setting); `bus.protocol` (dynamixel only): 2.
+- pca9685 (an I2C board, no baud): `bus.i2c_bus` 1 (the Raspberry Pi's header pins: /dev/i2c-1),
+  `bus.address` 0x40 (0x40-0x7F by the address jumpers), `bus.pwm_hz` 50, `bus.oscillator_hz`
+  25000000 (the chip's nominal clock; real boards run 23-27 MHz). `bus.port` "sim" or, on the
+  hardware, `i2c` (the node of `i2c_bus`) or a /dev/i2c-N path.
 - `rate_hz`: 100 (at most 1000); `lead_s`: 0.0; `on_exit`: hold.
 - `neutral_speed` (device units/s, the gentle move to neutral at start, exit and on faults):
   dynamixel protocol 2: 400 ticks/s (~35 deg/s), protocol 1 (AX-12A): 120 units/s (~35 deg/s),
@@ -41,9 +45,13 @@ DEFAULT_CHANNELS: tuple[str, ...] = ("ULO", "LLO", "ULP", "LLP", "LW", "JO")
 DYNAMIXEL_BAUDS = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000, 576000, 921600,
                    1000000, 1152000, 2000000, 2500000, 3000000, 3500000, 4000000)
 SSC32_BAUDS = (2400, 9600, 38400, 115200)
-DEFAULT_BAUD = {"dynamixel": 57600, "maestro": 115200, "ssc32": 9600}
-#: Highest ID / channel number per bus kind (Dynamixel 0-252; Mini Maestro 24 channels; SSC-32 32).
-MAX_ID = {"dynamixel": 252, "maestro": 23, "ssc32": 31}
+#: pca9685: the I2C clock (the Raspberry Pi's default 100 kHz), which sets the simulator's bus time.
+DEFAULT_BAUD = {"dynamixel": 57600, "maestro": 115200, "ssc32": 9600, "pca9685": 100000}
+#: Highest ID / channel number per bus kind (Dynamixel 0-252; Mini Maestro 24 channels; SSC-32 32;
+#: PCA9685 16).
+MAX_ID = {"dynamixel": 252, "maestro": 23, "ssc32": 31, "pca9685": 15}
+#: The PCA9685's bus keys and their defaults (see the module docstring).
+I2C_DEFAULTS = {"i2c_bus": 1, "address": 0x40, "pwm_hz": 50.0, "oscillator_hz": 25_000_000.0}
 ON_EXIT = ("hold", "release")
 
 #: Calibration points are millimetres of a face: anything beyond a metre is a typo, and points
@@ -54,7 +62,7 @@ MIN_MM_SPACING = 1e-6
 MAX_WEIGHT = 1000.0
 
 _TOP_KEYS = {"name", "description", "bus", "rate_hz", "lead_s", "on_exit", "neutral_speed", "servos", "fapu"}
-_BUS_KEYS = {"kind", "port", "baud", "protocol"}
+_BUS_KEYS = {"kind", "port", "baud", "protocol", *I2C_DEFAULTS}
 _SERVO_KEYS = {"id", "model", "drive", "calibration", "limits", "neutral", "max_speed", "dynamics"}
 #: Beyond these a dynamics value is a typo (units/s, units/s^2, s); the lag of a servo worth
 #: streaming to is well under a second.
@@ -72,14 +80,24 @@ def default_neutral_speed(kind: str, protocol: int | None) -> float:
 
 
 @dataclass(frozen=True)
+class I2CConfig:
+    """The I2C half of a pca9685 `bus:` section."""
+    i2c_bus: int = 1               # /dev/i2c-N
+    address: int = 0x40            # 7-bit address set by the board's jumpers
+    pwm_hz: float = 50.0           # the servo pulses' repetition rate
+    oscillator_hz: float = 25_000_000.0   # the chip's clock, for boards that are off nominal
+
+
+@dataclass(frozen=True)
 class BusConfig:
     """The `bus:` section of a robot file."""
-    kind: str                 # dynamixel | maestro | ssc32
+    kind: str                 # dynamixel | maestro | ssc32 | pca9685
     port: str                 # a device path or "sim"
     baud: int
     protocol: int | None      # 1 or 2 for dynamixel; None for the hobby controllers
     #: Where `port` came from, for error messages: the file's key, or the option the user typed.
     port_from: str = "bus.port"
+    i2c: I2CConfig | None = None   # pca9685 only
 
 
 @dataclass(frozen=True)
@@ -175,6 +193,12 @@ def _load_bus(w: _Where, doc: Any) -> BusConfig:
     port = bus.get("port", "sim")
     if not isinstance(port, str) or not port:
         raise w.error(f"must be a device path or 'sim', not {port!r}", bus, "port", what="bus: port")
+    i2c_keys = [k for k in I2C_DEFAULTS if k in bus]
+    if kind != "pca9685" and i2c_keys:
+        raise w.error("only an I2C (pca9685) bus has this key", bus, i2c_keys[0], what=f"bus: {i2c_keys[0]}")
+    if kind == "pca9685" and "baud" in bus:
+        raise w.error("an I2C bus has no baud rate here (its clock is the kernel's: dtparam=i2c_arm_baudrate "
+                      "on a Raspberry Pi)", bus, "baud", what="bus: baud")
     baud = bus.get("baud", DEFAULT_BAUD[kind])
     if isinstance(baud, bool) or not isinstance(baud, int) or baud <= 0:
         raise w.error(f"must be a positive integer, not {baud!r}", bus, "baud", what="bus: baud")
@@ -190,7 +214,37 @@ def _load_bus(w: _Where, doc: Any) -> BusConfig:
         protocol = int(protocol)
     elif "protocol" in bus:
         raise w.error("only Dynamixel buses have a protocol version", bus, "protocol", what="bus: protocol")
-    return BusConfig(kind=kind, port=port, baud=int(baud), protocol=protocol)
+    i2c = _load_i2c(w, bus) if kind == "pca9685" else None
+    return BusConfig(kind=kind, port=port, baud=int(baud), protocol=protocol, i2c=i2c)
+
+
+def _load_i2c(w: _Where, bus: Any) -> I2CConfig:
+    n = bus.get("i2c_bus", I2C_DEFAULTS["i2c_bus"])
+    if isinstance(n, bool) or not isinstance(n, int) or not 0 <= n <= 255:
+        raise w.error(f"must be the number N of /dev/i2c-N, not {n!r}", bus, "i2c_bus", what="bus: i2c_bus")
+    address = bus.get("address", I2C_DEFAULTS["address"])
+    if isinstance(address, bool) or not isinstance(address, int) or not 0x40 <= address <= 0x7F:
+        raise w.error(f"must be the board's 7-bit address 0x40-0x7F (set by its A0-A5 jumpers), not {address!r}",
+                      bus, "address", what="bus: address")
+    if address in (0x70, 0x78, 0x7C):
+        raise w.error(f"0x{address:02X} is the PCA9685's All Call / reserved address, which every board "
+                      "answers: set the jumpers to another", bus, "address", what="bus: address")
+    port = bus.get("port", "sim")
+    if port not in ("sim", "i2c") and not str(port).startswith("/dev/"):
+        raise w.error(f"must be 'sim', 'i2c' (/dev/i2c-{n}) or a /dev/i2c-N path, not {port!r}",
+                      bus, "port", what="bus: port")
+    values = {}
+    for key, lo, hi in (("pwm_hz", 24.0, 1526.0), ("oscillator_hz", 1e6, 50e6)):
+        v = bus.get(key, I2C_DEFAULTS[key])
+        if not _finite(v) or not lo <= v <= hi:
+            raise w.error(f"must be a number of Hz from {lo:g} to {hi:g}, not {v!r}", bus, key, what=f"bus: {key}")
+        values[key] = float(v)
+    # PRE_SCALE = round(f_osc / (4096 f)) - 1 must be 3..255 (docs/hardware.md#pca9685).
+    prescale = round(values["oscillator_hz"] / (4096 * values["pwm_hz"])) - 1
+    if not 3 <= prescale <= 255:
+        raise w.error(f"{values['pwm_hz']:g} Hz needs a prescale of {prescale}, outside 3..255 at "
+                      f"{values['oscillator_hz']:g} Hz of oscillator", bus, "pwm_hz", what="bus: pwm_hz")
+    return I2CConfig(i2c_bus=int(n), address=int(address), **values)
 
 
 def _positive(w: _Where, doc: Any, key: str, default: float, allow_zero: bool = False) -> float:

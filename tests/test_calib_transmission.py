@@ -17,7 +17,7 @@ from hypothesis.extra.numpy import arrays
 from animatronic.errors import ConfigError
 from animatronic.paths import shipped
 from calib import models
-from calib.robot import Robot, load_robot
+from calib.robot import MAX_ID, Robot, load_robot
 from calib.reach import servo_travel
 from calib.transmission import Calibration
 
@@ -159,7 +159,7 @@ def robot_files(draw: st.DrawFn) -> Robot:
     kind = draw(st.sampled_from(models.BUS_KINDS))
     protocol = draw(st.sampled_from([1, 2])) if kind == "dynamixel" else None
     n = draw(st.integers(1, 4))
-    ids = draw(st.lists(st.integers(0, 20), min_size=n, max_size=n, unique=True))
+    ids = draw(st.lists(st.integers(0, min(20, MAX_ID[kind])), min_size=n, max_size=n, unique=True))
     bus = {"kind": kind, "port": "sim"} | ({"protocol": protocol} if protocol else {})
     doc = {"name": "prop", "bus": bus,
            "servos": {f"s{k}": draw(servo_docs(kind, i, protocol)) for k, i in enumerate(ids)}}

@@ -15,7 +15,7 @@ from typing import Any
 from animatronic.bus.base import StreamingBus
 from animatronic.errors import BusError, ConfigError
 
-KINDS = ("dynamixel", "maestro", "ssc32")
+KINDS = ("dynamixel", "maestro", "ssc32", "pca9685")
 
 
 def _driver(kind: str, port: str, baud: int, protocol: int | None, names: dict[int, str],
@@ -53,6 +53,11 @@ def open_bus(bus_config: Any, servos: Mapping[str, Any], sim_faults: str | None 
     if sim_faults:
         raise ConfigError("--sim-faults: only with --port sim (real hardware makes its own faults)")
     names = {s.id: name for name, s in servos.items()}
+    if bus_config.kind == "pca9685":
+        # An I2C board: the transport is smbus2 on /dev/i2c-N (the simulator passes its own).
+        from animatronic.bus.pca9685 import device_path, open_i2c, pca9685_bus
+        path = device_path(port, bus_config.i2c.i2c_bus)
+        return pca9685_bus(open_i2c(path), bus_config, names, path, trace_path)
     try:
         return _driver(bus_config.kind, port, bus_config.baud, bus_config.protocol, names, trace_path)
     except BusError as e:
@@ -66,6 +71,10 @@ def open_bus(bus_config: Any, servos: Mapping[str, Any], sim_faults: str | None 
 def silence_hint(bus_config: Any) -> str:
     """Why no servo at all may answer: the line settings tried, and what else they could be."""
     line = f"{bus_config.baud} baud"
+    if bus_config.kind == "pca9685":
+        i2c = bus_config.i2c
+        return (f"; nothing acknowledges address 0x{i2c.address:02X} on I2C bus {i2c.i2c_bus}: check "
+                f"SDA, SCL, VCC and GND, the address jumpers (bus.address), and `i2cdetect -y {i2c.i2c_bus}`")
     if bus_config.kind == "dynamixel":
         tried = bus_config.protocol or 2
         return (f"; tried Dynamixel protocol {tried} at {line}: servos set to protocol {3 - tried} "

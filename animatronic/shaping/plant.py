@@ -9,7 +9,10 @@ dynamics) plus what the controller does with a frame:
   the frame (half a frame, like a Dynamixel), and goes out with the channel's next pulse, one every
   `PULSE_PERIOD_S` (half of one on average);
 - SSC-32: each frame is a group move with T = the frame period, a linear ramp from the last pulse to
-  the new one over one period, which its pulses sample as they go: exactly one frame late.
+  the new one over one period, which its pulses sample as they go: exactly one frame late;
+- PCA9685: like the Maestro at speed 0: the frame's pulse widths are taken at the I2C STOP, held
+  for the frame, and go out from the start of the next PWM period (half of one on average; its
+  period is `PULSE_PERIOD_S` at the usual 50 Hz).
 
 Behind that the horn moves at most at the servo's `speed` and changes speed at most by its `accel`
 (a rate limiter, so goals that ask for more than the servo can do are predicted as what it does), and
@@ -31,7 +34,7 @@ if TYPE_CHECKING:
     from calib.transmission import Calibration
 
 #: The controller's share of the delay, in frames (see the module docstring).
-HOLD_FRAMES = {"dynamixel": 0.5, "maestro": 0.5, "ssc32": 1.0}
+HOLD_FRAMES = {"dynamixel": 0.5, "maestro": 0.5, "ssc32": 1.0, "pca9685": 0.5}
 #: The prediction integrates each horn's motion in steps of at most this (s), and at least this many
 #: per frame: 5 ms at 100 Hz, 6.7 ms at 50 Hz. With the braking speed exact for the step (below),
 #: that is as close to the continuous motion (0.06-0.14 mm RMS on the shipped heads' shaped
@@ -41,7 +44,7 @@ MIN_SUBSTEPS = 2
 #: Hobby servo pulses repeat every 20 ms (the Maestro's default period; analog servos expect 50 Hz).
 PULSE_PERIOD_S = 0.020
 #: ... and the share of that period a new target waits for its pulse, on average, per controller.
-PULSE_WAIT = {"dynamixel": 0.0, "maestro": 0.5, "ssc32": 0.0}
+PULSE_WAIT = {"dynamixel": 0.0, "maestro": 0.5, "ssc32": 0.0, "pca9685": 0.5}
 
 
 @dataclass(frozen=True)
