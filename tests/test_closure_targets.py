@@ -5,7 +5,10 @@ in /p b m/, streamed with shaping on through `--port sim` on every shipped head.
 - Closure of /p b m/ (lip aperture ULO + LLO <= 0.5 mm inside the acoustic segment): 100 % at 1x
   and 1.5x on every head; at 2x 100 % on the Dynamixel head and at least 27 of 29 (the same share
   of the English text's 34) on the hobby heads.
-- Model fidelity: the shaper's predicted motion within 0.3 mm RMS of the present positions.
+- Model fidelity: the shaper's predicted motion within 0.3 mm RMS of the present positions; on the
+  PCA9685 head up to a constant delay of at most one PWM period (its outputs change at the start of
+  the board's next period, whose phase against the frames nobody knows: the planner takes half a
+  period, the simulator's exact 25 MHz clock keeps one phase for a whole run).
 
 Each utterance is streamed once (real time, ~2.5 minutes in all) and shared by both tests.
 
@@ -31,7 +34,9 @@ from animatronic.engine.params import load_default_params
 from calib.robot import load_robot
 
 ROOT = Path(__file__).resolve().parents[1]
-HEADS = ("dynamixel", "maestro", "ssc32")
+HEADS = ("dynamixel", "maestro", "ssc32", "pca9685")
+#: Heads whose fidelity is judged up to a constant delay (see the PCA9685 fidelity test below).
+PHASE_FREE = ("pca9685",)
 SPEEDS = (1.0, 1.5, 2.0)
 FIDELITY_MM = 0.3
 
@@ -78,7 +83,7 @@ def closure_cases():
 
 
 def fidelity_cases():
-    for head in HEADS:
+    for head in (h for h in HEADS if h not in PHASE_FREE):
         for speed in SPEEDS:
             marks = []
             if (head, speed) in FIDELITY_NOT_YET:
@@ -116,7 +121,7 @@ def closes_enough(run, head: str, speed: float) -> bool:
 
 def meets_targets(run, lang: str, head: str, speed: float) -> bool:
     """Every target this run is judged on: closures, and on the Italian paragraph the fidelity."""
-    return closes_enough(run, head, speed) and (lang != "it" or run.fidelity_rmse_mm <= FIDELITY_MM)
+    return closes_enough(run, head, speed) and (lang != "it" or fidelity(run, head)[0] <= FIDELITY_MM)
 
 
 def judge(run, ok: bool, measured: str) -> None:
@@ -149,3 +154,38 @@ def test_servos_close_the_lips(runs, lang, head, speed):
 def test_predicted_motion_matches_the_simulated_servos(runs, head, speed):
     run = runs("it", head, speed)
     judge(run, run.fidelity_rmse_mm <= FIDELITY_MM, f"predicted vs achieved: {run.fidelity_rmse_mm:.3f} mm RMS")
+
+
+#: The constant delays the PCA9685 fidelity is judged over (s): up to a PWM period either way.
+PHASE_SHIFTS = [k * 0.0025 for k in range(-8, 9)]
+
+
+def fidelity(run, head: str) -> tuple[float, float]:
+    """(predicted vs achieved, mm RMS; the constant delay it is measured at, s): no delay, except
+    on the PHASE_FREE heads, where the best of PHASE_SHIFTS."""
+    if head not in PHASE_FREE:
+        return run.fidelity_rmse_mm, 0.0
+    from animatronic.shaping.achieved import rms_mm
+    from animatronic.trajectory import Trajectory
+    from calib.transmission import Calibration
+
+    params = load_default_params("it")
+    robot = load_robot(ROOT / "config" / "robots" / f"{head}-head.yaml", channels=params.channels)
+    cal = Calibration(robot, channels=params.channels)
+    start, end = float(run.plan.times[0]) + 0.02, float(run.plan.times[-1]) - 0.02
+    a = run.achieved
+    return min((rms_mm(run.predicted, Trajectory(a.times - s, a.values, a.channels), cal, start, end), s)
+               for s in PHASE_SHIFTS)
+
+
+@pytest.mark.parametrize("speed", SPEEDS, ids=[f"pca9685-{s:g}x" for s in SPEEDS])
+def test_predicted_motion_matches_the_pca9685_up_to_its_pwm_phase(runs, speed):
+    """The board takes a frame's pulses at the next start of its PWM period (20 ms at 50 Hz), at a
+    phase to the frames that no one knows and that drifts with the board's clock (the planner
+    takes the mean, half a period). On the simulator's exact clock the phase stays put for a
+    run, so the run's motion is the prediction shifted by a constant of at most one period: the
+    fidelity is judged at the best such shift."""
+    run = runs("it", "pca9685", speed)
+    best, shift = fidelity(run, "pca9685")
+    judge(run, best <= FIDELITY_MM, f"predicted vs achieved: {best:.3f} mm RMS at the best constant delay "
+                                    f"({shift * 1000:+.1f} ms; {run.fidelity_rmse_mm:.3f} mm without)")

@@ -14,7 +14,7 @@ DEFAULT_IDS = {"dynamixel": "1", "maestro": "0", "ssc32": "0"}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("kind", nargs="?", choices=("dynamixel", "maestro", "ssc32"),
+    parser.add_argument("kind", nargs="?", choices=("dynamixel", "maestro", "ssc32", "pca9685"),
                         help="which firmware to simulate (default: the robot file's bus kind)")
     parser.add_argument("--robot", metavar="ROBOT.yaml", help="simulate the servos this robot file lists")
     parser.add_argument("--ids", metavar="1,2,3", help="servo ids (Maestro/SSC-32: channels)")
@@ -76,6 +76,11 @@ def _specs(args: argparse.Namespace):
             specs = scenario.servos
     if kind is None:
         raise ConfigError("sim: say which bus to simulate: dynamixel, maestro or ssc32 (or give --robot)")
+    if kind == "pca9685":
+        # smbus2 opens only the kernel's i2c-dev nodes: no pseudo-terminal can stand in for one.
+        raise ConfigError("sim: a PCA9685 is an I2C board, and no pseudo-terminal can stand in for "
+                          "/dev/i2c-N: use --port sim on say, stream, check or calibrate, which runs "
+                          "the simulated board in the same process (docs/hardware.md#pca9685)")
     if args.ids is not None or not specs:
         model = args.model or ("AX-12A" if kind == "dynamixel" and protocol == 1 else DEFAULT_MODEL[kind])
         specs = [SimServoSpec(id=i, model=model, position=args.position)

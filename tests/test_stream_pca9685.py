@@ -1,0 +1,118 @@
+"""The PCA9685 head streamed through `--port sim` (the register-level board in-process, the same
+driver as on /dev/i2c-N): within limits and back at neutral; homing from a board that powered up
+with its outputs off; and the faults, which end in the safe pose: the board vanishing
+mid-utterance (nothing can be driven any more: the run ends naming the bus, the servos limp,
+nothing left running) and a brown-out (the board set up again, every servo brought to neutral)."""
+
+from __future__ import annotations
+
+import csv
+import threading
+
+import numpy as np
+import pytest
+
+from animatronic.bus.base import BusFault
+from animatronic.engine.params import load_default_params
+from animatronic.errors import FaultError
+from animatronic.paths import shipped
+from animatronic.simbus import open_robot_bus
+from animatronic.stream.session import RobotSession
+from animatronic.trajectory import Trajectory
+from calib.robot import load_robot
+from calib.transmission import Calibration
+
+
+def pca_run(tmp_path, faults: str | None = None, start: int | None = None, seconds: float = 1.2):
+    params = load_default_params("it")
+    robot = load_robot(shipped("robots", "pca9685-head.yaml"), channels=params.channels)
+    cal = Calibration(robot, channels=params.channels)
+    t = np.arange(0, seconds, 1 / robot.rate_hz)
+    values = np.zeros((len(t), len(params.channels)))
+    values[:, params.channels.index("JO")] = 6 * (1 - np.cos(2 * np.pi * 3 * t))
+    values[:, params.channels.index("LW")] = -3 * np.sin(2 * np.pi * 2 * t)
+    trace = tmp_path / "trace.csv"
+    notes: list[str] = []
+    before = {th for th in threading.enumerate() if th.is_alive()}
+    session = RobotSession(robot, cal, opener=open_robot_bus, port="sim", trace_path=str(trace),
+                           sim_faults=faults, log=notes.append,
+                           sim_start=None if start is None else {i: start for i in cal.ids})
+    error = None
+    try:
+        with session:
+            session.stream(Trajectory(t, values, params.channels), status=False)
+    except FaultError as e:
+        error = e
+    assert {th for th in threading.enumerate() if th.is_alive()} <= before, "a thread outlived the session"
+    assert session.bus is None
+    with open(trace, newline="") as f:
+        rows = [(float(a), int(b), c, float(d)) for a, b, c, d in list(csv.reader(f))[1:]]
+    return session, robot, cal, rows, error, "".join(notes)
+
+
+def test_the_head_streams_within_limits_and_ends_at_neutral(tmp_path):
+    session, robot, cal, rows, error, _ = pca_run(tmp_path)
+    assert error is None
+    for j, i in enumerate(cal.ids):
+        goals = [v for _, s, c, v in rows if s == i and c == "goal"]
+        assert len(goals) > 50
+        # The trace's goals are the pulses the board generates: whole counts of 4.88 µs.
+        assert all(cal.lo[j] - 5 <= g <= cal.hi[j] + 5 for g in goals)
+        assert abs(goals[-1] - cal.neutral[j]) <= 3
+        assert abs(session.sim.servo(i).present_position - cal.neutral[j]) <= 25
+        assert session.sim.servo(i).torque_enabled           # on_exit: hold
+
+
+def test_a_board_powered_up_with_outputs_off_says_so_and_each_servo_goes_at_its_own_speed(tmp_path):
+    session, robot, cal, rows, error, notes = pca_run(tmp_path, start=1800, seconds=0.2)
+    assert error is None
+    assert "does not know where the servos are" in notes
+    voice = next(t for t, _, c, _ in rows if c == "voice_start")
+    for j, i in enumerate(cal.ids):
+        present = [(t, v) for t, s, c, v in rows if s == i and c == "present" and t <= voice]
+        first_goal, pulse = next((t, v) for t, s, c, v in rows if s == i and c == "goal")
+        # Limp where it was until the first pulse (neutral: nothing else is sent while the board
+        # does not know where the servo is), then at neutral before the voice starts.
+        assert abs(pulse - cal.neutral[j]) <= 3
+        assert all(abs(v - 1800) <= 1 for t, v in present if t < first_goal)
+        assert abs(present[-1][1] - cal.neutral[j]) <= robot.servos[cal.servo_names[j]].dynamics.deadband + 5
+
+
+def test_the_board_vanishing_mid_utterance_ends_the_run_naming_the_bus_and_the_servos_go_limp(tmp_path):
+    session, robot, cal, rows, error, notes = pca_run(tmp_path, faults="unplug=64@0.8")
+    assert isinstance(error, BusFault)
+    assert str(error).startswith("bus sim (PCA9685 at 0x40): input/output failed: Remote I/O error")
+    assert error.servo_id is None and not error.answering
+    assert any(c == "unplug" and s == -1 for _, s, c, _ in rows)
+    assert "does not answer: left where it is" in notes
+    assert not any(session.sim.servo(i).torque_enabled for i in cal.ids)
+
+
+def test_a_brownout_mid_utterance_ends_the_run_with_every_servo_brought_to_neutral(tmp_path):
+    session, robot, cal, rows, error, notes = pca_run(tmp_path, faults="brownout=0.8")
+    assert isinstance(error, BusFault) and error.kind == "reset"
+    assert "the board restarted (MODE1 0x11: asleep" in str(error)
+    reset = next(t for t, _, c, _ in rows if c == "brownout")
+    for j, i in enumerate(cal.ids):
+        # Set up again after the reset: pulses again, and the last of them neutral.
+        goals = [v for t, s, c, v in rows if s == i and c == "goal" and t > reset]
+        assert goals and abs(goals[-1] - cal.neutral[j]) <= 3
+        assert abs(session.sim.servo(i).present_position - cal.neutral[j]) <= 25
+        assert session.sim.servo(i).torque_enabled
+
+
+def test_a_noisy_bus_is_ridden_out(tmp_path):
+    session, robot, cal, rows, error, _ = pca_run(tmp_path, faults="seed=3,drop=0.05")
+    assert error is None and session.sim.failed_transfers > 0
+    for j, i in enumerate(cal.ids):
+        assert abs(session.sim.servo(i).present_position - cal.neutral[j]) <= 25
+
+
+@pytest.mark.parametrize("spec, words", [("overload=0@1", "report no hardware errors"),
+                                         ("corrupt=0.1", "no replies to corrupt or delay"),
+                                         ("unplug=5@1", "no servo 5 on the bus, nor the board's address 64")])
+def test_faults_a_pca9685_cannot_have_are_refused(tmp_path, spec, words):
+    from animatronic.errors import ConfigError
+    with pytest.raises(ConfigError, match=words) as err:
+        pca_run(tmp_path, faults=spec)
+    assert str(err.value).startswith("--sim-faults: ")
