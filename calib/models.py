@@ -1,7 +1,7 @@
 """Servo model data: what each supported model can reach, in its bus's own units.
 
 Units are the device's own (HARDWARE.md): Dynamixel position ticks, Maestro quarter-microseconds,
-SSC-32 microseconds. Hobby servos have no model number and no feedback; their position is a pulse
+SSC-32 and PCA9685 microseconds. Hobby servos have no model number and no feedback; their position is a pulse
 width, so the same hobby model has a range of 2000..10000 on a Maestro and 500..2500 on an SSC-32.
 
 No-load speeds are the datasheet figures (ROBOTIS e-manual; hobby servo sellers' "s/60°" at 4.8 V,
@@ -32,7 +32,7 @@ class ServoModel:
     """One servo model on one kind of bus."""
 
     name: str
-    kind: str                      # dynamixel | maestro | ssc32
+    kind: str                      # dynamixel | maestro | ssc32 | pca9685
     protocols: tuple[int, ...]     # Dynamixel protocol versions the project drives it with; () for hobby
     model_number: int              # what a ping reports (0: the device has none)
     units_min: int                 # lowest position the model can be commanded to

@@ -27,6 +27,10 @@ in the module docstrings: `dynamixel/servo.py` (control-table rules), `dynamixel
 `dynamixel/protocol1.py`, `maestro.py`, `ssc32.py` (their common base: `controller.py`); physics in `physics.py` and `hobby.py`;
 faults in `faults.py`; scenario files in `scenario.py`; the trace in `trace.py`.
 
+The PCA9685 PWM board is an I2C device, which no pseudo-terminal can stand in for: its register
+model (`pca9685.py`) runs in the client's process behind an SMBus-shaped transport, with the same
+hobby-servo physics, trace and faults (`pca9685_bus.py`, `start_pca9685_sim`).
+
 Not simulated: Dynamixel operating modes other than position (the servo holds position), Drive
 Mode reverse, indirect addresses, Maestro scripts and per-channel settings other than the default
 range, SSC-32 discrete outputs and analog inputs. Instructions take effect when the simulator reads

@@ -240,3 +240,22 @@ def test_sleep_with_outputs_running_sets_restart_and_they_wait_for_it():
     assert chip.early_restarts == 1 and chip.outputs[0].pulse_at(0.25) is None
     chip.write(bytes([0x00, 0xA1]), 0.201)
     assert chip.outputs[0].pulse_at(0.25) == pytest.approx(307 * (0x1E + 1) / 25)   # prescale 30: 1.24 µs
+
+
+# ---- opening the real /dev/i2c-N through smbus2 ------------------------------------------------
+
+def test_a_missing_i2c_bus_says_how_to_enable_one(tmp_path, capsys):
+    from animatronic.cli import main
+    robot = tmp_path / "head.yaml"
+    from animatronic.paths import shipped
+    robot.write_text(shipped("robots", "pca9685-head.yaml").read_text().replace("i2c_bus: 1 ", "i2c_bus: 97 "))
+    assert main(["check", str(robot), "--port", "i2c"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: bus.i2c_bus: /dev/i2c-97 does not exist: enable I2C") and err.count("\n") == 1
+
+
+def test_a_port_that_is_no_i2c_bus_is_refused_by_smbus2():
+    from animatronic.bus.pca9685 import open_i2c
+    from animatronic.errors import BusError
+    with pytest.raises(BusError, match=r"cannot open /dev/null: .* \(not an I2C bus\?\)"):
+        open_i2c("/dev/null")          # smbus2's I2C_FUNCS ioctl fails on anything but i2c-dev

@@ -96,8 +96,8 @@ def _run_message(i2c_msg, address: int, run: list[int], counts: Mapping[int, tup
 
 
 def device_path(port: str, i2c_bus: int) -> str:
-    """The i2c-dev node a hardware port means: `/dev/i2c-<i2c_bus>`, or a path given as the port."""
-    return port if port.startswith("/") else f"/dev/i2c-{int(i2c_bus)}"
+    """The i2c-dev node a hardware port means: `i2c` is `/dev/i2c-<i2c_bus>`; anything else is a path."""
+    return f"/dev/i2c-{int(i2c_bus)}" if port == "i2c" else port
 
 
 def open_i2c(path: str) -> I2CTransport:

@@ -179,8 +179,8 @@ class RobotSession:
             span = float(np.max(self.stage.hi - self.stage.lo))
             settle(bus, self.ids, self.neutral, tolerance=25,
                    timeout_s=min(3.0, span / self.robot.neutral_speed))
-            if not bus.ramps_on_device:
-                # No speed limit on the board either (PCA9685): the servos are on their way at
+            if bus.zero_is_unknown and not bus.ramps_on_device:
+                # A pulse board without a speed limit (PCA9685): the servos are on their way at
                 # their own speed, and what the board reports is the pulse, not the horn. Say
                 # so, and give the slowest the time to cross its range before the stream starts.
                 self.log("note: the board does not know where the servos are (no pulses since it "
