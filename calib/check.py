@@ -105,8 +105,8 @@ def robot_summary(robot: Robot, port: str | None = None) -> str:
     b = robot.bus if port is None else dataclasses.replace(robot.bus, port=port)
     proto = f", protocol {b.protocol}" if b.protocol is not None else ""
     line = f"{b.baud} baud{proto}"
-    if b.i2c is not None:       # an I2C board: no baud, its bus, address and pulse rate instead
-        line = f"I2C bus {b.i2c.i2c_bus} address 0x{b.i2c.address:02X}, {b.i2c.pwm_hz:g} Hz pulses"
+    if not b.baud:      # a bus with no line rate (I2C): the family's own bus keys instead
+        line = ", ".join(f"{k} " + (f"0x{v:02X}" if k == "address" else f"{v:.10g}") for k, v in b.options.items())
     return (f"robot '{robot.name}' ({robot.path}): {b.kind} bus on {b.port}, {line}; "
             f"{robot.rate_hz:g} Hz, lead {robot.lead_s:g} s, on exit: {robot.on_exit}; "
             f"{len(robot.servos)} servo{'s' if len(robot.servos) != 1 else ''}"
@@ -132,7 +132,7 @@ def compare_with_bus(robot: Robot, pings: dict[int, int | None],
             out.append(BusFinding(name, False, f"id {s.id} does not answer"))
             continue
         if s.spec.model_number and number != s.spec.model_number:
-            found = models.by_model_number(number) or f"model number {number}"
+            found = models.by_model_number(number, robot.bus.kind) or f"model number {number}"
             out.append(BusFinding(name, False, f"id {s.id} is a {found}, the file says {s.model} "
                                                f"(model number {s.spec.model_number})"))
             continue

@@ -1,4 +1,4 @@
-"""The robot file (CONTRACT.md): dataclasses and the one validating loader, `load_robot`.
+"""The robot file (docs/cli.md, "Robot file"): dataclasses and the one validating loader, `load_robot`.
 
 Every check a robot file gets happens here, once, so every command refuses a bad file the same way:
 a `ConfigError` whose message names the file (and line), the servo and the key, e.g.
@@ -7,17 +7,17 @@ a `ConfigError` whose message names the file (and line), the servo and the key, 
 
 Unknown keys are errors too, so a typo (`neutal:`) never passes silently.
 
+What a bus kind accepts (its bauds, ids, models, the keys it adds to `bus:` and their checks)
+and its defaults are its family's record (`animatronic.families.<kind>`); this loader applies them.
+
 Defaults (documented for users in the shipped examples):
-- `bus.port`: "sim"; `bus.baud`: dynamixel 57600 (the X series' factory setting), maestro 115200,
-  ssc32 9600 (the SSC-32U's factory setting); `bus.protocol` (dynamixel only): 2.
-- pca9685 (an I2C board, no baud): `bus.i2c_bus` 1 (the Raspberry Pi's header pins: /dev/i2c-1),
-  `bus.address` 0x40 (0x40-0x7F by the address jumpers), `bus.pwm_hz` 50, `bus.oscillator_hz`
-  25000000 (the chip's nominal clock; real boards run 23-27 MHz). `bus.port` "sim" or, on the
-  hardware, `i2c` (the node of `i2c_bus`) or a /dev/i2c-N path.
+- `bus.port`: "sim"; `bus.baud`: the family's `default_baud` (dynamixel 57600, the X series'
+  factory setting; maestro 115200; ssc32 9600, the SSC-32U's factory setting); the family's own
+  `bus:` keys their defaults (`bus.protocol`, dynamixel only: 2).
 - `rate_hz`: 100 (at most 1000); `lead_s`: 0.0; `on_exit`: hold.
-- `neutral_speed` (device units/s, the gentle move to neutral at start, exit and on faults):
-  dynamixel protocol 2: 400 ticks/s (~35 deg/s), protocol 1 (AX-12A): 120 units/s (~35 deg/s),
-  maestro: 2000 quarter-µs/s, ssc32: 500 µs/s (both 500 µs/s, ~45 deg/s on a 180 deg servo).
+- `neutral_speed` (device units/s, the gentle move to neutral at start, exit and on faults): the
+  family's (dynamixel protocol 2: 400 ticks/s, ~35 deg/s; protocol 1, AX-12A: 120 units/s,
+  ~35 deg/s; maestro: 2000 quarter-µs/s, ssc32: 500 µs/s, both ~45 deg/s on a 180 deg servo).
 - a servo's `neutral`: the calibration curve's units at 0 mm (the rest pose), inside the limits.
 - a servo's `dynamics` (speed, accel, lag_s, deadband; device units and seconds): every key the
   block leaves out, or the whole block, from the model's datasheet table (`calib.models.DYNAMICS`).
@@ -33,25 +33,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import animatronic.families as families
 from animatronic.errors import ConfigError
 from calib import models
 from calib.models import ServoDynamics, ServoModel
 from calib.yamlio import line_of, node_line, read_yaml
 
-#: The engine's six channels (MODEL.md), used when no parameter set's channels are given.
+#: The engine's six channels (docs/model.md), used when no parameter set's channels are given.
 DEFAULT_CHANNELS: tuple[str, ...] = ("ULO", "LLO", "ULP", "LLP", "LW", "JO")
 
-#: dynamixel-sdk's PortHandler.setBaudRate accepts only these (HARDWARE.md).
-DYNAMIXEL_BAUDS = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000, 576000, 921600,
-                   1000000, 1152000, 2000000, 2500000, 3000000, 3500000, 4000000)
-SSC32_BAUDS = (2400, 9600, 38400, 115200)
-#: pca9685: the I2C clock (the Raspberry Pi's default 100 kHz), which sets the simulator's bus time.
-DEFAULT_BAUD = {"dynamixel": 57600, "maestro": 115200, "ssc32": 9600, "pca9685": 100000}
-#: Highest ID / channel number per bus kind (Dynamixel 0-252; Mini Maestro 24 channels; SSC-32 32;
-#: PCA9685 16).
-MAX_ID = {"dynamixel": 252, "maestro": 23, "ssc32": 31, "pca9685": 15}
-#: The PCA9685's bus keys and their defaults (see the module docstring).
-I2C_DEFAULTS = {"i2c_bus": 1, "address": 0x40, "pwm_hz": 50.0, "oscillator_hz": 25_000_000.0}
 ON_EXIT = ("hold", "release")
 
 #: Calibration points are millimetres of a face: anything beyond a metre is a typo, and points
@@ -62,7 +52,8 @@ MIN_MM_SPACING = 1e-6
 MAX_WEIGHT = 1000.0
 
 _TOP_KEYS = {"name", "description", "bus", "rate_hz", "lead_s", "on_exit", "neutral_speed", "servos", "fapu"}
-_BUS_KEYS = {"kind", "port", "baud", "protocol", *I2C_DEFAULTS}
+#: `bus:` keys: the common ones and every family's own (a key of another family gets its own message).
+_BUS_KEYS = {"kind", "port", "baud"} | {k.name for f in families.all_families() for k in f.bus_keys}
 _SERVO_KEYS = {"id", "model", "drive", "calibration", "limits", "neutral", "max_speed", "dynamics"}
 #: Beyond these a dynamics value is a typo (units/s, units/s^2, s); the lag of a servo worth
 #: streaming to is well under a second.
@@ -72,32 +63,22 @@ MAX_DYNAMICS = {"speed": 1e7, "accel": 1e9, "lag_s": 0.5}
 MAX_RATE_HZ = 1000.0
 
 
-def default_neutral_speed(kind: str, protocol: int | None) -> float:
+def default_neutral_speed(bus: "BusConfig") -> float:
     """Device units per second for the gentle move to neutral, when the file does not say."""
-    if kind == "dynamixel":
-        return 120.0 if protocol == 1 else 400.0
-    return 2000.0 if kind == "maestro" else 500.0
-
-
-@dataclass(frozen=True)
-class I2CConfig:
-    """The I2C half of a pca9685 `bus:` section."""
-    i2c_bus: int = 1               # /dev/i2c-N
-    address: int = 0x40            # 7-bit address set by the board's jumpers
-    pwm_hz: float = 50.0           # the servo pulses' repetition rate
-    oscillator_hz: float = 25_000_000.0   # the chip's clock, for boards that are off nominal
+    return families.get(bus.kind).neutral_speed(bus)
 
 
 @dataclass(frozen=True)
 class BusConfig:
     """The `bus:` section of a robot file."""
-    kind: str                 # dynamixel | maestro | ssc32 | pca9685
+    kind: str                 # a family's name (animatronic.families): dynamixel | maestro | ssc32 ...
     port: str                 # a device path or "sim"
-    baud: int
-    protocol: int | None      # 1 or 2 for dynamixel; None for the hobby controllers
+    baud: int                 # bits/s (0 for a family with no line rate)
+    protocol: int | None      # 1 or 2 for dynamixel; None for a family without the `protocol` key
     #: Where `port` came from, for error messages: the file's key, or the option the user typed.
     port_from: str = "bus.port"
-    i2c: I2CConfig | None = None   # pca9685 only
+    #: The family's own `bus:` keys (its record's `bus_keys`), validated, defaults filled in.
+    options: dict[str, Any] = field(default_factory=dict, hash=False)
 
 
 @dataclass(frozen=True)
@@ -187,64 +168,35 @@ def _load_bus(w: _Where, doc: Any) -> BusConfig:
         raise w.error("must be a mapping with kind, port, baud", doc, "bus", what="bus")
     _check_keys(w, bus, _BUS_KEYS, None, "bus")
     kind = bus.get("kind")
-    if kind not in models.BUS_KINDS:
-        raise w.error(f"unknown bus kind {kind!r} (expected one of: {', '.join(models.BUS_KINDS)})",
+    family = families.find(kind)
+    if family is None:
+        raise w.error(f"unknown bus kind {kind!r} (expected one of: {', '.join(families.names())})",
                       bus, "kind" if "kind" in bus else None, what="bus: kind")
     port = bus.get("port", "sim")
     if not isinstance(port, str) or not port:
         raise w.error(f"must be a device path or 'sim', not {port!r}", bus, "port", what="bus: port")
-    i2c_keys = [k for k in I2C_DEFAULTS if k in bus]
-    if kind != "pca9685" and i2c_keys:
-        raise w.error("only an I2C (pca9685) bus has this key", bus, i2c_keys[0], what=f"bus: {i2c_keys[0]}")
-    if kind == "pca9685" and "baud" in bus:
-        raise w.error("an I2C bus has no baud rate here (its clock is the kernel's: dtparam=i2c_arm_baudrate "
-                      "on a Raspberry Pi)", bus, "baud", what="bus: baud")
-    baud = bus.get("baud", DEFAULT_BAUD[kind])
-    if isinstance(baud, bool) or not isinstance(baud, int) or baud <= 0:
-        raise w.error(f"must be a positive integer, not {baud!r}", bus, "baud", what="bus: baud")
-    allowed = DYNAMIXEL_BAUDS if kind == "dynamixel" else SSC32_BAUDS if kind == "ssc32" else None
-    if allowed is not None and baud not in allowed:
-        raise w.error(f"{baud} is not a {kind} baud rate (one of: {', '.join(map(str, allowed))})",
-                      bus, "baud", what="bus: baud")
-    protocol: int | None = None
-    if kind == "dynamixel":
-        protocol = bus.get("protocol", 2)
-        if protocol not in (1, 2) or isinstance(protocol, bool) or float(protocol) != int(protocol):
-            raise w.error(f"must be 1 or 2, not {protocol!r}", bus, "protocol", what="bus: protocol")
-        protocol = int(protocol)
-    elif "protocol" in bus:
-        raise w.error("only Dynamixel buses have a protocol version", bus, "protocol", what="bus: protocol")
-    i2c = _load_i2c(w, bus) if kind == "pca9685" else None
-    return BusConfig(kind=kind, port=port, baud=int(baud), protocol=protocol, i2c=i2c)
-
-
-def _load_i2c(w: _Where, bus: Any) -> I2CConfig:
-    n = bus.get("i2c_bus", I2C_DEFAULTS["i2c_bus"])
-    if isinstance(n, bool) or not isinstance(n, int) or not 0 <= n <= 255:
-        raise w.error(f"must be the number N of /dev/i2c-N, not {n!r}", bus, "i2c_bus", what="bus: i2c_bus")
-    address = bus.get("address", I2C_DEFAULTS["address"])
-    if isinstance(address, bool) or not isinstance(address, int) or not 0x40 <= address <= 0x7F:
-        raise w.error(f"must be the board's 7-bit address 0x40-0x7F (set by its A0-A5 jumpers), not {address!r}",
-                      bus, "address", what="bus: address")
-    if address in (0x70, 0x78, 0x7C):
-        raise w.error(f"0x{address:02X} is the PCA9685's All Call / reserved address, which every board "
-                      "answers: set the jumpers to another", bus, "address", what="bus: address")
-    port = bus.get("port", "sim")
-    if port not in ("sim", "i2c") and not str(port).startswith("/dev/"):
-        raise w.error(f"must be 'sim', 'i2c' (/dev/i2c-{n}) or a /dev/i2c-N path, not {port!r}",
-                      bus, "port", what="bus: port")
-    values = {}
-    for key, lo, hi in (("pwm_hz", 24.0, 1526.0), ("oscillator_hz", 1e6, 50e6)):
-        v = bus.get(key, I2C_DEFAULTS[key])
-        if not _finite(v) or not lo <= v <= hi:
-            raise w.error(f"must be a number of Hz from {lo:g} to {hi:g}, not {v!r}", bus, key, what=f"bus: {key}")
-        values[key] = float(v)
-    # PRE_SCALE = round(f_osc / (4096 f)) - 1 must be 3..255 (docs/hardware.md#pca9685).
-    prescale = round(values["oscillator_hz"] / (4096 * values["pwm_hz"])) - 1
-    if not 3 <= prescale <= 255:
-        raise w.error(f"{values['pwm_hz']:g} Hz needs a prescale of {prescale}, outside 3..255 at "
-                      f"{values['oscillator_hz']:g} Hz of oscillator", bus, "pwm_hz", what="bus: pwm_hz")
-    return I2CConfig(i2c_bus=int(n), address=int(address), **values)
+    if family.default_baud is None:
+        if "baud" in bus:
+            raise w.error(f"a {family.title} bus has no baud rate", bus, "baud", what="bus: baud")
+        baud = 0
+    else:
+        baud = bus.get("baud", family.default_baud)
+        if isinstance(baud, bool) or not isinstance(baud, int) or baud <= 0:
+            raise w.error(f"must be a positive integer, not {baud!r}", bus, "baud", what="bus: baud")
+        if family.bauds is not None and baud not in family.bauds:
+            raise w.error(f"{baud} is not a {kind} baud rate (one of: {', '.join(map(str, family.bauds))})",
+                          bus, "baud", what="bus: baud")
+    options: dict[str, Any] = {}
+    for key in family.bus_keys:
+        try:
+            options[key.name] = key.parse(bus.get(key.name, key.default))
+        except ValueError as e:
+            raise w.error(str(e), bus, key.name, what=f"bus: {key.name}") from None
+    for other in sorted(_BUS_KEYS - {"kind", "port", "baud"} - set(options)):
+        if other in bus:
+            refused = next(k.refused for f in families.all_families() for k in f.bus_keys if k.name == other)
+            raise w.error(refused, bus, other, what=f"bus: {other}")
+    return BusConfig(kind=kind, port=port, baud=int(baud), protocol=options.get("protocol"), options=options)
 
 
 def _positive(w: _Where, doc: Any, key: str, default: float, allow_zero: bool = False) -> float:
@@ -314,9 +266,9 @@ def _load_servo(w: _Where, servos: Any, name: Any, bus: BusConfig,
             raise w.error(f"missing key '{key}'", servos, name, name)
 
     sid = node["id"]
-    if isinstance(sid, bool) or not isinstance(sid, int) or not 0 <= sid <= MAX_ID[bus.kind]:
-        what = "Dynamixel ID" if bus.kind == "dynamixel" else "channel number"
-        raise w.error(f"must be a {what} 0..{MAX_ID[bus.kind]}, not {sid!r}", node, "id", name, "id")
+    ids = families.get(bus.kind).ids
+    if sid not in ids:
+        raise w.error(f"must be a {ids.label} {ids.lo}..{ids.hi}, not {sid!r}", node, "id", name, "id")
 
     spec = models.lookup(bus.kind, str(node["model"]))
     if spec is None:
@@ -412,7 +364,7 @@ def load_robot(path: str | os.PathLike[str], channels: Sequence[str] | None = No
     """Load and validate a robot file. `channels`: the parameter set's channels, in its order.
 
     Without `channels` the drive channels are not checked against a parameter set and
-    `robot.channels` is MODEL.md's six (plus any other channel the file drives, in file order).
+    `robot.channels` is docs/model.md's six (plus any other channel the file drives, in file order).
     """
     w = _Where(str(path))
     doc = read_yaml(path)
@@ -432,7 +384,7 @@ def load_robot(path: str | os.PathLike[str], channels: Sequence[str] | None = No
     on_exit = doc.get("on_exit", "hold")
     if on_exit not in ON_EXIT:
         raise w.error(f"must be one of {', '.join(ON_EXIT)}, not {on_exit!r}", doc, "on_exit", what="on_exit")
-    neutral_speed = _positive(w, doc, "neutral_speed", default_neutral_speed(bus.kind, bus.protocol))
+    neutral_speed = _positive(w, doc, "neutral_speed", default_neutral_speed(bus))
 
     servos_node = doc.get("servos")
     if not isinstance(servos_node, dict) or not servos_node:
@@ -442,7 +394,7 @@ def load_robot(path: str | os.PathLike[str], channels: Sequence[str] | None = No
     for sname in servos_node:
         servo = _load_servo(w, servos_node, sname, bus, channels)
         if servo.id in by_id:
-            what = "ID" if bus.kind == "dynamixel" else "channel"
+            what = families.get(bus.kind).ids.word
             raise w.error(f"{what} {servo.id} is already used by servo '{by_id[servo.id]}'",
                           servos_node[sname], "id", sname, "id")
         by_id[servo.id] = sname

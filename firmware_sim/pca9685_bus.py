@@ -37,10 +37,12 @@ from collections.abc import Callable, Sequence
 
 from animatronic.errors import ConfigError
 from animatronic.tracefile import VOICE_START, TraceRecorder, TraceRow, write_trace_csv
+from firmware_sim.family import SimFirmware
 from firmware_sim.faults import FaultDice, FaultSpec, parse_faults
 from firmware_sim.hobby import HOBBY_MODELS, HobbyServo, canonical_model
 from firmware_sim.pca9685 import CHANNELS, NOMINAL_OSC_HZ, Pca9685Chip, Pca9685Output
 from firmware_sim.servo import SimContext, SimServo, SimServoSpec
+from firmware_sim.wire import Wire
 
 I2C_M_RD = 0x0001
 DEFAULT_ADDRESS = 0x40
@@ -332,6 +334,43 @@ class Pca9685Simulator:
                         self._wakeup.wait(min(timeout, 0.05))
         except Exception as e:  # surfaced through .error, like the serial simulator's
             self.error = e
+
+
+class Pca9685Sim(SimFirmware):
+    """The `pca9685` family's simulated device. It lives in the client's process (`in_process`,
+    `start`): the command layer hands the driver its transport. The pseudo-terminal simulator
+    (`animatronic sim`) cannot serve it, and says so."""
+
+    zero_is_off = True
+    in_process = True
+    NO_PTY = ("sim: a PCA9685 is an I2C board, and no pseudo-terminal can stand in for /dev/i2c-N "
+              "(smbus2 opens only the kernel's i2c-dev): --port sim on say, stream, check or "
+              "calibrate runs its simulated board in the same process (docs/hardware.md#pca9685)")
+
+    def check(self, specs: Sequence[SimServoSpec], protocol: int | None, baud: int) -> int:
+        for spec in specs:
+            if canonical_model(spec.model) is None:
+                raise ConfigError(f"channel {spec.id}: unknown hobby servo model '{spec.model}' "
+                                  f"(known: {', '.join(HOBBY_MODELS)})")
+        return 0
+
+    def reach(self, spec: SimServoSpec) -> tuple[int, int] | None:
+        return PULSE_RANGE_US
+
+    def build(self, ctx: SimContext, wire: Wire, specs: Sequence[SimServoSpec], baud: int,
+              protocol: int):
+        wire.link.close()              # the pseudo-terminal the simulator opened is of no use
+        raise ConfigError(self.NO_PTY)
+
+    def brownout(self, device, servos, ctx, now) -> None:
+        """Never built on a pseudo-terminal (see `build`): `Pca9685Simulator.brownout` is it."""
+
+    def start(self, specs: Sequence[SimServoSpec], bus_config, *, faults: str | None = None,
+              trace_path: str | None = None, stream_rate_hz: float = 100.0) -> "Pca9685Simulator":
+        """The simulated board a robot file's pca9685 `bus:` describes, with these servos."""
+        return Pca9685Simulator(specs, address=bus_config.options["address"], faults=faults,
+                                trace_path=trace_path, stream_rate_hz=stream_rate_hz,
+                                i2c_hz=self.family.sim_baud)
 
 
 def start_pca9685_sim(servos: Sequence[SimServoSpec] | None = None, **kwargs) -> Pca9685Simulator:

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterable, Mapping
-from typing import Protocol
+from typing import Any, Protocol
 
 from animatronic.bus.base import BusFault, DriverTrace, StreamingBus, port_error, port_gone
 from animatronic.errors import BusError, ConfigError
@@ -120,19 +120,6 @@ def open_i2c(path: str) -> I2CTransport:
         raise BusError(f"bus.i2c_bus: cannot open {path}: {port_error(e)} (not an I2C bus?)") from None
 
 
-def pca9685_bus(transport: I2CTransport, bus_config, names: Mapping[int, str], port_name: str,
-                trace_path: str | None = None) -> "Pca9685Bus":
-    """The driver for a robot file's pca9685 `bus:` section (`calib.robot.BusConfig`) on `transport`;
-    the transport is closed if the driver cannot be made."""
-    i2c = bus_config.i2c
-    try:
-        return Pca9685Bus(transport, address=i2c.address, pwm_hz=i2c.pwm_hz, oscillator_hz=i2c.oscillator_hz,
-                          names=names, port_name=port_name, trace_path=trace_path)
-    except BaseException:
-        transport.close()
-        raise
-
-
 class Pca9685Bus(StreamingBus):
     """One PCA9685 at `address` on an SMBus-shaped `transport`."""
 
@@ -141,6 +128,27 @@ class Pca9685Bus(StreamingBus):
     zero_is_unknown = True    # 0 = no pulses (power-up): the servo is wherever it was left
     ramps_on_device = False   # no speed limit on the board: a new pulse is a step
     controller = "PCA9685"
+
+    @classmethod
+    def from_config(cls, port: str, bus_config: Any, names: dict[int, str],
+                    trace_path: str | None = None) -> "Pca9685Bus":
+        """The board a robot file's `bus:` names (`bus.options`: i2c_bus, address, pwm_hz,
+        oscillator_hz), on smbus2's /dev/i2c-N."""
+        path = device_path(port, bus_config.options["i2c_bus"])
+        return cls.on_transport(open_i2c(path), bus_config, names, path, trace_path)
+
+    @classmethod
+    def on_transport(cls, transport: I2CTransport, bus_config: Any, names: Mapping[int, str],
+                     port_name: str, trace_path: str | None = None) -> "Pca9685Bus":
+        """The board on an SMBus-shaped `transport` (smbus2's, or the simulator's); the transport
+        is closed if the driver cannot be made (a pwm_hz the oscillator cannot give)."""
+        o = bus_config.options
+        try:
+            return cls(transport, address=o["address"], pwm_hz=o["pwm_hz"], oscillator_hz=o["oscillator_hz"],
+                       names=names, port_name=port_name, trace_path=trace_path)
+        except BaseException:
+            transport.close()
+            raise
 
     def __init__(self, transport: I2CTransport, *, address: int = DEFAULT_ADDRESS, pwm_hz: float = 50.0,
                  oscillator_hz: float = NOMINAL_OSC_HZ, names: Mapping[int, str] | None = None,
