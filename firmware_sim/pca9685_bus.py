@@ -161,8 +161,8 @@ class Pca9685Simulator:
 
     # -- construction ---------------------------------------------------------------------------
     def _check(self, servos: Sequence[SimServoSpec]) -> None:
-        if not 0x03 <= self.address <= 0x77 or isinstance(self.address, bool):
-            raise ConfigError(f"I2C address 0x{self.address:02X}: must be a 7-bit address 0x03-0x77")
+        if not 0x40 <= self.address <= 0x7F:
+            raise ConfigError(f"I2C address 0x{self.address:02X}: a PCA9685 answers at 0x40-0x7F")
         seen: set[int] = set()
         for spec in servos:
             if isinstance(spec.id, bool) or not isinstance(spec.id, int) or not 0 <= spec.id < CHANNELS:
