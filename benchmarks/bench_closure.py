@@ -1,6 +1,6 @@
 """Closure benchmark (docs/performance.md): do lips close on the simulated robot, with and without shaping?
 
-    python3 benchmarks/bench_closure.py [--heads dynamixel,maestro,ssc32] [--speeds 1,1.5,2]
+    python3 benchmarks/bench_closure.py [--heads dynamixel,maestro,ssc32,pca9685] [--speeds 1,1.5,2]
                                         [--texts it,en] [--repeat 2] [--solve-repeat 5] [--solve-only]
 
 For each text (simrun.py's Italian paragraph; an English one as dense in /p b m/), Festival's timing at
@@ -10,7 +10,8 @@ each speed, each shipped head (config/robots/) and shaping off and on:
    of `say`, no audio, same clock) and reads the simulator's trace back on the voice clock: the
    bilabials the servos closed (lip aperture ULO + LLO <= 0.5 mm inside the acoustic segment), best
    of `--repeat` runs, the tracking RMSE (achieved vs the calibrated plan, mm) and, with shaping,
-   the model fidelity (predicted vs achieved, mm);
+   the model fidelity (predicted vs achieved, mm; on the progress line also at the constant delay
+   within +/- 20 ms that fits best, and that delay);
 2. times the shaping stage per second of speech (best of `--solve-repeat`) beside a baseline measured
    in the same run: the engine's `plan()` of the same utterance, and `shape(..., enabled=False)`.
 
@@ -52,7 +53,7 @@ def timings(text: str, lang: str, speeds: list[float]) -> dict[float, list]:
 
 def measure(head: str, lang: str, speed: float, segments, shaping: bool, repeat: int) -> dict:
     """Best of `repeat` streams through the simulator (most bilabials closed)."""
-    from animatronic.commands.simrun import run_on_sim
+    from animatronic.commands.simrun import best_delay_fidelity, run_on_sim
     from animatronic.engine.params import load_default_params
     from animatronic.errors import FaultError
     from calib.robot import load_robot
@@ -72,7 +73,7 @@ def measure(head: str, lang: str, speed: float, segments, shaping: bool, repeat:
         if best is None or made > best["made"]:
             best = dict(made=made, total=total, plan=run.report.count("plan")[0],
                         tracking=run.tracking_rmse_mm, fidelity=run.fidelity_rmse_mm,
-                        late=run.late + run.skipped,
+                        late=run.late + run.skipped, delayed=best_delay_fidelity(run, robot) if shaping else None,
                         missed=[f"{c.label}@{c.start:.2f}" for c in run.report.missed("achieved")])
     if best is None:
         raise SystemExit(f"{head} {speed:g}x: every run ended by a bus fault (machine too loaded?)")
@@ -99,7 +100,7 @@ def solve_times(head: str, lang: str, segments, repeat: int) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--heads", default="dynamixel,maestro,ssc32")
+    ap.add_argument("--heads", default="dynamixel,maestro,ssc32,pca9685")
     ap.add_argument("--speeds", default="1,1.5,2")
     ap.add_argument("--texts", default="it,en")
     ap.add_argument("--repeat", type=int, default=2, help="streams per case; the best counts (default 2)")
@@ -126,7 +127,9 @@ def main(argv: list[str] | None = None) -> int:
                     results[lang, head, speed, shaping] = r
                     progress(f"[{time.monotonic() - started:6.1f} s] {lang} {head} {speed:g}x shaping "
                              f"{'on ' if shaping else 'off'}: closed {r['made']}/{r['total']}, tracking "
-                             f"{r['tracking']:.2f} mm, fidelity {r['fidelity']:.2f} mm, "
+                             f"{r['tracking']:.2f} mm, fidelity {r['fidelity']:.2f} mm"
+                             + (f" ({r['delayed'][0]:.2f} mm at {r['delayed'][1] * 1000:+.1f} ms)" if r['delayed'] else "")
+                             + ", "
                              f"{r['late']} frames late or skipped"
                              + (f"; missed {' '.join(r['missed'])}" if r['missed'] else ""))
 

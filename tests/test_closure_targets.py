@@ -156,26 +156,15 @@ def test_predicted_motion_matches_the_simulated_servos(runs, head, speed):
     judge(run, run.fidelity_rmse_mm <= FIDELITY_MM, f"predicted vs achieved: {run.fidelity_rmse_mm:.3f} mm RMS")
 
 
-#: The constant delays the PCA9685 fidelity is judged over (s): up to a PWM period either way.
-PHASE_SHIFTS = [k * 0.0025 for k in range(-8, 9)]
-
-
 def fidelity(run, head: str) -> tuple[float, float]:
     """(predicted vs achieved, mm RMS; the constant delay it is measured at, s): no delay, except
-    on the PHASE_FREE heads, where the best of PHASE_SHIFTS."""
+    on the PHASE_FREE heads, where the delay within one PWM period either way that fits best."""
     if head not in PHASE_FREE:
         return run.fidelity_rmse_mm, 0.0
-    from animatronic.shaping.achieved import rms_mm
-    from animatronic.trajectory import Trajectory
-    from calib.transmission import Calibration
-
+    from animatronic.commands.simrun import best_delay_fidelity
     params = load_default_params("it")
     robot = load_robot(ROOT / "config" / "robots" / f"{head}-head.yaml", channels=params.channels)
-    cal = Calibration(robot, channels=params.channels)
-    start, end = float(run.plan.times[0]) + 0.02, float(run.plan.times[-1]) - 0.02
-    a = run.achieved
-    return min((rms_mm(run.predicted, Trajectory(a.times - s, a.values, a.channels), cal, start, end), s)
-               for s in PHASE_SHIFTS)
+    return best_delay_fidelity(run, robot, max_s=0.02)
 
 
 @pytest.mark.parametrize("speed", SPEEDS, ids=[f"pca9685-{s:g}x" for s in SPEEDS])

@@ -88,3 +88,16 @@ def run_on_sim(robot: Robot, params: ParamSet, segments: Sequence[Segment], *, s
     return SimRun(segments=segments, plan=plan, predicted=predicted, achieved=achieved, rows=rows,
                   report=report, tracking_rmse_mm=tracking, fidelity_rmse_mm=fidelity, shape_s=shape_s,
                   motion=motion, late=result.stats.late, skipped=result.stats.skipped)
+
+
+def best_delay_fidelity(run: SimRun, robot: Robot, max_s: float = 0.02,
+                        step_s: float = 0.0025) -> tuple[float, float]:
+    """(predicted vs achieved, mm RMS; the delay, s) at the constant delay of the achieved motion
+    (within +/- `max_s`, in steps of `step_s`) that fits the prediction best: what the model gets
+    right apart from a delay it cannot know (a PCA9685's PWM phase against the frames)."""
+    cal = Calibration(robot, channels=run.plan.channels)
+    start, end = float(run.plan.times[0]) + max_s, float(run.plan.times[-1]) - max_s
+    a = run.achieved
+    n = int(round(max_s / step_s))
+    return min((rms_mm(run.predicted, Trajectory(a.times - k * step_s, a.values, a.channels), cal, start, end),
+                k * step_s) for k in range(-n, n + 1))
