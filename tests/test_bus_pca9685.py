@@ -259,3 +259,10 @@ def test_a_port_that_is_no_i2c_bus_is_refused_by_smbus2():
     from animatronic.errors import BusError
     with pytest.raises(BusError, match=r"cannot open /dev/null: .* \(not an I2C bus\?\)"):
         open_i2c("/dev/null")          # smbus2's I2C_FUNCS ioctl fails on anything but i2c-dev
+
+
+def test_a_port_typed_on_the_command_line_is_named_as_such(tmp_path, capsys):
+    from animatronic.cli import main
+    from animatronic.paths import shipped
+    assert main(["check", str(shipped("robots", "pca9685-head.yaml")), "--port", "/dev/i2c-97"]) == 2
+    assert capsys.readouterr().err.startswith("error: --port: /dev/i2c-97 does not exist: enable I2C")

@@ -100,8 +100,9 @@ def device_path(port: str, i2c_bus: int) -> str:
     return f"/dev/i2c-{int(i2c_bus)}" if port == "i2c" else port
 
 
-def open_i2c(path: str) -> I2CTransport:
-    """`smbus2.SMBus` on `path`; what goes wrong opening it is a BusError saying what to do."""
+def open_i2c(path: str, key: str = "bus.i2c_bus") -> I2CTransport:
+    """`smbus2.SMBus` on `path`; what goes wrong opening it is a BusError naming `key` (the robot
+    file's key the path came from) and saying what to do."""
     import glob
 
     from smbus2 import SMBus
@@ -109,15 +110,15 @@ def open_i2c(path: str) -> I2CTransport:
         return SMBus(path)
     except FileNotFoundError:
         found = sorted(glob.glob("/dev/i2c-*"))
-        raise BusError(f"bus.i2c_bus: {path} does not exist: enable I2C (Raspberry Pi: "
+        raise BusError(f"{key}: {path} does not exist: enable I2C (Raspberry Pi: "
                        f"`sudo raspi-config nonint do_i2c 0`, or dtparam=i2c_arm=on in config.txt, "
                        f"then reboot; elsewhere `sudo modprobe i2c-dev`); I2C buses here: "
                        f"{', '.join(found) or 'none'}") from None
     except PermissionError:
-        raise BusError(f"bus.i2c_bus: cannot open {path}: permission denied: add your user to the "
+        raise BusError(f"{key}: cannot open {path}: permission denied: add your user to the "
                        f"i2c group (`sudo adduser $USER i2c`) and log in again") from None
     except OSError as e:
-        raise BusError(f"bus.i2c_bus: cannot open {path}: {port_error(e)} (not an I2C bus?)") from None
+        raise BusError(f"{key}: cannot open {path}: {port_error(e)} (not an I2C bus?)") from None
 
 
 class Pca9685Bus(StreamingBus):
@@ -135,7 +136,8 @@ class Pca9685Bus(StreamingBus):
         """The board a robot file's `bus:` names (`bus.options`: i2c_bus, address, pwm_hz,
         oscillator_hz), on smbus2's /dev/i2c-N."""
         path = device_path(port, bus_config.options["i2c_bus"])
-        return cls.on_transport(open_i2c(path), bus_config, names, path, trace_path)
+        transport = open_i2c(path, "bus.i2c_bus" if port == "i2c" else "bus.port")
+        return cls.on_transport(transport, bus_config, names, path, trace_path)
 
     @classmethod
     def on_transport(cls, transport: I2CTransport, bus_config: Any, names: Mapping[int, str],
