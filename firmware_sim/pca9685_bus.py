@@ -4,7 +4,9 @@ A PCA9685 is reached through the kernel's i2c-dev (`/dev/i2c-N`), which nothing 
 stand in for (smbus2 refuses any file that does not answer the I2C_FUNCS ioctl), so this simulator
 has no pseudo-terminal: it hands the driver an SMBus-shaped transport (`SimI2CBus`: `i2c_rdwr`,
 `read_byte_data`, `write_byte_data`, `write_i2c_block_data`, `close`, as `smbus2.SMBus` has them)
-in the same process. Each transfer takes the bus time of its bytes at the I2C clock (9 bits a byte
+in the same process. It takes a combined transfer (`i2c_rdwr`) only with its one read message last,
+as the Raspberry Pi's I2C controller does (i2c-bcm2835 refuses others with EOPNOTSUPP). Each
+transfer takes the bus time of its bytes at the I2C clock (9 bits a byte
 plus start and address; 100 kHz by default, the Raspberry Pi's), and takes effect at its STOP.
 
 Behind the chip (`firmware_sim.pca9685`) the same hobby-servo physics as behind the Maestro and
@@ -84,6 +86,9 @@ class SimI2CBus:
         buffers are filled in place as the kernel fills them."""
         plan = [(m.addr, bool(m.flags & I2C_M_RD), m.len if m.flags & I2C_M_RD else bytes(list(m)))
                 for m in msgs]
+        if any(is_read for _, is_read, _ in plan[:-1]):
+            # The Raspberry Pi's controller (i2c-bcm2835) takes one read per transfer, the last.
+            raise OSError(errno.EOPNOTSUPP, os.strerror(errno.EOPNOTSUPP))
         replies = iter(self._transfer(plan))
         for m, (_, is_read, _) in zip(msgs, plan):
             if is_read:

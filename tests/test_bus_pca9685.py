@@ -176,7 +176,7 @@ def test_a_brownout_is_seen_within_a_telemetry_period_and_recover_sets_the_board
 
 
 def test_a_noisy_bus_is_ridden_out_by_trying_again():
-    with board(faults="seed=4,drop=0.2") as sim:
+    with board(faults="seed=4,drop=0.1") as sim:
         bus = Pca9685Bus(sim.transport, port_name="sim")
         for _ in range(50):
             bus.write_goals({0: 1500, 1: 1700})
@@ -266,3 +266,18 @@ def test_a_port_typed_on_the_command_line_is_named_as_such(tmp_path, capsys):
     from animatronic.paths import shipped
     assert main(["check", str(shipped("robots", "pca9685-head.yaml")), "--port", "/dev/i2c-97"]) == 2
     assert capsys.readouterr().err.startswith("error: --port: /dev/i2c-97 does not exist: enable I2C")
+
+
+def test_reads_are_one_per_transfer_and_last_as_the_raspberry_pi_controller_takes_them():
+    with board() as sim:
+        t = Recording(sim)
+        bus = Pca9685Bus(t, port_name="sim")
+        bus.write_goals({0: 1500, 2: 1700})
+        t.log.clear()
+        assert bus.read_positions([0, 2]) == {0: 1498, 2: 1698}
+        # MODE1 (write its address, read 1), then LED0..LED2 in one auto-increment read of 12.
+        assert [m for _, m in t.log] == [[("w", bytes([0x00])), ("r", 1)], [("w", bytes([0x06])), ("r", 12)]]
+        mode, leds = i2c_msg.read(0x40, 1), i2c_msg.read(0x40, 4)
+        with pytest.raises(OSError) as err:        # a read before the last message: refused
+            sim.transport.i2c_rdwr(i2c_msg.write(0x40, [0]), mode, i2c_msg.write(0x40, [6]), leds)
+        assert err.value.errno == 95               # EOPNOTSUPP

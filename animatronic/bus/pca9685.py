@@ -269,23 +269,24 @@ class Pca9685Bus(StreamingBus):
         self._record(goals, "goal")
 
     def read_positions(self, ids: Iterable[int]) -> dict[int, int | None]:
-        """The pulse each channel generates (0: none), read back in one combined transaction with
-        MODE1: a board asleep or waiting for a restart generates none, whatever its registers say."""
+        """The pulse each channel generates (0: none), read back: MODE1, then the channels' LED
+        registers in one auto-increment read (two transfers: the Raspberry Pi's controller takes
+        one read per transfer, the last). A board asleep or waiting for a restart generates no
+        pulses, whatever its registers say."""
         from smbus2 import i2c_msg
 
         ids = list(ids)
         if not ids:
             return {}
         first, last = min(ids), max(ids)
-        mode = i2c_msg.read(self.address, 1)
         leds = i2c_msg.read(self.address, 4 * (last - first + 1))
         try:
-            self._rdwr(i2c_msg.write(self.address, [MODE1]), mode,
-                       i2c_msg.write(self.address, [LED0_ON_L + 4 * first]), leds)
+            mode1 = self._read(MODE1)
+            if not self._running_as_configured(mode1):
+                return {i: 0 for i in ids}       # not auto-incrementing: a block read is not ours
+            self._rdwr(i2c_msg.write(self.address, [LED0_ON_L + 4 * first]), leds)
         except BusFault:
             return {i: None for i in ids}
-        if not self._running_as_configured(list(mode)[0]):
-            return {i: 0 for i in ids}           # not auto-incrementing: the LED bytes are not ours
         data = list(leds)
         return {i: self._pulse_us(*data[4 * (i - first):4 * (i - first) + 4]) for i in ids}
 
