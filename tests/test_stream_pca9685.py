@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -116,3 +117,46 @@ def test_faults_a_pca9685_cannot_have_are_refused(tmp_path, spec, words):
     with pytest.raises(ConfigError, match=words) as err:
         pca_run(tmp_path, faults=spec)
     assert str(err.value).startswith("--sim-faults: ")
+
+
+def test_a_board_left_holding_a_pose_is_read_back_and_the_servos_go_to_neutral_gently(tmp_path):
+    """A second run on a board the first left holding (`on_exit: hold`) does not set it up again
+    (its pulses keep coming) and starts from the pulses it reads back: no jump, the approach to
+    neutral at the neutral speed."""
+    import animatronic.families as families
+    from animatronic.bus.pca9685 import Pca9685Bus
+    from firmware_sim import SimServoSpec
+    from firmware_sim.pca9685_bus import start_pca9685_sim
+
+    params = load_default_params("it")
+    robot = load_robot(shipped("robots", "pca9685-head.yaml"), channels=params.channels)
+    cal = Calibration(robot, channels=params.channels)
+    with start_pca9685_sim([SimServoSpec(id=i, model=robot.servos[n].model, position=1500)
+                            for n, i in zip(cal.servo_names, cal.ids)], stream_rate_hz=robot.rate_hz) as sim:
+        held = Pca9685Bus.on_transport(sim.transport, robot.bus, {}, "sim")
+        pose = {i: (1800 if n == "jaw" else 1600) for n, i in zip(cal.servo_names, cal.ids)}
+        held.write_goals(pose)                       # what an earlier run left the head holding
+        time.sleep(0.3)
+        awake_since = sim.chip.awake_at
+
+        def opener(bus_config, servos, *args, **kwargs):
+            bus = families.get("pca9685").driver_class().on_transport(sim.transport, bus_config, {}, "sim")
+            bus.add_voice_listener(sim.mark_voice_start)
+            return bus
+
+        notes: list[str] = []
+        t = np.arange(0, 0.1, 1 / robot.rate_hz)
+        with RobotSession(robot, cal, opener=opener, port="sim", log=notes.append) as session:
+            session.stream(Trajectory(t, np.zeros((len(t), len(params.channels))), params.channels), status=False)
+        rows = sim.trace_rows()
+        assert sim.chip.awake_at == awake_since      # its oscillator was never stopped
+    assert "does not know where the servos are" not in "".join(notes)
+    voice = next(t for t, _, c, _ in rows if c == "voice_start")
+    start = min(t for t, _, c, _ in rows if c == "goal" and t > 0.3)
+    jaw = cal.ids[cal.servo_names.index("jaw")]
+    present = [(t, v) for t, s, c, v in rows if s == jaw and c == "present" and start <= t <= voice]
+    p = np.array([v for _, v in present])
+    ts = np.array([t for t, _ in present])
+    assert abs(p[0] - 1800) <= 5 and abs(p[-1] - 1500) <= 10
+    k = max(1, round(0.1 * robot.rate_hz))
+    assert (np.abs(p[k:] - p[:-k]) / (ts[k:] - ts[:-k])).max() <= 1.15 * robot.neutral_speed
