@@ -157,6 +157,7 @@ def test_a_board_left_holding_a_pose_is_read_back_and_the_servos_go_to_neutral_g
     present = [(t, v) for t, s, c, v in rows if s == jaw and c == "present" and start <= t <= voice]
     p = np.array([v for _, v in present])
     ts = np.array([t for t, _ in present])
-    assert abs(p[0] - 1800) <= 5 and abs(p[-1] - 1500) <= 10
+    # Where it was held (give or take one sample period at the neutral speed), then neutral.
+    assert abs(p[0] - 1800) <= 5 + robot.neutral_speed / robot.rate_hz and abs(p[-1] - 1500) <= 10
     k = max(1, round(0.1 * robot.rate_hz))
     assert (np.abs(p[k:] - p[:-k]) / (ts[k:] - ts[:-k])).max() <= 1.15 * robot.neutral_speed
