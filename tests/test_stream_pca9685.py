@@ -159,5 +159,7 @@ def test_a_board_left_holding_a_pose_is_read_back_and_the_servos_go_to_neutral_g
     ts = np.array([t for t, _ in present])
     # Where it was held (give or take one sample period at the neutral speed), then neutral.
     assert abs(p[0] - 1800) <= 5 + robot.neutral_speed / robot.rate_hz and abs(p[-1] - 1500) <= 10
-    k = max(1, round(0.1 * robot.rate_hz))
+    # The speed over windows of 0.2 s: a frame's step reaches the pin at the next PWM period, and
+    # with frames and periods both about 20 ms two steps now and then land in one period.
+    k = max(1, round(0.2 * robot.rate_hz))
     assert (np.abs(p[k:] - p[:-k]) / (ts[k:] - ts[:-k])).max() <= 1.15 * robot.neutral_speed
