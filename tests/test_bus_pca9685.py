@@ -6,6 +6,7 @@ frame, full OFF, read-back, and a board that restarts or vanishes. The register 
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import pytest
 from smbus2 import i2c_msg
@@ -281,3 +282,19 @@ def test_reads_are_one_per_transfer_and_last_as_the_raspberry_pi_controller_take
         with pytest.raises(OSError) as err:        # a read before the last message: refused
             sim.transport.i2c_rdwr(i2c_msg.write(0x40, [0]), mode, i2c_msg.write(0x40, [6]), leds)
         assert err.value.errno == 95               # EOPNOTSUPP
+
+
+HEAD = str(Path(__file__).resolve().parents[1] / "config" / "robots" / "pca9685-head.yaml")
+
+
+@pytest.mark.parametrize("args", [["sim", "pca9685"], ["sim", "--robot", HEAD]])
+def test_the_pty_simulator_says_in_one_line_that_it_has_no_pca9685(args, capsys):
+    import os
+
+    from animatronic.cli import main
+    fds = len(os.listdir("/proc/self/fd"))
+    assert main(args) == 2
+    out = capsys.readouterr()
+    assert out.out == "" and out.err.count("\n") == 1
+    assert out.err.startswith("error: sim: a PCA9685 is an I2C board, and no pseudo-terminal can stand in")
+    assert len(os.listdir("/proc/self/fd")) == fds           # the pseudo-terminal it opened is closed
