@@ -56,7 +56,6 @@ def open_robot_bus(bus_config: Any, servos: Mapping[str, Any], sim_faults: str |
     return bus
 
 
-
 def _open_in_process(firmware: Any, family: Any, bus_config: Any, servos: Mapping[str, Any], specs: list,
                      sim_faults: str | None, trace_path: str | None, rate_hz: float) -> StreamingBus:
     """A family whose device has no serial line to stand behind (an I2C board) simulates it in
