@@ -29,7 +29,7 @@ from pathlib import Path
 
 import pytest
 
-from animatronic.commands.simrun import TEXTS, run_on_sim
+from animatronic.simrun import TEXTS, run_on_sim
 from animatronic.engine.params import load_default_params
 from calib.robot import load_robot
 
@@ -161,7 +161,7 @@ def fidelity(run, head: str) -> tuple[float, float]:
     on the PHASE_FREE heads, where the delay within one PWM period either way that fits best."""
     if head not in PHASE_FREE:
         return run.fidelity_rmse_mm, 0.0
-    from animatronic.commands.simrun import best_delay_fidelity
+    from animatronic.simrun import best_delay_fidelity
     params = load_default_params("it")
     robot = load_robot(ROOT / "config" / "robots" / f"{head}-head.yaml", channels=params.channels)
     return best_delay_fidelity(run, robot, max_s=0.02)

@@ -12,8 +12,8 @@ import codecs
 import math
 import os
 import re
-from collections.abc import Iterable
-from dataclasses import replace
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field, replace
 
 from animatronic.errors import TimingError
 from animatronic.inputs import read_bytes   # `-` and pipes too, read once
@@ -40,6 +40,46 @@ _SHOWN_CHARS = 40
 # n ways at every retry, so a long digit run followed by a letter took quadratic time (100 000
 # digits: minutes).
 _NUMBER = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?\Z")
+
+
+#: How sure a format's `sniff` is: a header decides alone; the shape of a row yields to the extension.
+HEADER = "header"
+ROW = "row"
+
+
+@dataclass(frozen=True)
+class TimingFormat:
+    """What a format module declares about itself (its `FORMAT`); detect.py loops over them.
+
+    `name`: the `--format` name; `title`: how the unknown-format message names it; `extensions`:
+    suffix -> None, or a test of the text that must also hold (`.lab` is xlabel only with a `#`
+    line); `sniff(text)`: HEADER when the content shows the format by a header, ROW when only a
+    row's shape does, None when it does not; `parse(text, path)`: the reader; `listed`: a
+    `--format` choice (TIMIT .phn is read by extension only)."""
+
+    name: str
+    title: str
+    parse: Callable[[str, str], list[Segment]]
+    sniff: Callable[[str], str | None] | None = None
+    extensions: Mapping[str, Callable[[str], bool] | None] = field(default_factory=dict)
+    listed: bool = True
+
+
+def content_head(text: str) -> str:
+    """The text without a BOM and leading blank space: where headers are looked for."""
+    return text.lstrip("\ufeff \t\r\n")
+
+
+def first_row(text: str) -> list[str] | None:
+    """The fields of the first data row (blank lines, `;` comments and MBROLA's lone `#` flush
+    skipped), or None: what the row-shape sniffs look at, without splitting the whole file."""
+    for raw in text.splitlines():
+        if ";" in raw:
+            raw = raw[: raw.index(";")]
+        content = raw.strip()
+        if content and content != "#":
+            return content.split()
+    return None
 
 
 def fail(path: str, line: int | None, message: str) -> TimingError:
@@ -107,13 +147,16 @@ def read_text(path: str | os.PathLike[str]) -> str:
                                "save the file as UTF-8") from None
 
 
-def finish(segments: Iterable[Segment], path: str, last_line: int | None = None) -> list[Segment]:
-    """Check the segment-list rules and return the list; zero-length segments are dropped.
+def finish(segments: Iterable[Segment], path: str, last_line: int | None = None,
+           droppable: Callable[[Segment], bool] | None = None) -> list[Segment]:
+    """Check the segment-list rules and return the list.
 
-    A zero-length segment (end == start) carries no interval to place a target in; aligners
-    emit them for skipped optional pauses (HTK `sp`) and ESPS files open with a `0 ... ` row,
-    so they are dropped rather than refused. Negative durations, times going backwards and
-    overlaps are errors.
+    A zero-length segment (end == start) carries no interval to place a target in: it is an error
+    (docs/cli.md, "Timing files": each `start < end`), named by its line, unless `droppable(seg)`
+    says the format marks nothing by it: an HTK aligner's skipped optional pause (`sp`, a tee
+    model), espeak-ng's own zero-length pause events. (An ESPS file's opening `0` row is skipped by
+    the xlabel reader before it gets here.) Negative durations, times going backwards and overlaps
+    are errors.
     """
     result: list[Segment] = []
     previous: Segment | None = None
@@ -139,7 +182,10 @@ def finish(segments: Iterable[Segment], path: str, last_line: int | None = None)
             if seg.start < previous.end:  # within rounding: make it exactly contiguous
                 seg = replace(seg, start=previous.end)
         if seg.end - seg.start <= TIME_EPSILON:
-            continue
+            if droppable is not None and droppable(seg):
+                continue
+            raise fail(path, seg.line, f"segment {shown(seg.label)} has no duration (it starts and "
+                                       f"ends at {seg.start:g} s): each segment must end after it starts")
         result.append(seg)
         previous = seg
     if not result:
