@@ -18,7 +18,7 @@ from animatronic.engine.params import load_default_params
 from animatronic.errors import FaultError
 from animatronic.paths import shipped
 from animatronic.simbus import open_robot_bus
-from animatronic.stream.session import RobotSession
+from animatronic.stream.session import RobotSession, unshaped
 from animatronic.trajectory import Trajectory
 from calib.robot import load_robot
 from calib.transmission import Calibration
@@ -41,7 +41,7 @@ def pca_run(tmp_path, faults: str | None = None, start: int | None = None, secon
     error = None
     try:
         with session:
-            session.stream(Trajectory(t, values, params.channels), status=False)
+            session.stream(unshaped(Trajectory(t, values, params.channels), cal, robot), status=False)
     except FaultError as e:
         error = e
     assert {th for th in threading.enumerate() if th.is_alive()} <= before, "a thread outlived the session"
@@ -147,7 +147,8 @@ def test_a_board_left_holding_a_pose_is_read_back_and_the_servos_go_to_neutral_g
         notes: list[str] = []
         t = np.arange(0, 0.1, 1 / robot.rate_hz)
         with RobotSession(robot, cal, opener=opener, port="sim", log=notes.append) as session:
-            session.stream(Trajectory(t, np.zeros((len(t), len(params.channels))), params.channels), status=False)
+            session.stream(unshaped(Trajectory(t, np.zeros((len(t), len(params.channels))), params.channels), cal, robot),
+                           status=False)
         rows = sim.trace_rows()
         assert sim.chip.awake_at == awake_since      # its oscillator was never stopped
     assert "does not know where the servos are" not in "".join(notes)
