@@ -84,7 +84,7 @@ def _specs(args: argparse.Namespace):
             raise ConfigError(f"--robot {args.robot}: the robot's bus is {robot.bus.kind}, not {kind}")
         kind = robot.bus.kind
         protocol = protocol or robot.bus.protocol
-        baud = robot.bus.baud if baud is None else baud
+        baud = (robot.bus.baud or None) if baud is None else baud   # 0: a bus with no line rate
         specs = [SimServoSpec(id=s.id, model=s.model, position=s.neutral) for s in robot.servos.values()]
     if args.scenario:
         from firmware_sim.scenario import load_scenario
