@@ -13,6 +13,7 @@ import dataclasses
 from collections.abc import Mapping
 from typing import Any
 
+import animatronic.families as families
 from animatronic.bus import open_bus
 from animatronic.bus.base import StreamingBus
 from animatronic.errors import ConfigError
@@ -31,6 +32,10 @@ def open_robot_bus(bus_config: Any, servos: Mapping[str, Any], sim_faults: str |
     specs = [SimServoSpec(id=s.id, model=s.model,
                           position=int((sim_start or {}).get(s.id, s.neutral)), hard_stops=None)
              for s in servos.values()]
+    family = families.get(bus_config.kind)
+    firmware = family.firmware_class()(family)
+    if getattr(firmware, "in_process", False):
+        return _open_in_process(firmware, family, bus_config, servos, specs, sim_faults, trace_path, rate_hz)
     try:
         sim = start_sim(kind=bus_config.kind, servos=specs, protocol=bus_config.protocol,
                         baud=bus_config.baud, faults=sim_faults or None, trace_path=trace_path,
@@ -42,6 +47,30 @@ def open_robot_bus(bus_config: Any, servos: Mapping[str, Any], sim_faults: str |
                           else text) from None
     try:
         bus = open_bus(dataclasses.replace(bus_config, port=sim.port), servos)
+    except BaseException:
+        sim.stop()
+        raise
+    bus.sim = sim
+    bus.add_closer(sim.stop)
+    bus.add_voice_listener(sim.mark_voice_start)
+    return bus
+
+
+def _open_in_process(firmware: Any, family: Any, bus_config: Any, servos: Mapping[str, Any], specs: list,
+                     sim_faults: str | None, trace_path: str | None, rate_hz: float) -> StreamingBus:
+    """A family whose device has no serial line to stand behind (an I2C board) simulates it in
+    this process: its firmware starts the simulated bus and the family's driver is made on the
+    simulator's transport (`on_transport`) instead of the real one."""
+    try:
+        sim = firmware.start(specs, bus_config, faults=sim_faults or None, trace_path=trace_path,
+                             stream_rate_hz=rate_hz)
+    except ConfigError as e:
+        text = str(e)
+        raise ConfigError("--sim-faults:" + text[len("--faults:"):] if text.startswith("--faults:")
+                          else text) from None
+    try:
+        bus = family.driver_class().on_transport(sim.transport, bus_config,
+                                                 {s.id: name for name, s in servos.items()}, "sim")
     except BaseException:
         sim.stop()
         raise

@@ -43,7 +43,7 @@ ALLOWED = {
                              "animatronic.resolver"},
     "animatronic.resolver": {"animatronic.timings", "animatronic.tts", "animatronic.align",
                              "animatronic.engine", "animatronic.fap", "calib"},
-    "animatronic.bus": {"serial", "dynamixel_sdk"},
+    "animatronic.bus": {"serial", "dynamixel_sdk", "scservo_sdk"},
     "firmware_sim": set(),
     "animatronic.simbus": {"animatronic.bus", "firmware_sim"},
     "animatronic.stream": {"animatronic.tts", "animatronic.engine", "animatronic.shaping", "calib",
