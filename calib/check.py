@@ -104,7 +104,10 @@ def reach_report(robot: Robot, cal: Calibration | None = None) -> tuple[list[str
 def robot_summary(robot: Robot, port: str | None = None) -> str:
     b = robot.bus if port is None else dataclasses.replace(robot.bus, port=port)
     proto = f", protocol {b.protocol}" if b.protocol is not None else ""
-    return (f"robot '{robot.name}' ({robot.path}): {b.kind} bus on {b.port}, {b.baud} baud{proto}; "
+    line = f"{b.baud} baud{proto}"
+    if not b.baud:      # a bus with no line rate (I2C): the family's own bus keys instead
+        line = ", ".join(f"{k} " + (f"0x{v:02X}" if k == "address" else f"{v:.10g}") for k, v in b.options.items())
+    return (f"robot '{robot.name}' ({robot.path}): {b.kind} bus on {b.port}, {line}; "
             f"{robot.rate_hz:g} Hz, lead {robot.lead_s:g} s, on exit: {robot.on_exit}; "
             f"{len(robot.servos)} servo{'s' if len(robot.servos) != 1 else ''}"
             + ("".join(f"; {k} {v:g} mm" for k, v in robot.fapu.items()) if robot.fapu else ""))

@@ -2,7 +2,7 @@
 
 ```yaml
 kind: dynamixel            # a servo family: dynamixel | maestro | ssc32 ... (optional; the CLI's argument wins)
-protocol: 2                # optional
+protocol: 2                # optional: Dynamixel 1 or 2, Feetech sts or scs
 baud: 1000000              # optional
 faults: "seed=3,drop=0.02" # optional, the --faults grammar
 servos:
@@ -36,7 +36,7 @@ KINDS = families.names()
 class Scenario:
     """A parsed scenario file: bus settings, the servos to build, and the timed events."""
     kind: str | None = None
-    protocol: int | None = None
+    protocol: int | str | None = None
     baud: int | None = None
     faults: str | None = None
     servos: list[SimServoSpec] = field(default_factory=list)
@@ -131,7 +131,9 @@ def load_scenario(path: str | os.PathLike[str], default_model: str | None = None
                           f"got {doc['faults']!r}")
     sc = Scenario(kind=doc.get("kind"), faults=doc.get("faults"))
     if doc.get("protocol") is not None:
-        sc.protocol = _int(str(path), "protocol", doc["protocol"])
+        value = doc["protocol"]
+        # Dynamixel numbers its protocols (1, 2), Feetech names them (sts, scs).
+        sc.protocol = value if value in ("sts", "scs") else _int(str(path), "protocol", value)
     if doc.get("baud") is not None:
         sc.baud = _int(str(path), "baud", doc["baud"])
     bus_kind = sc.kind or kind or "dynamixel"

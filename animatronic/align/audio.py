@@ -1,0 +1,149 @@
+"""Audio in: any recording the aligner is given, decoded to float32 mono samples and its rate.
+
+soundfile (libsndfile) reads WAV of every PCM and float width, FLAC, OGG/Vorbis/Opus and MP3;
+anything it refuses (AAC/M4A, WAV variants it does not know) goes through the ffmpeg the project
+already installs for `preview --video`. Stereo (or more) is averaged to mono: the aligner listens
+to one voice. Audio that cannot be decoded, has no samples or holds only silence is one error
+naming the file: aligning it would only make timings up.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import shutil
+import subprocess
+import tempfile
+
+import numpy as np
+
+from animatronic.errors import TimingError
+from animatronic.inputs import PIPE_LIMIT, read_bytes
+
+#: Below this peak (about -60 dBFS) a recording is silence or dither: there is no speech to align.
+SILENT_PEAK = 1e-3
+#: Shorter than this there is not one phone in it (10 ms is one analysis frame of the aligner).
+MIN_SECONDS = 0.02
+FFMPEG_TIMEOUT = 120.0
+
+
+def load_audio(path: str | os.PathLike[str]) -> tuple[np.ndarray, int]:
+    """The samples of the audio file at `path` (float32, mono, in [-1, 1]) and its sample rate.
+
+    TimingError naming the file when it cannot be read or decoded, is empty, or is silent."""
+    name = os.fspath(path)
+    data = read_bytes(name, PIPE_LIMIT)
+    if not data:
+        raise TimingError(f"{name}: empty audio file")
+    samples, rate = _decode(name, data)
+    if samples.ndim > 1:
+        samples = samples.mean(axis=1)
+    samples = np.ascontiguousarray(samples, dtype=np.float32)
+    if samples.size < MIN_SECONDS * rate:
+        raise TimingError(f"{name}: the audio holds no speech ({samples.size} samples at {rate} Hz)")
+    if not np.all(np.isfinite(samples)):
+        raise TimingError(f"{name}: the audio holds samples that are not numbers (NaN or infinity)")
+    peak = float(np.max(np.abs(samples)))
+    if peak < SILENT_PEAK:
+        raise TimingError(f"{name}: the audio is silent (peak {20 * np.log10(max(peak, 1e-12)):.0f} dBFS): "
+                          "there is no speech to align")
+    return samples, int(rate)
+
+
+def _decode(name: str, data: bytes) -> tuple[np.ndarray, int]:
+    import soundfile
+    try:
+        samples, rate = soundfile.read(io.BytesIO(data), dtype="float32", always_2d=False)
+        return samples, int(rate)
+    except (soundfile.LibsndfileError, RuntimeError, TypeError, ValueError) as e:
+        why = str(e)
+    decoded = _ffmpeg(name, data)
+    if decoded is None:
+        raise TimingError(f"{name}: not a readable audio file ({_short(why)})")
+    return decoded
+
+
+def _ffmpeg(name: str, data: bytes) -> tuple[np.ndarray, int] | None:
+    """Decode through ffmpeg into a float WAV (whose header soundfile then reads); None if it fails."""
+    import soundfile
+    exe = shutil.which("ffmpeg")
+    if exe is None:
+        return None
+    with tempfile.TemporaryDirectory(prefix="animatronic-audio-") as tmp:
+        out = os.path.join(tmp, "decoded.wav")
+        try:
+            done = subprocess.run([exe, "-nostdin", "-v", "error", "-i", "pipe:0", "-vn", "-acodec", "pcm_f32le",
+                                   "-f", "wav", out], input=data, capture_output=True, timeout=FFMPEG_TIMEOUT)
+        except (OSError, subprocess.TimeoutExpired):
+            return None
+        if done.returncode != 0 or not os.path.exists(out):
+            return None
+        try:
+            samples, rate = soundfile.read(out, dtype="float32", always_2d=False)
+        except (soundfile.LibsndfileError, RuntimeError):
+            return None
+    return samples, int(rate)
+
+
+def _short(why: str) -> str:
+    # libsndfile's messages start with "Error opening <_io.BytesIO object at 0x...>: "
+    why = why.split(": ", 1)[-1] if why.startswith("Error opening") else why
+    return why.strip().rstrip(".") or "unknown format"
+
+
+def resampled(samples: np.ndarray, rate: int, target: int) -> np.ndarray:
+    """`samples` at `target` Hz (anti-aliased), float32: through ffmpeg's resampler when it is
+    installed (importing scipy.signal alone takes 0.4-1 s, longer than aligning 10 s of speech),
+    else scipy's polyphase filter."""
+    if rate == target:
+        return samples
+    exe = shutil.which("ffmpeg")
+    if exe is not None:
+        try:
+            done = subprocess.run([exe, "-nostdin", "-v", "error", "-f", "f32le", "-ar", str(int(rate)), "-ac", "1",
+                                   "-i", "pipe:0", "-ar", str(int(target)), "-f", "f32le", "pipe:1"],
+                                  input=np.ascontiguousarray(samples, dtype="<f4").tobytes(),
+                                  capture_output=True, timeout=FFMPEG_TIMEOUT)
+            if done.returncode == 0 and done.stdout:
+                return np.frombuffer(done.stdout, dtype="<f4").astype(np.float32)
+        except (OSError, subprocess.TimeoutExpired):
+            pass
+    from math import gcd
+
+    from scipy.signal import resample_poly
+    g = gcd(int(rate), int(target))
+    return resample_poly(samples, target // g, rate // g).astype(np.float32)
+
+
+#: How audio files begin: RIFF/RF64 WAVE, FLAC, Ogg, MP3 (an ID3 tag or a frame sync), AIFF,
+#: MP4/M4A (`ftyp` at byte 4), WebM/Matroska. Enough to tell a recording from a timing file.
+def looks_like_audio(path: str | os.PathLike[str]) -> bool:
+    """Whether the file at `path` begins as an audio file does (it may still fail to decode)."""
+    try:
+        head = read_bytes(os.fspath(path), 64)[:64]
+    except TimingError:
+        return False
+    if head[:4] in (b"RIFF", b"RF64") and head[8:12] == b"WAVE":
+        return True
+    if head[:4] in (b"fLaC", b"OggS", b"FORM", b"\x1aE\xdf\xa3") or head[:3] == b"ID3":
+        return True
+    if head[4:8] == b"ftyp":
+        return True
+    return len(head) >= 2 and head[0] == 0xFF and (head[1] & 0xE0) == 0xE0   # MPEG audio frame sync
+
+
+def playable_wav(path: str | os.PathLike[str], samples: np.ndarray, rate: int, out: str | os.PathLike[str]) -> str:
+    """A WAV the player plays (integer PCM, what `aplay` takes) of the audio at `path`: the file
+    itself when it is one, else `samples` written as 16-bit PCM to `out`."""
+    from animatronic.errors import ConfigError
+    from animatronic.tts.wav import wav_info, write_pcm16
+    name = os.fspath(path)
+    try:
+        info = wav_info(name)
+        if info.sample_width in (1, 2, 3, 4) and info.channels in (1, 2):
+            return name
+    except ConfigError:
+        pass
+    pcm = (np.clip(samples, -1.0, 1.0) * 32767.0).astype("<i2").tobytes()
+    write_pcm16(out, pcm, int(rate))
+    return os.fspath(out)
