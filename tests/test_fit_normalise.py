@@ -4,6 +4,8 @@ offsets, gains and targets on synthetic speakers made with the engine, the prior
 from __future__ import annotations
 
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -139,3 +141,62 @@ def test_cli_normalise_and_leave_out(tmp_path, capsys):
     assert load_params(out).lead == 0.01
     assert main(["fit", str(corpus), "--params", str(init), "-o", str(tmp_path / "x.yaml"), "--prior", "1"]) == 2
     assert capsys.readouterr().err.startswith("error: --prior: only with --normalise")
+
+
+def test_gain_range_and_offset_margin_bind(recovered):
+    """Speaker "big" has an LLO gain of 1.5 and "small" a ULP gain of 1.3: a gain range of 0.8-1.2
+    holds both at its end, and every offset stays within the margin of the speaker's tightest
+    posture (2nd percentile of its frames), as the English fit relies on."""
+    truth, start, tokens, _ = recovered
+    o = fit_prepared(start, list(truth.channels), tokens, [],
+                     Options(free="target", phonemes=FITTED, normalise=True, max_evaluations=200,
+                             gain_range=(0.8, 1.2), offset_margin=0.5))
+    n = o.solution.normalisation
+    assert n.gain.min() >= 0.8 - 1e-9 and n.gain.max() <= 1.2 + 1e-9
+    assert n.gain[n.speakers.index("big"), 0] == pytest.approx(1.2)
+    for s, sp in enumerate(n.speakers):
+        y = np.concatenate([t.y for t in tokens if speaker_of(t.name) == sp])
+        assert np.all(np.abs(n.offset[s] - np.percentile(y, 2, axis=0)) <= 0.5 + 1e-9)
+
+
+def test_min_frames_keeps_thin_phonemes_and_boxes_bind(recovered):
+    """A phoneme with fewer frames than min_frames is not moved (/l/, left in one token, while the
+    others have many); a box on a target holds it inside."""
+    from animatronic.fit.pipeline import phoneme_frames
+
+    truth, start, tokens, _ = recovered
+    with_l = [t for t in tokens if "l" in t.name.split("_")[1]]
+    few = [t for t in tokens if t not in with_l] + with_l[:1]
+    frames = phoneme_frames(few, len(truth.phonemes))
+    n_l = frames[truth.phoneme_index("l")]
+    assert all(frames[truth.phoneme_index(ph)] > 3 * n_l for ph in "aiut")
+    kept = fit_prepared(start, list(truth.channels), few, [],
+                        Options(free="target", phonemes=FITTED, normalise=True, min_frames=n_l + 1,
+                                max_evaluations=100))
+    moved = {truth.phonemes[p] for fp in kept.problem.free for p in fp.phonemes}
+    assert moved == set("aiut")
+    t = IDX["target"]
+    assert np.array_equal(kept.fitted.table[t, truth.phoneme_index("l")], start.table[t, truth.phoneme_index("l")])
+    assert not np.array_equal(kept.fitted.table[t, truth.phoneme_index("a")], start.table[t, truth.phoneme_index("a")])
+    p, c = truth.phoneme_index("a"), truth.channels.index("LLO")
+    true_a = truth.table[IDX["target"], p, c]
+    box = (("a", "LLO", true_a - 3.0, true_a - 2.0),)
+    boxed = fit_prepared(start, list(truth.channels), tokens, [],
+                         Options(free="target", phonemes=FITTED, normalise=True, target_boxes=box,
+                                 max_evaluations=100))
+    got = boxed.solution.params.table[IDX["target"], p, c]
+    assert true_a - 3.0 - 1e-9 <= got <= true_a - 2.0 + 1e-9
+    assert got == pytest.approx(true_a - 2.0, abs=0.05)     # the data pull it to the box's edge
+
+
+def test_thin_prior_pulls_harder(recovered):
+    """thin_frames strengthens the prior of a phoneme by sqrt(1 + thin_frames / its frames): with a
+    huge one, the targets stay near their start where the plain prior lets them move."""
+    truth, start, tokens, _ = recovered
+    opts = Options(free="target", phonemes=FITTED, normalise=True, prior=1e-3, max_evaluations=200)
+    plain = fit_prepared(start, list(truth.channels), tokens, [], opts)
+    thin = fit_prepared(start, list(truth.channels), tokens, [], replace(opts, thin_frames=1e7))
+    t0 = start.table[IDX["target"]]
+    moved_plain = np.abs(plain.solution.params.table[IDX["target"]] - t0).max()
+    moved_thin = np.abs(thin.solution.params.table[IDX["target"]] - t0).max()
+    assert moved_plain > 0.5 and moved_thin < 0.2 * moved_plain
