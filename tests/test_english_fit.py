@@ -57,6 +57,16 @@ def test_haskins_held_out(recordings, held_out):
     assert jaw >= 0.55 and jaw > before[1] + 0.3
 
 
+#: Held-out r (lips, jaw) as docs/performance.md measures them, less 0.02.
+HELD_OUT_FLOOR = {"haskins": (0.72, 0.56), "mocha": (0.59, 0.26), "xrmb": (0.92, 0.95)}
+
+
+@needs_all
+def test_every_recording_held_out_as_measured(held_out):
+    for name, (lips, jaw) in HELD_OUT_FLOOR.items():
+        assert held_out[name][0] >= lips and held_out[name][1] >= jaw, (name, held_out[name])
+
+
 @needs_all
 def test_no_recording_loses_r_held_out(recordings, held_out):
     """Held out, every recording's lips and jaw follow at least as well as with the mapped set, and

@@ -25,6 +25,14 @@ and sigma_j the coefficient's natural scale (PRIOR_SCALE: for a target, the spre
 deviation) of the initial file's targets on its channel, which puts the jaw's 20 mm and the
 protrusion's 2 mm on one footing; half the initial value for a theta, ...).
 
+Bounds. Free, the offset and gain fit whatever the targets say when a recording speaks few phones
+(two /sa/ phones: any two targets, through a jaw gain of x14 and an offset of -61 mm). A fit of
+real speakers therefore bounds them (`gain_range`, `offset_margin`): each gain inside a range of
+physical size ratios, and each offset within a margin of the speaker's tightest posture on the
+channel (the 2nd percentile of its frames), since the model's zero, contact of the lips and the
+jaw at rest, is where every speaker is tightest whatever the importer's zero. By default the gain
+lies in GAIN_RANGE and the offset is free.
+
 A speaker is the part of a token's name before its first `_` (MOCHA `fsew0_001`, X-ray microbeam
 `jw11_tp005_03`, Haskins `F01_B01_S01_R01_N`), or the whole name.
 """
