@@ -219,14 +219,14 @@ def run(cases: list[Case], aligner) -> dict[str, float]:
             "speed": audio / spent, "boundaries": len(e)}
 
 
-def build(texts: list[str], first_seed: int, per_text: int = 2) -> list[Case]:
+def build(texts: list[str], first_seed: int, per_text: int = 2, snr_db: float = 20.0) -> list[Case]:
     """`per_text` cases of each text, pitch shifted up in one and down in the next."""
     cases = []
     for i, text in enumerate(texts):
         for k in range(per_text):
             seed = first_seed + 10 * i + k
             cents = (1 if k % 2 == 0 else -1) * float(np.random.default_rng(seed).uniform(200, 400))
-            cases.append(make_case(text, seed, pitch_cents=cents))
+            cases.append(make_case(text, seed, pitch_cents=cents, snr_db=snr_db))
     return cases
 
 
@@ -288,7 +288,7 @@ def steps(cases: list[Case]) -> None:
     for name, patches in variants:
         with ExitStack() as stack:
             # the mismatch score's threshold holds for the shipped features only
-            stack.enter_context(mock.patch.object(synthesis, "MISMATCH_RATIO", np.inf))
+            stack.enter_context(mock.patch.object(synthesis, "MIN_GAIN", -np.inf))
             for module, attr, value in patches:
                 stack.enter_context(mock.patch.object(module, attr, value))
             try:
@@ -369,18 +369,20 @@ def robustness(cases: list[Case]) -> None:
 
 
 def mismatch(cases: list[Case]) -> None:
-    """The path's distance ratio (the mismatch score) for the right text, another sentence, and
-    the right text with its middle word replaced; the aligner's threshold beside."""
+    """The match score (how much nearer the text's path is than the backwards template's; the
+    aligner refuses below MIN_GAIN) for the right text, another sentence, and the right text
+    with its middle word replaced."""
     from unittest import mock
 
     from animatronic.align import synth_path, synthesis
 
     scores: list[float] = []
     real = synth_path.fine_path
+    min_gain = synthesis.MIN_GAIN      # the real bound (the run below lifts it, to see every score)
 
     def recording(*args):
         fine = real(*args)
-        scores.append(fine.distance_ratio)
+        scores.append(fine.gain)
         return fine
 
     def wrong_word(text: str) -> str:
@@ -388,21 +390,23 @@ def mismatch(cases: list[Case]) -> None:
         words[len(words) // 2] = "cioccolato"
         return " ".join(words)
 
-    others = [c.text for c in cases[2:]] + [c.text for c in cases[:2]]
+    others = [c.text for c in cases[1:]] + [c.text for c in cases[:1]]
     with mock.patch.object(synth_path, "fine_path", recording), \
-            mock.patch.object(synthesis, "MISMATCH_RATIO", np.inf):
+            mock.patch.object(synthesis, "MIN_GAIN", -np.inf):
         for name, texts in [("the right text", [c.text for c in cases]), ("another sentence", others),
                             ("one word replaced", [wrong_word(c.text) for c in cases])]:
-            scores.clear()
+            final: list[float] = []     # each alignment's last fine pass
             refused = 0
             for c, text in zip(cases, texts):
+                scores.clear()
                 try:
                     synthesis.align_by_synthesis(c.samples, c.rate, text, "it")
                 except Exception:
                     refused += 1      # by another of its checks (rate, speech in a pause)
-            print(f"  {name:22s} score {min(scores):.3f}-{max(scores):.3f} "
-                  f"(refused anyway by another check: {refused} of {len(cases)})")
-    print(f"  threshold: {synthesis.MISMATCH_RATIO}")
+                final += scores[-1:]
+            print(f"  {name:22s} gain {min(final):+.3f} to {max(final):+.3f}, refused "
+                  f"{sum(g < min_gain for g in final) + refused} of {len(cases)} "
+                  f"({refused} by another check)")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -415,10 +419,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--robustness", action="store_true",
                    help="lead-in, pauses and sample rates, on the tuned-on texts (one case each)")
     p.add_argument("--mismatch", action="store_true",
-                   help="the mismatch score for right and wrong texts, on the tuned-on texts")
+                   help="the match score for right and wrong texts, on the tuned-on texts at 100, 20 and 10 dB SNR")
     args = p.parse_args(argv)
     if args.mismatch:
-        mismatch(build(TUNE_TEXTS, 100))
+        for texts, name, seed in ((TUNE_TEXTS, "tuned-on", 100), (HELD_OUT_TEXTS, "held-out", 200)):
+            for snr in (100.0, 30.0, 20.0, 10.0):
+                print(f"{name} texts, {snr:g} dB SNR ({len(texts)} cases):")
+                mismatch(build(texts, seed, per_text=1, snr_db=snr))
         return 0
     if args.steps:
         steps(build(TUNE_TEXTS, 100))

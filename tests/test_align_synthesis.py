@@ -99,6 +99,18 @@ def test_a_text_the_audio_does_not_say_is_refused(case) -> None:
         align_by_synthesis(case.samples, case.rate, "Mamma, posso comprare", "it")
 
 
+def test_clean_audio_the_right_text_is_taken_another_refused(bench) -> None:
+    """Without noise every distance is smaller (a wrong sentence's path as near as a right
+    one's in noise): the score is against the template played backwards, not a fixed bound."""
+    from animatronic.align.synthesis import align_by_synthesis
+    clean = bench.make_case(TEXT, seed=7, pitch_cents=300, snr_db=100.0)
+    phones, _words = align_by_synthesis(clean.samples, clean.rate, clean.text, "it")
+    assert (bench.score(clean.truth, phones)["errors"] <= 0.020).mean() >= 0.80
+    with pytest.raises(TimingError, match="does not say the text"):
+        align_by_synthesis(clean.samples, clean.rate,
+                           "Il bambino aspetta la mamma davanti alla porta della scuola.", "it")
+
+
 def test_silent_audio_is_refused() -> None:
     from animatronic.align.synthesis import align_by_synthesis
     with pytest.raises(TimingError, match="silent"):

@@ -117,34 +117,38 @@ def anchors(coarse: Coarse, target_power: np.ndarray, duration: float,
 
 @dataclass(frozen=True)
 class Fine:
-    """Each template frame's recording frame (the mean of those the path pairs it with), and
-    the path's mean distance relative to the mean distance of all frame pairs."""
+    """Each template frame's recording frame (the mean of those the path pairs it with); the
+    path's mean distance relative to the mean distance of all frame pairs; and the same for
+    the template played backwards (the same sounds in the wrong order: what the distance is,
+    in this recording's noise, when the words are not there)."""
 
     mapped: np.ndarray
     distance_ratio: float
+    backwards_ratio: float
+
+    @property
+    def gain(self) -> float:
+        """How much nearer the text's path is than the backwards one's: the match score."""
+        return self.backwards_ratio - self.distance_ratio
 
 
 def fine_path(template_feats: np.ndarray, template_hop: float, target_feats: np.ndarray,
               target_hop: float, cuts: list[tuple[float, float]]) -> Fine:
     """The fine path, chunk by chunk between the `cuts` (times, as `anchors` gives them)."""
     mapped = np.zeros(len(template_feats))
-    along = pairs = 0.0
+    along = backwards = pairs = 0.0
     edges1 = [_frame(t, template_hop, len(template_feats)) for t, _ in cuts]
     edges2 = [_frame(t, target_hop, len(target_feats)) for _, t in cuts]
     rng = np.random.default_rng(0)
+    width = int(np.ceil(BAND / target_hop))
     for (a0, a1), (b0, b1) in zip(zip(edges1[:-1], edges1[1:]), zip(edges2[:-1], edges2[1:])):
         a, b = template_feats[a0:a1], target_feats[b0:b1]
-        width = int(np.ceil(BAND / target_hop))
         local = _banded_distances(a, b, width)
-        # The library's window keeps the search in the band (measured faster than letting it
-        # search every cell of OUT_OF_BAND distances: 0.09 s against 0.13 s on 10 s of speech).
-        try:
-            path = dtw(local, step_pattern=symmetricP2, window_type="slantedband",
-                       window_args={"window_size": width})
-        except ValueError:
+        path = _path(local, width)
+        if path is None:
             # The slope constraint admits no path in the band: one is far longer than the other can be.
             raise TimingError("the audio does not say the text: no alignment of the text fits "
-                              "the recording's length") from None
+                              "the recording's length")
         counts = np.bincount(path.index1, minlength=a1 - a0)
         sums = np.bincount(path.index1, weights=path.index2, minlength=a1 - a0)
         mapped[a0:a1] = b0 + sums / np.maximum(counts, 1)
@@ -152,8 +156,23 @@ def fine_path(template_feats: np.ndarray, template_hop: float, target_feats: np.
         i, j = rng.integers(0, len(a), SAMPLED_PAIRS), rng.integers(0, len(b), SAMPLED_PAIRS)
         typical = np.sqrt(((a[i] - b[j]) ** 2).sum(axis=1)).mean()
         along += local[path.index1, path.index2].sum() / typical
+        reverse_local = _banded_distances(a[::-1], b, width)
+        reverse = _path(reverse_local, width)
+        backwards += (reverse_local[reverse.index1, reverse.index2].mean() * len(path.index1)
+                      if reverse is not None else np.inf) / typical
         pairs += len(path.index1)
-    return Fine(mapped, along / pairs)
+    return Fine(mapped, along / pairs, backwards / pairs)
+
+
+def _path(local: np.ndarray, width: int):
+    """The slope-constrained path through `local` inside the band, or None if there is none.
+    (The library's window keeps the search in the band: measured faster than letting it search
+    every cell of OUT_OF_BAND distances, 0.09 s against 0.13 s on 10 s of speech.)"""
+    try:
+        return dtw(local, step_pattern=symmetricP2, window_type="slantedband",
+                   window_args={"window_size": width})
+    except ValueError:
+        return None
 
 
 def _banded_distances(a: np.ndarray, b: np.ndarray, width: int) -> np.ndarray:

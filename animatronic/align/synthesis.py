@@ -36,10 +36,15 @@ from animatronic.align.synth_template import start_template, voices_for
 from animatronic.errors import TimingError
 from animatronic.segments import Segment
 
-#: The path's mean distance relative to the mean distance of all frame pairs, above which the
-#: text is not what the recording says. Measured (docs/align.md): matching texts 0.56-0.63,
-#: another sentence 0.70-0.78 (a single wrong word, 0.59-0.68, is not told apart).
-MISMATCH_RATIO = 0.68
+#: How much nearer (in mean frame distance, relative to that of all frame pairs) the text's path
+#: must be than the path of the template played backwards (the same sounds in the wrong order),
+#: or the text is not what the recording says. The distances themselves rise with the
+#: recording's noise (a match scored 0.34-0.41 clean, 0.70-0.74 at 10 dB SNR, another sentence
+#: 0.53-0.59 clean), so no bound on them holds; the backwards path rises with them. Measured
+#: (docs/performance.md, "Alignment, Italian"): the right text at least 0.08 nearer at any SNR
+#: down to 10 dB; another sentence at most 0.05 in noise, but up to 0.09 clean (a bound that
+#: rose for clean audio refused right texts too).
+MIN_GAIN = 0.07
 #: Speech in a pause: this long a stretch of loud frames (over half-way in dB from the noise
 #: floor to the loud frames) inside one silence phone means the text lacks words the recording
 #: says (half the text, measured, left the rest of the speech to the final pause at a path
@@ -114,11 +119,11 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
         if abs(new_hop / template_hop - 1) < RATE_TOLERANCE:
             break
         template_hop = new_hop
-    if fine.distance_ratio > MISMATCH_RATIO:
-        raise TimingError(f"the audio does not say the text: its best alignment is "
-                          f"{fine.distance_ratio:.2f} as far as unrelated frames (a match is at "
-                          f"most {MISMATCH_RATIO:.2f}); if the speaker pauses where the text has "
-                          "no punctuation, a comma there lets the alignment follow")
+    if fine.gain < MIN_GAIN:
+        raise TimingError(f"the audio does not say the text: the text fits it hardly better than "
+                          f"the same sounds backwards ({fine.gain:.3f} nearer, a match is at least "
+                          f"{MIN_GAIN:.2f}); if the speaker pauses where the text has no punctuation, "
+                          "a comma there lets the alignment follow")
     report(0.7)
     inner = _recording_time(template_edges[1:-1], template_hop, fine.mapped, target_hop)
     edges = np.concatenate([[0.0], np.clip(inner, 0.0, duration), [duration]])
