@@ -23,6 +23,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "say": ("animatronic.commands.say", "text to speech to moving lips"),
     "stream": ("animatronic.commands.stream", "play a planned trajectory or a timing file on a robot"),
     "preview": ("animatronic.commands.preview", "watch the mouth speak: an HTML page (and an MP4 with --video)"),
+    "align": ("animatronic.commands.align", "phone timings from audio + text, or from word timings"),
     "serve": ("animatronic.commands.serve", "a head that stays on: speak requests from stdin, a port or a socket"),
     "sim": ("animatronic.commands.sim", "the simulated servo bus on a pseudo-terminal"),
     "calibrate": ("animatronic.commands.calibrate", "find and save servo ranges interactively"),
@@ -71,6 +72,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _main(argv: Sequence[str] | None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv:
+        # Bare `animatronic`: what it can do (the commands, one line each), not a usage error.
+        build_parser().print_help()
+        return 0
     try:
         # Build only the requested subcommand's parser when we can: imports stay lazy.
         only = argv[0] if argv and argv[0] in COMMANDS else None

@@ -38,8 +38,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--ids", metavar="1,2,3", help="servo ids (Maestro/SSC-32: channels)")
     # The one list of supported models (the families' records), as robot files accept them.
     parser.add_argument("--model", help=f"servo model: {_model_help(every)}")
-    parser.add_argument("--protocol", type=int, choices=sorted({p for f in every for m in f.models for p in m.protocols}),
-                        help="Dynamixel protocol (default: the model's)")
+    # Protocols are numbers (Dynamixel 1, 2) or names (Feetech sts, scs): a number stays a number.
+    parser.add_argument("--protocol", type=_protocol,
+                        choices=sorted({p for f in every for m in f.models for p in m.protocols}, key=str),
+                        help="Dynamixel protocol 1 or 2, Feetech sts or scs (default: the model's)")
     bauds = ", ".join(f"{b} for {'/'.join(k)}" for b, k in _grouped(every, lambda f: str(f.sim_baud)).items())
     parser.add_argument("--baud", type=int, help=f"line rate for byte timing (default: {bauds})")
     parser.add_argument("--position", type=int, help="start position of every servo, device units")
@@ -49,6 +51,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--rate", type=float, default=100.0, metavar="HZ",
                         help="how often the trace samples present positions (default 100)")
     parser.add_argument("--plot", metavar="OUT.png", help="plot commanded vs simulated position per servo on exit")
+
+
+def _protocol(text: str) -> int | str:
+    return int(text) if text.strip().isdigit() else text.strip().lower()
 
 
 def _parse_ids(text: str) -> list[int]:
@@ -78,7 +84,7 @@ def _specs(args: argparse.Namespace):
             raise ConfigError(f"--robot {args.robot}: the robot's bus is {robot.bus.kind}, not {kind}")
         kind = robot.bus.kind
         protocol = protocol or robot.bus.protocol
-        baud = robot.bus.baud if baud is None else baud
+        baud = (robot.bus.baud or None) if baud is None else baud   # 0: a bus with no line rate
         specs = [SimServoSpec(id=s.id, model=s.model, position=s.neutral) for s in robot.servos.values()]
     if args.scenario:
         from firmware_sim.scenario import load_scenario

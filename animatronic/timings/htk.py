@@ -21,7 +21,8 @@ from __future__ import annotations
 import os
 
 from animatronic.segments import Segment
-from animatronic.timings.base import data_lines, fail, finish, is_number, number, read_text, shown
+from animatronic.timings.base import (HEADER, ROW, TimingFormat, content_head, data_lines, fail, finish,
+                                      first_row, is_number, number, read_text, shown)
 
 HTK_UNIT_S = 1e-7
 TIMIT_RATE_HZ = 16000
@@ -39,7 +40,7 @@ def parse(text: str, path: str) -> list[Segment]:
         scale = HTK_UNIT_S if last_end > _SECONDS_MAX else 1.0
     segments = [Segment(label, _seconds(start, scale), _seconds(end, scale), path, line_no)
                 for line_no, start, end, label in rows]
-    return finish(segments, path, last_line)
+    return finish(segments, path, last_line, droppable=_skipped_pause)
 
 
 def parse_phn(text: str, path: str, rate_hz: int = TIMIT_RATE_HZ) -> list[Segment]:
@@ -54,7 +55,7 @@ def parse_phn(text: str, path: str, rate_hz: int = TIMIT_RATE_HZ) -> list[Segmen
                                           "is not a whole number")
     segments = [Segment(label, int(start) / rate_hz, int(end) / rate_hz, path, line_no)
                 for line_no, start, end, label in rows]
-    return finish(segments, path, last_line)
+    return finish(segments, path, last_line, droppable=_skipped_pause)
 
 
 def _rows(text: str, path: str) -> tuple[list[tuple[int, str, str, str]], int]:
@@ -107,3 +108,28 @@ def write_seconds(segments: list[Segment], f) -> None:
     """The MOCHA-TIMIT layout: seconds with a decimal point."""
     for seg in segments:
         f.write(f"{seg.start:.6f} {seg.end:.6f} {seg.label}\n")
+
+
+#: HTK's short pause is a tee model: an aligner that skips it writes it with no duration.
+SKIPPABLE_PAUSES = ("sp",)
+
+
+def _skipped_pause(seg: Segment) -> bool:
+    return seg.label in SKIPPABLE_PAUSES
+
+
+def sniff(text: str) -> str | None:
+    """A master label file's header (refused by the reader, with a line saying why), or a first
+    row `NUMBER NUMBER LABEL...`."""
+    if content_head(text).startswith("#!MLF!#"):
+        return HEADER
+    fields = first_row(text)
+    if fields and is_number(fields[0]) and len(fields) >= 3 and is_number(fields[1]):
+        return ROW
+    return None
+
+
+FORMAT = TimingFormat("htk", "HTK", parse, sniff,
+                      {".rec": None, ".mlf": None, ".htk": None, ".lab": None})
+#: TIMIT `.phn`: HTK-shaped rows in 16 kHz samples, told apart by its extension only.
+PHN = TimingFormat("phn", "TIMIT .phn", parse_phn, None, {".phn": None}, listed=False)

@@ -27,7 +27,6 @@ any the set does not know get the set's `by_type` label for their phoneme type. 
 from __future__ import annotations
 
 import ctypes
-import math
 import os
 import re
 import threading
@@ -80,8 +79,10 @@ def phoneset_for(lang: str) -> str:
 
 def synthesize(text: str, lang: str = "it", speed: float = 1.0,
                wav_path: str | os.PathLike[str] | None = None, voice: str | None = None,
-               timeout: float | None = None, raw: bool = False) -> list[Segment]:
-    """Speak `text`; write the WAV (22050 Hz) to `wav_path` if given; return mapped segments."""
+               timeout: float | None = None, raw: bool = False,
+               fallback: str | None = None) -> list[Segment]:
+    """Speak `text`; write the WAV (22050 Hz) to `wav_path` if given; return mapped segments
+    (`fallback`: the label for a phoneme the phone set does not map, instead of an error)."""
     if lang not in PHONESET_FOR_LANG:
         raise ConfigError(f"--lang: the espeak-ng phone maps cover {', '.join(PHONESET_FOR_LANG)}, "
                           f"not {lang!r}")
@@ -109,7 +110,7 @@ def synthesize(text: str, lang: str = "it", speed: float = 1.0,
     if raw:
         return segments
     from animatronic.timings.phonesets import map_labels
-    return map_labels(segments, phoneset=PHONESET_FOR_LANG[lang])
+    return map_labels(segments, phoneset=PHONESET_FOR_LANG[lang], fallback=fallback)
 
 
 def _split_language_switches(events: list[tuple[int, str]], voice: str):
@@ -149,15 +150,10 @@ def _foreign_relabeller(languages: list[str | None], phoneset):
 
 
 def _rate_for(speed: float) -> int:
-    try:
-        speed = float(speed)
-    except (TypeError, ValueError):
-        raise ConfigError(f"--speed: {speed!r} is not a number") from None
+    # The range is RATE_RANGE_WPM around NORMAL_RATE_WPM: animatronic.tts.SPEED_RANGES["espeak"].
+    from animatronic.tts import check_speed
     lo, hi = RATE_RANGE_WPM
-    if not math.isfinite(speed) or not lo <= NORMAL_RATE_WPM * speed <= hi:
-        raise ConfigError(f"--speed: espeak-ng speaks {lo / NORMAL_RATE_WPM:.2f}..{hi / NORMAL_RATE_WPM:.2f} "
-                          f"times its normal rate, not {speed:g}")
-    return round(NORMAL_RATE_WPM * speed)
+    return min(max(round(NORMAL_RATE_WPM * check_speed(speed, "espeak")), lo), hi)
 
 
 def _library():
@@ -270,4 +266,5 @@ def _segments(events: list[tuple[int, str]], total: int, rate: int,
         if relabel is not None:
             label = relabel(i, label)
         segments.append(Segment(label, start / rate, max(end, start) / rate, source, i + 1))
-    return finish(segments, source)
+    # espeak-ng reports pauses it does not make (a phrase edge) as zero-length events.
+    return finish(segments, source, droppable=lambda seg: True)

@@ -7,7 +7,7 @@
 Plans the segments, shapes the plan (`--shaping on|off`), streams it in real time through
 `--port sim` (the same session, driver and simulator code as `say`; no audio, same clock), and
 reads back what the simulated servos did from the simulator's trace (`animatronic.shaping.achieved`).
-The command layer owns it because it starts the simulator.
+It sits beside the commands (not in a stage) because it starts the simulator.
 """
 
 from __future__ import annotations
@@ -88,3 +88,16 @@ def run_on_sim(robot: Robot, params: ParamSet, segments: Sequence[Segment], *, s
     return SimRun(segments=segments, plan=plan, predicted=predicted, achieved=achieved, rows=rows,
                   report=report, tracking_rmse_mm=tracking, fidelity_rmse_mm=fidelity, shape_s=shape_s,
                   motion=motion, late=result.stats.late, skipped=result.stats.skipped)
+
+
+def best_delay_fidelity(run: SimRun, robot: Robot, max_s: float = 0.02,
+                        step_s: float = 0.0025) -> tuple[float, float]:
+    """(predicted vs achieved, mm RMS; the delay, s) at the constant delay of the achieved motion
+    (within +/- `max_s`, in steps of `step_s`) that fits the prediction best: what the model gets
+    right apart from a delay it cannot know (a PCA9685's PWM phase against the frames)."""
+    cal = Calibration(robot, channels=run.plan.channels)
+    start, end = float(run.plan.times[0]) + max_s, float(run.plan.times[-1]) - max_s
+    a = run.achieved
+    n = int(round(max_s / step_s))
+    return min((rms_mm(run.predicted, Trajectory(a.times - k * step_s, a.values, a.channels), cal, start, end),
+                k * step_s) for k in range(-n, n + 1))
