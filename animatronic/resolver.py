@@ -334,7 +334,7 @@ def _read_timings(request: Request, ctx: Context) -> Resolved:
     from animatronic.timings import detect_format, read_timings
     params = ctx.params()
     check_fallback(request, params)
-    audio = _audio(request)
+    audio = _audio(request, ctx)
     segments = read_timings(request.source, fmt=request.format)
     phoneset = request.phoneset
     if not phoneset:
@@ -353,12 +353,23 @@ def _read_timings(request: Request, ctx: Context) -> Resolved:
                     params=params, audio=audio)
 
 
-def _audio(request: Request) -> str | None:
-    """The `wav` to play in step, checked: a broken one is refused before anything moves."""
-    if request.wav is not None:
-        from animatronic.tts.wav import wav_info
+def _audio(request: Request, ctx: Context) -> str | None:
+    """The `wav` to play in step, checked: a broken one is refused before anything moves. Audio
+    the player cannot play as it is (MP3, FLAC, OGG: what another TTS sends) is decoded into a
+    16-bit WAV first, as a recording to align is."""
+    if request.wav is None:
+        return None
+    from animatronic.tts.wav import wav_info
+    try:
         wav_info(request.wav, request.name("wav"))
-    return request.wav
+        return request.wav
+    except ConfigError:
+        from animatronic.align.audio import looks_like_audio
+        if not looks_like_audio(request.wav):
+            raise
+    from animatronic.align.audio import load_audio, playable_wav
+    samples, rate = load_audio(request.wav)
+    return playable_wav(request.wav, samples, rate, ctx.audio_path or _scratch_file())
 
 
 def _read_fap(request: Request, ctx: Context) -> Resolved:
@@ -380,14 +391,14 @@ def _read_fap(request: Request, ctx: Context) -> Resolved:
     segments = closure_segments(traj, label) if label else []
     return Resolved("fap", request.source, os.path.basename(request.source), segments,
                     params=params if segments else None, plan=traj, robot=robot,
-                    audio=_audio(request))
+                    audio=_audio(request, ctx))
 
 
 def _read_trajectory(request: Request, ctx: Context) -> Resolved:
     from animatronic.trajectory import read_csv
     traj = read_csv(request.source)
     return Resolved("trajectory", request.source, os.path.basename(request.source), [],
-                    plan=traj, audio=_audio(request))
+                    plan=traj, audio=_audio(request, ctx))
 
 
 def _claims_audio(source: str) -> bool:
@@ -426,6 +437,14 @@ def _aligned(request: Request, ctx: Context, kind: str, result, samples, rate, r
 
 
 _SCRATCH: list[str] = []
+
+
+def _scratch_file() -> str:
+    """A new file name in the scratch folder (one process may decode several recordings)."""
+    import tempfile
+    fd, path = tempfile.mkstemp(suffix=".wav", dir=_scratch())
+    os.close(fd)
+    return path
 
 
 def _scratch() -> str:

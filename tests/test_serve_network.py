@@ -294,3 +294,58 @@ def test_stop_signal_with_clients_connected(tmp_path, syllable, sig, code):
     assert "Traceback" not in stderr and "CancelledError" not in stderr, stderr
     assert stderr.splitlines()[-1].startswith("error: interrupted"), stderr
     assert_safe_trace(serve.trace)
+
+
+# ---- speech from a remote brain ------------------------------------------------------------
+
+def test_play_takes_the_audio_inline(tmp_path, token_file):
+    """A client on another machine sends its TTS reply's bytes (`audio_base64`) with the text, or
+    with its timings inline (`timings_text`): aligned or read, played, finished; the head's copies
+    are gone once the utterance ended; bad audio is one error naming the field."""
+    import base64
+    import glob
+    import tempfile
+
+    pytest.importorskip("pocketsphinx")
+    soundfile = pytest.importorskip("soundfile")
+    if shutil.which("festival") is None:
+        pytest.skip("festival not installed")
+    from animatronic.tts.festival import synthesize
+    text = "Maybe Bob may bump my blue map."
+    truth = synthesize(text, lang="en", wav_path=tmp_path / "reply.wav")
+    x, rate = soundfile.read(tmp_path / "reply.wav", dtype="float32")
+    soundfile.write(tmp_path / "reply.mp3", x, rate, subtype="MPEG_LAYER_III")
+    wav64 = base64.b64encode((tmp_path / "reply.wav").read_bytes()).decode()
+    mp3_64 = base64.b64encode((tmp_path / "reply.mp3").read_bytes()).decode()
+    csv = "start,end,label\n" + "".join(f"{s.start:.3f},{s.end:.3f},{s.label}\n" for s in truth)
+    leftovers = lambda: set(glob.glob(os.path.join(tempfile.gettempdir(), "animatronic-serve-*")))
+    before = leftovers()
+
+    serve = Serve(tmp_path, "--listen", "0", "--token-file", token_file, "--lang", "en",
+                  "--max-audio", str(len(base64.b64decode(wav64)) + 10))
+    c = connect(serve)
+    assert hello(c)["event"] == "hello"
+    c.send({"id": 1, "op": "play", "audio_base64": wav64, "text": text, "no_audio": True})
+    done = c.until(1, "finished", timeout=60)[-1]
+    assert abs(done["frames"] - truth[-1].end * 100) < 10      # as long as the recording
+    c.send({"id": 2, "op": "play", "audio_base64": mp3_64, "timings_text": csv, "no_audio": True})
+    assert c.until(2, "finished", timeout=60)[-1]["frames"] > 0
+    refusals = {
+        3: ({"audio_base64": "not base64!!", "text": text}, "audio_base64: not base64"),
+        4: ({"audio_base64": base64.b64encode(b"hello, not audio").decode(), "text": text},
+            "audio_base64: not WAV, FLAC, OGG or MP3 audio"),
+        5: ({"audio_base64": base64.b64encode(b"RIFF" + b"\0" * 200_000).decode(), "text": text},
+            "max_audio: play: audio_base64 holds"),
+        6: ({"audio_base64": wav64, "wav": "/x.wav", "text": text}, "play: audio_base64 or wav, not both"),
+        7: ({"audio_base64": wav64, "text": "Good morning everybody, how are you today?"},
+            "audio_base64"),
+    }
+    for rid, (fields, message) in refusals.items():
+        c.send({"id": rid, "op": "play", "no_audio": True, **fields})
+        e = c.until(rid, "error", timeout=60)[-1]
+        assert e["message"].startswith(message) or (rid == 7 and message in e["message"]), e
+        assert "animatronic-serve-" not in e["message"], e          # never the head's own copy
+    c.send({"id": 8, "op": "quit"})
+    c.until(8, "finished")
+    assert serve.finish() == 0
+    assert leftovers() == before                                  # every inline copy removed

@@ -18,6 +18,7 @@ FIELDS: dict[str, dict[str, tuple[tuple[type, ...], bool]]] = {
     "say": {"text": ((str,), True), "lang": ((str,), False), "voice": ((str,), False),
             "speed": ((int, float), False), "no_audio": ((bool,), False)},
     "play": {"timings": ((str,), False), "wav": ((str,), False), "text": ((str,), False),
+             "audio_base64": ((str,), False), "timings_text": ((str,), False),
              "format": ((str,), False),
              "lang": ((str,), False), "no_audio": ((bool,), False)},
     "stop": {"flush": ((bool,), False)},

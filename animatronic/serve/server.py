@@ -13,6 +13,7 @@ was cut or queued, then `closing`, then its connection closes; the command bring
 from __future__ import annotations
 
 import asyncio
+import functools
 import ipaddress
 import json
 import os
@@ -27,7 +28,9 @@ from typing import Any
 
 from animatronic.errors import AnimatronicError, ConfigError
 from animatronic.head.head import Head, error_line
+from animatronic.head.utterance import ENDED
 from animatronic.serve import access, protocol
+from animatronic.serve.inline import InlineFiles
 from animatronic.serve.limits import Limits
 from animatronic.signals import STOP_SIGNALS
 
@@ -59,12 +62,14 @@ def send_all(clients: list[Client], data: bytes) -> None:
 
 
 class Ticket:
-    """The id an utterance has in the head: which client asked, with which request id."""
+    """The id an utterance has in the head: which client asked, with which request id, and the
+    inline files it was sent with (removed when it has ended)."""
 
-    __slots__ = ("client", "id")
+    __slots__ = ("client", "id", "files")
 
     def __init__(self, client: Client, id: Any) -> None:
         self.client, self.id = client, id
+        self.files: InlineFiles | None = None
 
     def __repr__(self) -> str:
         return repr(self.id)
@@ -138,6 +143,8 @@ class Server:
             return
         if isinstance(ticket, Ticket):
             data, to = protocol.event(ticket.id, name, **fields), [ticket.client]
+            if name in ENDED and ticket.files is not None:
+                ticket.files.remove()             # spoken, stopped or refused: not read again
         elif ticket is None:                  # the head's own event (a fault found at rest)
             data, to = protocol.event(None, name, **fields), list(self.clients)
         else:
@@ -170,9 +177,7 @@ class Server:
                               speed=float(f.get("speed", 1.0)), no_audio=f.get("no_audio", False),
                               wait=False, id=Ticket(client, rid))
             elif request.op == "play":
-                self.head.play(f.get("timings"), f.get("wav"), text=f.get("text"), lang=f.get("lang"),
-                               fmt=f.get("format", "auto"), no_audio=f.get("no_audio", False),
-                               wait=False, id=Ticket(client, rid))
+                await self.play(client, rid, f)
             elif request.op == "stop":
                 cut = self.head.stop(flush=f.get("flush", False))
                 client.send(protocol.event(rid, "stopped", op="stop",
@@ -198,6 +203,41 @@ class Server:
             client.send(protocol.event(rid, "error", message=error_line(e)))
         except Exception as e:  # noqa: BLE001 - a bug must cost one request, not the client
             client.send(protocol.event(rid, "error", message=f"internal error: {e!r}"))
+
+    async def play(self, client: Client, rid: Any, f: dict[str, Any]) -> None:
+        """`play`: files on the head, or the speech inline (`audio_base64`, `timings_text`), for a
+        client elsewhere. Reading and aligning run off the loop, so other clients are served
+        meanwhile (this client's requests stay in order: the next waits for this one)."""
+        for inline, named in (("audio_base64", "wav"), ("timings_text", "timings")):
+            if inline in f and named in f:
+                raise ConfigError(f"play: {inline} or {named}, not both")
+        ticket, files = Ticket(client, rid), None
+        timings, wav = f.get("timings"), f.get("wav")
+        try:
+            if "audio_base64" in f or "timings_text" in f:
+                files = InlineFiles()
+                if "audio_base64" in f:
+                    wav = files.audio(f["audio_base64"], self.limits.max_audio)
+                if "timings_text" in f:
+                    timings = files.timings(f["timings_text"])
+                ticket.files = files
+            await self.loop.run_in_executor(None, functools.partial(
+                self.head.play, timings, wav, text=f.get("text"), lang=f.get("lang"),
+                fmt=f.get("format", "auto"), no_audio=f.get("no_audio", False), wait=False, id=ticket))
+        except AnimatronicError as e:
+            if files is None:
+                raise
+            files.remove()
+            # The client named no file: its error names the field it sent, not the head's copy.
+            message = str(e)
+            for field, path in (("audio_base64", wav), ("timings_text", timings)):
+                if field in f and path:
+                    message = message.replace(path, field)
+            raise type(e)(message) from None
+        except BaseException:
+            if files is not None:
+                files.remove()
+            raise
 
     def check_limits(self, client: Client, op: str, f: dict[str, Any]) -> None:
         """Refuse what would let one client stall or exhaust the head for the others."""
