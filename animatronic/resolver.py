@@ -359,14 +359,11 @@ def _audio(request: Request, ctx: Context) -> str | None:
     16-bit WAV first, as a recording to align is."""
     if request.wav is None:
         return None
+    from animatronic.align.audio import is_wav_container, looks_like_audio
     from animatronic.tts.wav import wav_info
-    try:
-        wav_info(request.wav, request.name("wav"))
+    if is_wav_container(request.wav) or not looks_like_audio(request.wav):
+        wav_info(request.wav, request.name("wav"))     # a WAV, played as it is (or a broken one)
         return request.wav
-    except ConfigError:
-        from animatronic.align.audio import looks_like_audio
-        if not looks_like_audio(request.wav):
-            raise
     from animatronic.align.audio import load_audio, playable_wav
     samples, rate = load_audio(request.wav)
     return playable_wav(request.wav, samples, rate, ctx.audio_path or _scratch_file())

@@ -158,7 +158,10 @@ def servo_docs(draw: st.DrawFn, kind: str, sid: int, protocol: int | None) -> di
 @st.composite
 def robot_files(draw: st.DrawFn) -> Robot:
     kind = draw(st.sampled_from(models.BUS_KINDS))
-    protocol = draw(st.sampled_from([1, 2])) if kind == "dynamixel" else None
+    # A family whose models speak several protocols (Dynamixel 1/2, Feetech sts/scs) gets one of
+    # them in bus.protocol, and only models that speak it.
+    protocols = sorted({p for m in models.models_for(kind) for p in models.lookup(kind, m).protocols}, key=str)
+    protocol = draw(st.sampled_from(protocols)) if protocols else None
     n = draw(st.integers(1, 4))
     ids = draw(st.lists(st.integers(0, min(20, families.get(kind).ids.hi)), min_size=n, max_size=n, unique=True))
     bus = {"kind": kind, "port": "sim"} | ({"protocol": protocol} if protocol else {})

@@ -117,13 +117,22 @@ def resampled(samples: np.ndarray, rate: int, target: int) -> np.ndarray:
 
 #: How audio files begin: RIFF/RF64 WAVE, FLAC, Ogg, MP3 (an ID3 tag or a frame sync), AIFF,
 #: MP4/M4A (`ftyp` at byte 4), WebM/Matroska. Enough to tell a recording from a timing file.
+def is_wav_container(path: str | os.PathLike[str]) -> bool:
+    """Whether the file at `path` begins as a RIFF/RF64 WAVE file (it may still be broken)."""
+    try:
+        head = read_bytes(os.fspath(path), 64)[:12]
+    except TimingError:
+        return False
+    return head[:4] in (b"RIFF", b"RF64") and head[8:12] == b"WAVE"
+
+
 def looks_like_audio(path: str | os.PathLike[str]) -> bool:
     """Whether the file at `path` begins as an audio file does (it may still fail to decode)."""
     try:
         head = read_bytes(os.fspath(path), 64)[:64]
     except TimingError:
         return False
-    if head[:4] in (b"RIFF", b"RF64") and head[8:12] == b"WAVE":
+    if is_wav_container(path):
         return True
     if head[:4] in (b"fLaC", b"OggS", b"FORM", b"\x1aE\xdf\xa3") or head[:3] == b"ID3":
         return True

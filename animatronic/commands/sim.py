@@ -140,18 +140,23 @@ def run(args: argparse.Namespace) -> int:
     previous = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in STOP_SIGNALS
                 if signal.getsignal(sig) is not signal.SIG_IGN}
     try:
-        sim = start_sim(kind=kind, servos=specs, protocol=protocol, baud=baud, faults=faults,
-                        trace_path=args.trace, stream_rate_hz=args.rate, events=events, infer_voice=True)
-    except OSError as e:
-        raise ConfigError(f"sim: cannot open a pseudo-terminal: {e.strerror}") from None
-    try:
-        sys.stdout.write(f"port: {sim.port}\n")
-        sys.stdout.flush()
-        while not stop.wait(0.2):
-            if sim.error is not None:
-                break
+        try:
+            sim = start_sim(kind=kind, servos=specs, protocol=protocol, baud=baud, faults=faults,
+                            trace_path=args.trace, stream_rate_hz=args.rate, events=events,
+                            infer_voice=True)
+        except OSError as e:
+            raise ConfigError(f"sim: cannot open a pseudo-terminal: {e.strerror}") from None
+        try:
+            sys.stdout.write(f"port: {sim.port}\n")
+            sys.stdout.flush()
+            while not stop.wait(0.2):
+                if sim.error is not None:
+                    break
+        finally:
+            sim.stop()
     finally:
-        sim.stop()
+        # Restored however serving ended (a kind refused at start too): a caller that runs the
+        # command in its own process keeps its own handlers.
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     if sim.error is not None:
