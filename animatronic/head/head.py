@@ -26,6 +26,8 @@ from typing import Any
 from animatronic.bus.base import BusFault
 from animatronic.errors import AnimatronicError, ConfigError, FaultError
 from animatronic.languages import DEFAULT_LANGUAGE
+from animatronic.head.chain import Reply
+from animatronic.head.phrases import split_reply
 from animatronic.head.prepare import Planner, Prepared
 from animatronic.head.runner import Runner
 from animatronic.head.utterance import Utterance, UtteranceResult
@@ -304,12 +306,17 @@ class Head:
                 if self._closing:
                     return
                 utterance.state = "preparing"
-            prepared: Prepared | None = None
+            prepared: Prepared | Reply | None = None
             error: BaseException | None = None
+            r = utterance.request
             try:
-                r = utterance.request
-                prepared = self.planner.say(r["text"], lang=r["lang"], voice=r["voice"],
-                                            speed=r["speed"], tts=self.tts)
+                texts = split_reply(r["text"])
+                if len(texts) > 1:       # a long reply: its first part now, the rest below
+                    prepared = self.planner.reply(texts, lang=r["lang"], voice=r["voice"],
+                                                  speed=r["speed"], tts=self.tts)
+                else:
+                    prepared = self.planner.say(r["text"], lang=r["lang"], voice=r["voice"],
+                                                speed=r["speed"], tts=self.tts)
                 prepared.open_player(self.audio and not r["no_audio"])
             except (AnimatronicError, OSError) as e:
                 error = e
@@ -327,6 +334,15 @@ class Head:
                 else:
                     utterance.prepared, utterance.state = prepared, "ready"
                 self._cv.notify_all()
+            if isinstance(prepared, Reply) and error is None:
+                self._prepare_rest(utterance, prepared)
+
+    def _prepare_rest(self, utterance: Utterance, reply: Reply) -> None:
+        """The rest of a long reply, part by part, while its first parts speak (head/chain.py);
+        given up when it is cut, dropped or the head closes (its end discards the reply)."""
+        while not (self._closing or utterance.done or utterance.cancelled.is_set()):
+            if not reply.prepare_next():
+                break
 
     # ---- the streaming thread (the only one that touches the bus) ---------------------------
     def _stream_loop(self) -> None:
@@ -391,10 +407,14 @@ class Head:
                                         on_first_frame)
         if cut and not self._closing and self._reset_wanted is None:
             self._runner.rest()           # barge-in: to neutral within the speed limits
-        result = UtteranceResult("stopped" if cut else "finished", stats.frames_sent, stats.late,
-                                 stats.skipped, started.get("latency_s"),
-                                 sent_frames=list(stats.sent_frames))
+        failed = getattr(utterance.prepared, "error", None) if not cut else None
+        state = "stopped" if cut else "error" if failed is not None else "finished"
+        result = UtteranceResult(state, stats.frames_sent, stats.late, stats.skipped,
+                                 started.get("latency_s"), sent_frames=list(stats.sent_frames),
+                                 message="" if failed is None else error_line(failed))
         fields = {"frames": stats.frames_sent, "late": stats.late, "skipped": stats.skipped}
+        if isinstance(utterance.prepared, Reply):
+            fields["parts"] = len(utterance.prepared.parts)
         if utterance.first_frame_at is not None and stats.send_times:
             fields["first_frame_at"] = round(utterance.first_frame_at, 6)
             fields["last_frame_at"] = round(stats.send_times[-1], 6)

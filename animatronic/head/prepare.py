@@ -25,6 +25,7 @@ from animatronic.languages import DEFAULT_LANGUAGE
 
 if TYPE_CHECKING:
     from animatronic.engine.params import ParamSet
+    from animatronic.head.chain import Reply
     from animatronic.resolver import Request, Resolved
     from animatronic.stream.audio import AudioPlayer
     from calib.robot import Robot
@@ -173,6 +174,32 @@ class Planner:
             shutil.rmtree(tmp, ignore_errors=True)
             raise
         return Prepared(goals, wav, {"tts_s": t1 - t0, "plan_s": t2 - t1}, tmpdir=tmp)
+
+    def reply(self, texts: list[str], lang: str | None = None, voice: str | None = None,
+              speed: float = 1.0, tts: str = "festival") -> "Reply":
+        """A reply of several parts (head/phrases.py), its first part synthesised, planned and
+        shaped now; the head's preparing thread prepares the rest (`Reply.prepare_next`) while it
+        speaks (head/chain.py)."""
+        from animatronic.head.chain import Reply
+        from animatronic.resolver import check_request, resolve
+        if tts == "espeak":
+            from animatronic.tts.espeak import synthesize
+        else:
+            synthesize = self._festival_session().synthesize
+        params, cal = self.for_lang(lang)
+
+        def synthesise(text: str, wav: str):
+            request = check_request(self.request(text, ("text",), lang, voice=voice, speed=speed, tts=tts))
+            got = resolve(request, params=params, synthesize=synthesize, audio_path=wav)
+            return list(got.segments), got.fallback
+
+        reply = Reply(texts, synthesise, params, self.robot, cal, shaping=self.shaping, note=self.note)
+        try:
+            reply.prepare_first()
+        except BaseException:
+            reply.discard()
+            raise
+        return reply
 
     def play(self, timings: str, wav: str | None, lang: str | None = None,
              fmt: str = "auto") -> Prepared:

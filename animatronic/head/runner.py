@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -29,6 +29,7 @@ from animatronic.stream.scheduler import StreamStats, wait_until
 from animatronic.stream.session import send_frames
 
 if TYPE_CHECKING:
+    from animatronic.head.chain import Reply
     from animatronic.head.prepare import Prepared
     from animatronic.stream.session import RobotSession
 
@@ -45,18 +46,20 @@ class Runner:
         self.armed = False                   # frames are flowing (watchdog armed), not at rest
         self.next_deadline: float | None = None   # the frame deadline after the last one sent
         self._tail = None                    # the previous utterance's player, still playing out
+        self._end_deadline = 0.0             # the frame slot after the utterance's last frame
 
     @property
     def period(self) -> float:
         return 1.0 / self.session.rate_hz
 
-    def speak(self, prepared: "Prepared", cancel: threading.Event, audio: bool,
+    def speak(self, prepared: "Prepared | Reply", cancel: threading.Event, audio: bool,
               on_first_frame: Callable[[float], None]) -> tuple[StreamStats, bool]:
-        """Stream one utterance; (stats, cut). `on_first_frame(monotonic)` after frame 0 is sent."""
+        """Stream one utterance; (stats, cut). `on_first_frame(monotonic)` after frame 0 is sent.
+        A long reply (head/chain.py) streams its parts back to back, on one clock, as they become
+        ready: the stats are the reply's, frame indices counted from its first frame."""
         session = self.session
         bus = session.bus
         assert bus is not None and session.pose is not None, "speak() on a closed session"
-        goals = prepared.goals
         stats = StreamStats(session.rate_hz)
         if cancel.is_set():
             return stats, True
@@ -73,6 +76,7 @@ class Runner:
                 raise Cut
 
         first: list[int] = []
+        offset = [0]                       # the reply's frame index of the part's frame 0
 
         def sent(k: int, goal: np.ndarray) -> None:
             if not first:
@@ -88,7 +92,13 @@ class Runner:
         t0 = player.start()
         bus.mark_voice_start(t0)           # the trace's voice_start row of this utterance
         try:
-            send_frames(session, goals, t0, stats, before=before, sent=sent)
+            for goals, t_part in self._parts(prepared, t0, before, stats, offset):
+                part = StreamStats(session.rate_hz)
+                try:
+                    send_frames(session, goals, t_part, part, before=before, sent=sent)
+                finally:
+                    _add(stats, part, offset[0])
+                offset[0] += len(goals)
         except Cut:
             player.stop()
             self.next_deadline = None
@@ -99,10 +109,45 @@ class Runner:
         finally:
             if previous is not None:
                 previous.wait(timeout=2.0)
-        self.next_deadline = t0 + len(goals) * self.period
+        self.next_deadline = self._end_deadline
         # The audio plays out on its own; it is reaped when the next one starts, or at rest.
         self._tail, prepared.player = player, None
         return stats, False
+
+    def _parts(self, prepared: "Prepared | Reply", t0: float, before: Callable[[], None],
+               stats: StreamStats, offset: list[int]) -> Iterator[tuple[Sequence[np.ndarray], float]]:
+        """(goals, time zero) of each part in turn: part k at the frame slot after part k-1's last.
+        A part not ready at its slot: the last goal is held, a frame per period (the watchdog
+        stays fed, a cut is seen), and the clock restarts when it is ready."""
+        from animatronic.head.chain import Reply
+        period = self.period
+        if not isinstance(prepared, Reply):
+            self._end_deadline = t0 + len(prepared.goals) * period
+            yield prepared.goals, t0
+            return
+        k, t_part = 0, t0
+        while True:
+            frames = prepared.wait_part(k, max(0.0, t_part - time.monotonic()) if k else 30.0)
+            if frames is None:
+                break
+            if frames is False:
+                if k == 0:
+                    continue
+                hold = StreamStats(self.session.rate_hz)
+                pose = self.session.pose
+                assert pose is not None
+                try:
+                    send_frames(self.session, pose.goal[np.newaxis, :], max(t_part, time.monotonic()),
+                                hold, before=before)
+                finally:
+                    _add(stats, hold, offset[0])
+                offset[0] += 1
+                t_part = max(t_part, time.monotonic()) + period
+                continue
+            yield frames, t_part
+            t_part += len(frames) * period
+            k += 1
+        self._end_deadline = t_part
 
     def rest(self, interrupt: Callable[[], bool] = lambda: False) -> bool:
         """To neutral within the speed limits, one frame per period, then stop the frames (the
@@ -154,3 +199,15 @@ class Runner:
         if self._tail is not None:
             tail, self._tail = self._tail, None
             tail.stop()
+
+
+def _add(total: StreamStats, part: StreamStats, offset: int) -> None:
+    """A part's frame stats into its reply's: frame indices counted from the reply's frame 0."""
+    total.frames_total += part.frames_total
+    total.frames_sent += part.frames_sent
+    total.late += part.late
+    total.skipped += part.skipped
+    total.send_times += part.send_times
+    total.sent_frames += [k + offset for k in part.sent_frames]
+    total.cpu_s += part.cpu_s
+    total.wall_s += part.wall_s

@@ -61,7 +61,8 @@ class Group:
 
 class ShapingProblem:
     def __init__(self, planned: np.ndarray, times: np.ndarray, segments: Sequence["Segment"],
-                 params: "ParamSet | None", cal: "Calibration", servo_plants: list[Plant], rate: float) -> None:
+                 params: "ParamSet | None", cal: "Calibration", servo_plants: list[Plant], rate: float,
+                 start: np.ndarray | None = None) -> None:
         self.cal, self.times, self.planned = cal, times, planned
         self.stride = max(1, int(round(rate / KNOT_RATE_HZ)))
         if self.stride > 1 and len(times) > 2 * self.stride:
@@ -77,7 +78,8 @@ class ShapingProblem:
             reach = ", ".join(f"servo '{name}' reaches {mm:+.2f} mm" for name, mm in used)
             self.warnings.append(f"robot '{cal.robot.name}' cannot close the lips: at its limits {reach}, "
                                  f"so the lip aperture is at least {self.floor:+.2f} mm; streaming the closest it can")
-        self.bounds = Bounds(lo=cal.lo.astype(float), hi=cal.hi.astype(float), start=cal.neutral.astype(float),
+        self.bounds = Bounds(lo=cal.lo.astype(float), hi=cal.hi.astype(float), start=(cal.neutral.astype(float) if start is None
+                                                                     else np.clip(start, cal.lo, cal.hi).astype(float)),
                              step=np.array([_step(p, rate) * self.stride for p in servo_plants]),
                              acc=np.array([ACCEL_SHARE * p.accel / grid_rate ** 2 for p in servo_plants]))
         _, slope = displacement_and_slope(cal, self.on_grid)

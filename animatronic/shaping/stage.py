@@ -61,8 +61,12 @@ def planned_units(cal: "Calibration", values_mm: np.ndarray) -> np.ndarray:
 
 
 def shape(traj: Trajectory, segments: Sequence["Segment"], params: "ParamSet | None", robot: "Robot",
-          cal: "Calibration", *, enabled: bool = True) -> ShapedMotion:
-    """The motion to stream for `traj` (planned from `segments` with `params`) on `robot`."""
+          cal: "Calibration", *, enabled: bool = True,
+          start: tuple[np.ndarray, np.ndarray] | None = None) -> ShapedMotion:
+    """The motion to stream for `traj` (planned from `segments` with `params`) on `robot`.
+    `start`: (the servos' predicted position, the last goal sent) where the motion begins, for a
+    motion that continues another one (a long reply's next part, head/chain.py); default: at
+    neutral, as a stream starts."""
     rate = float(robot.rate_hz)
     servo_plants = plants(robot, cal, rate)
     times = frame_times(traj, rate)
@@ -73,11 +77,13 @@ def shape(traj: Trajectory, segments: Sequence["Segment"], params: "ParamSet | N
                             channels=cal.channels, cal=cal, shaped=enabled)
     planned = planned_units(cal, traj.sample(times))
     warnings: list[str] = []
+    position, last_goal = (None, None) if start is None else (np.asarray(start[0], float),
+                                                              np.asarray(start[1], float))
     if not enabled:
-        goals = limit_goals(cal.to_device(traj.sample(times + robot.lead_s)), servo_plants)
-        predicted = predict(goals, times, servo_plants, rate)
+        goals = limit_goals(cal.to_device(traj.sample(times + robot.lead_s)), servo_plants, last_goal)
+        predicted = predict(goals, times, servo_plants, rate, start=position)
     else:
-        problem = ShapingProblem(planned, times, segments, params, cal, servo_plants, rate)
+        problem = ShapingProblem(planned, times, segments, params, cal, servo_plants, rate, start=position)
         warnings += problem.warnings
         tighten = None
         advance = -np.array([p.advance_s for p in servo_plants])
@@ -85,8 +91,8 @@ def shape(traj: Trajectory, segments: Sequence["Segment"], params: "ParamSet | N
         for attempt in range(CORRECTIONS + 1):
             wanted = problem.solve(tighten)
             sent = delayed(wanted + braking_lead(wanted, servo_plants, rate), times, advance, wanted[0])
-            goals = limit_goals(sent, servo_plants)
-            predicted = predict(goals, times, servo_plants, rate,
+            goals = limit_goals(sent, servo_plants, last_goal)
+            predicted = predict(goals, times, servo_plants, rate, start=position,
                                 reuse=None if last_goals is None else (last_goals, predicted))
             last_goals = goals
             # The QP plans on a linear model of the servos; where the prediction (the servos'

@@ -10,13 +10,14 @@ and says so.
 
 from __future__ import annotations
 
+import queue
 import shutil
 import subprocess
 import threading
 import time
 from pathlib import Path
 
-from animatronic.tts.wav import wav_info, wav_samples
+from animatronic.tts.wav import WavInfo, wav_info, wav_samples
 
 #: aplay's ring buffer: playback starts once it is full, so this bounds the start latency.
 BUFFER_US = 40_000
@@ -118,6 +119,115 @@ class AudioPlayer:
             except subprocess.TimeoutExpired:
                 self.proc.kill()
                 self.proc.wait()
+            self.proc = None
+        if self._feeder is not None:
+            self._feeder.join(timeout=1.0)
+            self._feeder = None
+
+    def wait(self, timeout: float = 5.0) -> None:
+        """Let the audio finish after the last frame."""
+        if self.proc is not None:
+            try:
+                self.proc.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                pass
+        self.stop()
+
+
+class ChainedPlayer:
+    """One `aplay` for audio that arrives in pieces (a long reply's parts, head/chain.py), played
+    back to back from one pipe: no gap and no click at a join as long as each piece is appended
+    before the one before it has played out (a part is prepared in a fraction of the time the
+    one before it takes to speak). The same interface as `AudioPlayer` (`start`, `stop`, `wait`),
+    plus `append(samples)` and `finish()`. Every piece must be in `info`'s format."""
+
+    def __init__(self, info: WavInfo | None, enabled: bool = True, name: str = "reply",
+                 command: list[str] | None = None) -> None:
+        self.info = info
+        self.proc: subprocess.Popen[bytes] | None = None
+        self._pieces: queue.Queue[bytes | None] = queue.Queue()
+        self._feeder: threading.Thread | None = None
+        self._spawned = 0.0
+        self._finished = False
+        self.wav = name if info is not None else None
+        if info is None:
+            self.message = "no audio: streaming on the clock alone"
+            return
+        ok, why = sound_device() if command is None else (True, "")
+        if not enabled:
+            self.message = "no audio (--no-audio): streaming on the same clock without it"
+            return
+        if not ok:
+            self.message = f"no audio ({why}): streaming on the same clock without it"
+            return
+        fmt = {1: "U8", 2: "S16_LE", 3: "S24_3LE", 4: "S32_LE"}[info.sample_width]
+        argv = command or ["aplay", "-q", "-t", "raw", "-f", fmt, "-r", str(info.rate),
+                           "-c", str(info.channels), f"--buffer-time={BUFFER_US}", "-"]
+        try:
+            self.proc = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                                         stderr=subprocess.DEVNULL)
+            self._spawned = time.monotonic()
+        except OSError as e:
+            self.proc = None
+            self.message = f"no audio (aplay failed: {e}): streaming on the same clock without it"
+            return
+        self.message = f"audio: {name} through aplay, part by part"
+
+    @property
+    def playing(self) -> bool:
+        return self.proc is not None
+
+    def append(self, samples: bytes) -> None:
+        """The next piece, played right after the ones before it (queued until `start`)."""
+        if self.proc is not None and not self._finished:
+            self._pieces.put(samples)
+
+    def finish(self) -> None:
+        """No more pieces: aplay's input ends after the last one (it then plays out and exits)."""
+        if not self._finished:
+            self._finished = True
+            self._pieces.put(None)
+
+    def start(self) -> float:
+        """Begin playback now; returns the monotonic time of the audio's first sample."""
+        if self.proc is None or self.proc.stdin is None:
+            return time.monotonic()
+        remaining = self._spawned + WARMUP_S - time.monotonic()
+        if remaining > 0:
+            time.sleep(remaining)
+        t0 = time.monotonic()
+        stdin, pieces = self.proc.stdin, self._pieces
+
+        def feed() -> None:
+            try:
+                while (piece := pieces.get()) is not None:
+                    stdin.write(piece)
+                    stdin.flush()
+                stdin.close()
+            except (BrokenPipeError, OSError, ValueError):
+                pass
+
+        self._feeder = threading.Thread(target=feed, name="audio-feed", daemon=True)
+        self._feeder.start()
+        return t0
+
+    def stop(self) -> None:
+        """Stop playing (a cut, a fault) or reap the finished player. Idempotent."""
+        self._finished = True
+        self._pieces.put(None)             # the feeder's last piece, if it still waits for one
+        if self.proc is not None:
+            if self.proc.poll() is None:
+                self.proc.terminate()
+            try:
+                self.proc.wait(timeout=2.0)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+            if self.proc.stdin is not None:
+                try:
+                    self.proc.stdin.close()
+                except (BrokenPipeError, OSError, ValueError):
+                    pass
             self.proc = None
         if self._feeder is not None:
             self._feeder.join(timeout=1.0)
