@@ -1,6 +1,7 @@
 """A head that stays on (docs/head.md), on the simulator: latency, gaps, barge-in, and a soak.
 
     python benchmarks/bench_serve.py [--repeat 5] [--requests 1000] [--plot OUT.png]
+    python benchmarks/bench_serve.py --long [--repeat 10]   # a 400-word reply against one sentence
 
 1. `say` latency: with the head open (`animatronic.Head`, in-process simulator, no audio), the time
    from `say()` to the first frame sent, split into synthesis (`tts_s`), plan + shaping (`plan_s`)
@@ -130,6 +131,71 @@ def bench_stop(head, repeat: int) -> None:
     print(f"stop -> last goal at neutral ({repeat} cuts): the speed limits need "
           f"{1000 * min(needed_all):.0f}-{1000 * max(needed_all):.0f} ms; the head takes that plus "
           f"median {1000 * np.median(excess):.1f} ms, max {1000 * max(excess):.1f} ms (target +50 ms)")
+
+#: The body of a long reply: about 400 words of sentences (head/phrases.py cuts it into parts).
+BODY = " ".join(([LONG] + SENTENCES) * 8)
+
+
+def bench_long(head, repeat: int) -> None:
+    """A 400-word reply's latency (request to first frame) against a one-sentence reply's, the
+    same sentence the long one begins with, alternating in the same run; then what the first
+    frame waited for before (the whole text synthesised and planned in one piece), and the
+    joined plan against the one-piece plan of the same phones."""
+    one, long_, words = [], [], 0
+    for k in range(repeat):
+        first = SENTENCES[k % len(SENTENCES)]
+        text = f"{first} {BODY}"
+        words = len(text.split())
+        one.append(head.say(first).result.latency_s)
+        u = head.say(text, wait=False)
+        while u.first_frame_at is None and not u.done:
+            time.sleep(0.002)
+        head.stop()
+        assert u.wait(timeout=30).state == "stopped", u.result
+        long_.append(u.result.latency_s)
+        time.sleep(0.5)      # the part being prepared at the stop is given up: not the next one's wait
+    one_ms, long_ms = 1000 * np.median(one), 1000 * np.median(long_)
+    print(f"{words}-word reply -> first frame ({repeat} runs): median {long_ms:.0f} ms, max "
+          f"{1000 * max(long_):.0f} ms; the one sentence it begins with: median {one_ms:.0f} ms "
+          f"-> ratio {long_ms / one_ms:.2f} (target 1.5)")
+    t0 = time.monotonic()
+    whole = head.planner.say(text)
+    whole.discard()
+    print(f"  before (the whole text synthesised and planned first): {1000 * (time.monotonic() - t0):.0f} ms")
+    bench_joins(head, text)
+
+
+def bench_joins(head, text: str) -> None:
+    """The reply prepared part by part (as the head does, without streaming it) against its
+    phones planned and shaped in one piece: mm of the plan, device units of the goals, away
+    from the joins (farther than 0.4 s, tests/test_head_long.py) and near them."""
+    from animatronic.engine.model import plan
+    from animatronic.head.phrases import split_reply
+    from animatronic.shaping import shape
+    reply = head.planner.reply(split_reply(text))
+    try:
+        while reply.prepare_next():
+            pass
+        assert reply.error is None, reply.error
+        params, cal = head.planner.for_lang(None)
+        rate = head.robot.rate_hz
+        one = plan(reply.segments(), params, rate=rate)
+        joined = reply.plan_mm()
+        goals = np.concatenate([p.goals for p in reply.parts]).astype(float)
+        whole = shape(one, reply.segments(), params, head.robot, cal).goals.astype(float)
+    finally:
+        reply.discard()
+    t = np.arange(len(joined)) / rate
+    near = np.zeros(len(t), bool)
+    for j in reply.joins():
+        near |= np.abs(t - j / rate) <= 0.4
+    mm = np.abs(joined - one.values).max(axis=1)
+    units = np.abs(goals - whole).max(axis=1)
+    print(f"  joined plan vs one-piece plan ({len(reply.parts)} parts, {len(reply.joins())} joins, "
+          f"{len(t)} frames): max {mm[~near].max():.2e} mm away from the joins, {mm[near].max():.2e} mm "
+          f"within 0.4 s of one (target 0.1 mm)")
+    print(f"  shaped goals vs shaped in one piece: max {units[~near].max():.0f} units away from the "
+          f"joins, {units[near].max():.0f} near them; median {np.median(units):.0f}")
 
 
 def rss_kib(pid: int) -> int:
@@ -374,6 +440,8 @@ def main() -> None:
     ap.add_argument("--requests", type=int, default=1000, help="soak requests (0: no soak)")
     ap.add_argument("--first", type=int, default=0, metavar="RUNS",
                     help="only: the first reply after ready, on RUNS fresh servers")
+    ap.add_argument("--long", action="store_true",
+                    help="only: a 400-word reply's latency against one sentence's, and its joins")
     ap.add_argument("--soak-tls", type=int, default=0, metavar="N",
                     help="only: N requests from 4 TLS clients with a token, every tenth a stop")
     args = ap.parse_args()
@@ -395,6 +463,9 @@ def main() -> None:
             f.write(SYLLABLE)
         with Head.open(port="sim", audio=False, log=lambda s: None) as head:
             head.say("Ciao.")                     # warm-up: Festival's files in the page cache
+            if args.long:
+                bench_long(head, args.repeat)
+                return
             bench_say_latency(head, args.repeat)
             bench_play_latency(head, syllable, args.repeat * 4)
             bench_gaps(head)

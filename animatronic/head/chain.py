@@ -105,6 +105,9 @@ class Reply:
         self._audio: "ChainedPlayer | None" = None     # kept to append to after the runner took it
         self._cv = threading.Condition()
         self._closed = False
+        # Set at the reply's first frame: the rest is prepared from then on, so that its first
+        # frame does not share the CPU (and the GIL) with the next part's synthesis and QP.
+        self.started = threading.Event()
         self._noted: set[str] = set()
         self.wav = None                                 # (Prepared's field: the audio is the player's)
 
@@ -131,6 +134,8 @@ class Reply:
         k = len(self.parts)
         try:
             part = self._synthesise(k)
+            if self._closed:                 # cut or dropped meanwhile: no planning for nothing
+                return False
             previous = self.parts[k - 1]
             self._plan(previous, k - 1, with_next=part)      # the join, as in one plan
             self._plan(part, k, with_next=None)
@@ -269,6 +274,7 @@ class Reply:
         with self._cv:
             self._closed = True
             self._cv.notify_all()
+        self.started.set()
         if self.player is not None:
             self.player.stop()
             self.player = None

@@ -340,6 +340,9 @@ class Head:
     def _prepare_rest(self, utterance: Utterance, reply: Reply) -> None:
         """The rest of a long reply, part by part, while its first parts speak (head/chain.py);
         given up when it is cut, dropped or the head closes (its end discards the reply)."""
+        while not reply.started.wait(0.05):
+            if self._closing or utterance.done or utterance.cancelled.is_set():
+                return
         while not (self._closing or utterance.done or utterance.cancelled.is_set()):
             if not reply.prepare_next():
                 break
@@ -398,6 +401,8 @@ class Head:
 
         def on_first_frame(now: float) -> None:
             utterance.first_frame_at = now
+            if isinstance(utterance.prepared, Reply):
+                utterance.prepared.started.set()     # its next part is prepared from now on
             started["latency_s"] = now - utterance.requested_at
             self._emit(utterance, "started", {"latency_s": round(now - utterance.requested_at, 4),
                                               **{k: round(v, 4) for k, v in utterance.prepared.steps_s.items()}})
