@@ -186,6 +186,33 @@ def test_stop_mid_reply_cuts_it_drops_its_remaining_parts_and_ends_at_neutral(mo
 
 
 @needs_festival
+def test_a_part_not_ready_at_its_join_holds_the_pose_then_goes_on_on_a_new_clock(monkeypatch):
+    from test_head import assert_safe_trace, remember
+    monkeypatch.setattr(phrases, "PART_WORDS", 8)
+    real = chain.Reply.prepare_next
+
+    def late_next(self):
+        time.sleep(self.parts[0].count / self.rate + 0.5)   # past the first part's end
+        return real(self)
+
+    monkeypatch.setattr(chain.Reply, "prepare_next", late_next)
+    events = Events()
+    with open_head(events) as head:
+        sim = remember(head)
+        reply = head.say(" ".join(SENTENCES[:2]), wait=False, id="long")
+        assert reply.wait(timeout=60).state == "finished"
+        prepared = reply.prepared
+    parts = prepared.parts
+    assert len(parts) == 2
+    # The first part's frames, some held frames (at least the half second it was late), then
+    # every frame of the second part.
+    held = reply.result.frames + reply.result.skipped - sum(p.count for p in parts)
+    assert held >= 0.4 * head.robot.rate_hz
+    assert events.of("long") == ["queued", "started", "finished"]
+    assert_safe_trace(head, sim)
+
+
+@needs_festival
 def test_a_part_that_cannot_be_prepared_ends_the_reply_as_an_error_after_what_was_spoken(monkeypatch):
     monkeypatch.setattr(phrases, "PART_WORDS", 8)
     events = Events()
@@ -225,3 +252,21 @@ def test_the_reply_timeline_pads_each_part_to_whole_frames():
         reply.discard()
     finally:
         planner.close()
+
+
+@needs_festival
+def test_serve_speaks_a_long_reply_as_one_utterance(tmp_path):
+    from test_serve import Serve
+    text = " ".join(SENTENCES)
+    assert len(split_reply(text)) == 2
+    serve = Serve(tmp_path)
+    serve.send({"id": "long", "op": "say", "text": text})
+    seen = serve.until("long", "started", 60)
+    serve.send({"id": "st", "op": "status"})
+    seen += serve.until("st", "status")
+    status = seen[-1]
+    assert status["current"] == "long" and status["queued"] == []
+    seen += serve.until("long", "finished", 60)
+    assert [e["event"] for e in seen if e["id"] == "long"] == ["queued", "started", "finished"]
+    assert seen[-1]["parts"] == 2 and seen[-1]["frames"] > 0
+    assert serve.finish() == 0

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
+    from animatronic.head.chain import Reply
     from animatronic.head.prepare import Prepared
 
 #: States after which nothing more happens to an utterance.
@@ -51,7 +52,7 @@ class Utterance:
         self.state = "queued"
         self.requested_at = time.monotonic()
         self.first_frame_at: float | None = None
-        self.prepared: "Prepared | None" = None
+        self.prepared: "Prepared | Reply | None" = None   # a Reply: a long one, in parts
         self.result: UtteranceResult | None = None
         self.error: BaseException | None = None   # why it could not be prepared
         self.cancelled = threading.Event()
