@@ -23,6 +23,7 @@ from animatronic.errors import TTSError
 from animatronic.head import chain, phrases
 from animatronic.head.phrases import split_reply
 from animatronic.stream.audio import ChainedPlayer
+from animatronic.tts.festival_session import FestivalSession
 from animatronic.tts.wav import WavInfo
 
 needs_festival = pytest.mark.skipif(shutil.which("festival") is None, reason="Festival is not installed")
@@ -249,6 +250,19 @@ def test_the_reply_timeline_pads_each_part_to_whole_frames():
         per_frame = reply.info.rate / robot.rate_hz * reply.info.sample_width
         assert len(a.samples) == round(a.count * per_frame)
         assert all(s.end <= a.count / robot.rate_hz + 1e-9 for s in a.segments)
+        # The second part's opening pause is left out: the join's pause is the first part's
+        # closing one, as between the two sentences synthesised in one piece (to the 20 ms
+        # Festival's wav runs past its last phone and the padding to a whole frame: with the
+        # opening pause kept it would be 0.3 s longer).
+        assert b.segments[0].label != "#" and b.segments[0].start == pytest.approx(0.0, abs=1e-9)
+        whole = FestivalSession()
+        try:
+            one_piece = whole.synthesize(" ".join(SENTENCES[:2]), "it")
+        finally:
+            whole.close()
+        joined = reply.segments()
+        assert [s.label for s in joined] == [s.label for s in one_piece]
+        assert abs(joined[-1].end - one_piece[-1].end) < 0.1
         reply.discard()
     finally:
         planner.close()

@@ -8,7 +8,8 @@ frame 0 is the frame slot right after part k-1's last), every frame through the 
 SafetyStage as any other.
 
 No seam at a join. Each part's samples are padded with silence to a whole number of frames, so
-the reply is one timeline: part k's phones at `first_k / rate` on. The plan of part k is the
+the reply is one timeline: part k's phones at `first_k / rate` on (a later part without the pause
+Festival opens every utterance with: the part before ends with one). The plan of part k is the
 engine's F(t) (docs/model.md) evaluated at part k's frames over the phones of part k-1, part k
 and, once it is synthesised, part k+1: every phone whose dominance reaches part k's frames
 across a join. A part is planned first without the next part (it must start before that one
@@ -163,6 +164,16 @@ class Reply:
             self.fallback = fallback
         info, samples = wav_samples(wav)
         os.unlink(wav)
+        width = info.sample_width * info.channels
+        if k > 0 and segments and self._is_silence(segments[0].label):
+            # Festival opens every utterance with a pause (0.3 s) and ends one with a pause: the
+            # part before ends with its own, as long as Festival's pause between two sentences
+            # of one text. The opening pause is left out (its phones and its samples), so the
+            # reply keeps the rhythm of the text synthesised in one piece.
+            lead = segments[0].end
+            segments = [replace(s, start=s.start - lead, end=s.end - lead) for s in segments[1:]]
+            samples = samples[round(lead * info.rate) * width:]
+        duration = len(samples) / width / info.rate
         if self.info is None:
             self.info = info
         elif (info.rate, info.channels, info.sample_width) != (self.info.rate, self.info.channels,
@@ -171,7 +182,7 @@ class Reply:
                              f"the first {self.info.rate} Hz x {self.info.channels}")
         first = 0 if k == 0 else self.parts[k - 1].first + self.parts[k - 1].count
         last = k == len(self.texts) - 1
-        end = max(segments[-1].end if segments else 0.0, info.duration)
+        end = max(segments[-1].end if segments else 0.0, duration)
         if last:
             # The one plan's frames: 0 .. floor(end * rate) of the reply's timeline (engine.timeline).
             total = int(np.floor((first / self.rate + (segments[-1].end if segments else end)) * self.rate + 1e-9)) + 1
@@ -180,7 +191,6 @@ class Reply:
             count = max(1, int(np.ceil(end * self.rate - 1e-9)))
         # Samples up to the next part's first frame: whole samples on the reply's clock, so the
         # rounding never adds up over many parts.
-        width = info.sample_width * info.channels
         if last:
             wanted = len(samples) // width
         else:
@@ -189,6 +199,9 @@ class Reply:
         pad = b"\x80" if info.sample_width == 1 else b"\x00"     # silence (U8 is offset binary)
         samples = samples[:wanted * width] + pad * (wanted * width - min(len(samples), wanted * width))
         return Part(self.texts[k], segments, first, count, samples)
+
+    def _is_silence(self, label: str) -> bool:
+        return self.params.silence is not None and self.params.resolve_label(label) == self.params.silence
 
     def _plan(self, part: Part, k: int, with_next: Part | None) -> None:
         """Part k's plan (mm) at its frames over its neighbours' phones, then its shaped goals from
