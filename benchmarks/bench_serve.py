@@ -147,6 +147,7 @@ def bench_long(head, repeat: int) -> None:
         text = f"{first} {BODY}"
         words = len(text.split())
         one.append(head.say(first).result.latency_s)
+        time.sleep(0.5)      # at rest again, as before the sentence: no frame slot to wait for
         u = head.say(text, wait=False)
         while u.first_frame_at is None and not u.done:
             time.sleep(0.002)
@@ -172,6 +173,7 @@ def bench_joins(head, text: str) -> None:
     from animatronic.engine.model import plan
     from animatronic.head.phrases import split_reply
     from animatronic.shaping import shape
+    from animatronic.trajectory import Trajectory
     reply = head.planner.reply(split_reply(text))
     try:
         while reply.prepare_next():
@@ -182,7 +184,17 @@ def bench_joins(head, text: str) -> None:
         one = plan(reply.segments(), params, rate=rate)
         joined = reply.plan_mm()
         goals = np.concatenate([p.goals for p in reply.parts]).astype(float)
-        whole = shape(one, reply.segments(), params, head.robot, cal).goals.astype(float)
+        motion = shape(one, reply.segments(), params, head.robot, cal)
+        whole = motion.goals.astype(float)
+        # Each part's stretch of the one-piece plan shaped alone, from where the one-piece
+        # motion is at the frame before: what shaping a shorter utterance changes by itself.
+        alone = np.concatenate([
+            shape(Trajectory(np.arange(p.first, p.first + p.count) / rate,
+                             one.values[p.first:p.first + p.count], params.channels),
+                  [s for s in reply.segments() if p.first / rate <= s.start < (p.first + p.count) / rate],
+                  params, head.robot, cal,
+                  start=None if p.first == 0 else (motion.predicted[p.first - 1], whole[p.first - 1])).goals
+            for p in reply.parts]).astype(float)
     finally:
         reply.discard()
     t = np.arange(len(joined)) / rate
@@ -196,6 +208,8 @@ def bench_joins(head, text: str) -> None:
           f"within 0.4 s of one (target 0.1 mm)")
     print(f"  shaped goals vs shaped in one piece: max {units[~near].max():.0f} units away from the "
           f"joins, {units[near].max():.0f} near them; median {np.median(units):.0f}")
+    print(f"  each part's stretch of the one-piece plan shaped alone: max {np.abs(alone - whole).max():.0f} "
+          f"units from the one-piece shaping, {np.abs(alone - goals).max():.0f} from the joined goals")
 
 
 def rss_kib(pid: int) -> int:
