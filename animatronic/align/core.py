@@ -1,0 +1,235 @@
+"""What `align` does with each kind of input: audio + text, a word timing file (+ audio), audio alone.
+
+    align_audio(path, text, lang)          forced alignment (English: english.py; others: synthesis.py)
+    align_word_file(path, lang, audio=)    words from a timing file, each word's phones spread over
+                                           its span (spread.py), or aligned in it with the audio
+    recognize_audio(path, lang)            no text: English phone recognition
+
+Every result is one timeline from 0: phones touching end to end, silence (the parameter set's
+own label) wherever no phone is, so it plans as it is.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from animatronic.errors import ConfigError, TimingError
+from animatronic.segments import Segment
+
+#: Each language's silence label in its shipped parameter set (config/params/<lang>.yaml).
+SILENCE = {"en": "pau", "it": "#"}
+Progress = Callable[[float], None]
+MIN_PHONE = 0.001     # shorter than a millisecond is rounding, not a phone
+#: Audio at least this long reports its progress (shorter takes well under a second).
+LONG_AUDIO = 20.0
+
+
+@dataclass
+class Alignment:
+    """Phone segments (the parameter set's labels, silence included, one timeline from 0) and the
+    words `(start, end, text)` they belong to."""
+
+    phones: list[Segment]
+    words: list[tuple[float, float, str]]
+
+
+def progress_lines(name: str, write: Callable[[str], object]) -> Progress:
+    """A progress callback that writes `align: NAME 40 %` lines, at most one per 10 % (only audio
+    of LONG_AUDIO or more reports progress at all)."""
+    last = [-1]
+
+    def report(fraction: float) -> None:
+        step = int(min(max(fraction, 0.0), 1.0) * 10)
+        if step > last[0]:
+            last[0] = step
+            write(f"align: {name} {step * 10} %")
+    return report
+
+
+def read_text_file(path: str, option: str) -> str:
+    """The words of a recording from a UTF-8 file (`-`: stdin); ConfigError naming `option`."""
+    from animatronic.inputs import read_bytes
+    limit = 16 * 2**20
+    try:
+        data = read_bytes(path, limit)
+    except TimingError as e:
+        raise ConfigError(f"{option} {e}") from None
+    if len(data) > limit:
+        raise ConfigError(f"{option} {path}: larger than {limit // 2**20} MB: not a text")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise ConfigError(f"{option} {path}: not UTF-8 text") from None
+
+
+def check_lang(lang: str) -> str:
+    from animatronic.languages import check_language
+    return check_language(lang)
+
+
+def align_audio(audio: str | os.PathLike[str], text: str, lang: str = "en", *,
+                progress: Progress | None = None, **options: object) -> Alignment:
+    """Forced alignment of the recording at `audio` to `text`."""
+    from animatronic.align.audio import load_audio
+    check_lang(lang)
+    name = os.fspath(audio)
+    samples, rate = load_audio(name)
+    return align_samples(samples, rate, text, lang, name, progress=progress, **options)
+
+
+def align_samples(samples: np.ndarray, rate: int, text: str, lang: str, name: str, *,
+                  progress: Progress | None = None, **options: object) -> Alignment:
+    if not text or not any(c.isalnum() for c in text):
+        raise TimingError(f"{name}: the text to align has no words")
+    if len(samples) < LONG_AUDIO * rate:
+        progress = None
+    if lang == "en":
+        from animatronic.align.english import align_english
+        return align_english(samples, rate, text, name, progress=progress, **options)
+    return by_synthesis(samples, rate, text, lang, name, progress)
+
+
+def by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, name: str,
+                  progress: Progress | None) -> Alignment:
+    try:
+        from animatronic.align.synthesis import align_by_synthesis
+    except ImportError:
+        raise TimingError(f"{name}: aligning {lang!r} audio needs animatronic.align.synthesis, "
+                          "which this installation lacks") from None
+    try:
+        phones, words = align_by_synthesis(samples, rate, text, lang, progress=progress)
+    except TimingError as e:          # its messages say what is wrong; the file is named here
+        message = str(e)
+        raise TimingError(message if message.startswith(name) else f"{name}: {message}") from None
+    duration = len(samples) / rate
+    return assemble([(s.label, s.start, s.end) for s in phones], list(words), SILENCE[lang], duration)
+
+
+def embedded_recording(path: str | os.PathLike[str], folder: str | os.PathLike[str]) -> str | None:
+    """The audio an ElevenLabs reply carries (wordfiles.embedded_audio) written into `folder`, when
+    there is some and it decodes; else None (raw PCM has no header to tell its format by)."""
+    from animatronic.align.audio import load_audio
+    from animatronic.align.wordfiles import embedded_audio
+    raw = embedded_audio(path)
+    if raw is None:
+        return None
+    out = os.path.join(os.fspath(folder), "embedded-audio")
+    with open(out, "wb") as f:
+        f.write(raw)
+    try:
+        load_audio(out)
+    except TimingError:
+        return None
+    return out
+
+
+def align_word_file(path: str | os.PathLike[str], lang: str = "en", *,
+                    audio: str | os.PathLike[str] | None = None,
+                    progress: Progress | None = None) -> Alignment:
+    """Phones for the words of a timing file (wordfiles.py reads it): spread over each word's span
+    in the synthesiser's proportions; with `audio`, aligned to the recording inside those spans."""
+    from animatronic.align.wordfiles import read_words
+    check_lang(lang)
+    words = read_words(path)
+    return align_words(words, lang, os.fspath(path), audio=audio, progress=progress)
+
+
+def align_words(words: list[tuple[float, float, str]], lang: str, name: str, *,
+                audio: str | os.PathLike[str] | None = None,
+                progress: Progress | None = None) -> Alignment:
+    from animatronic.align.frontend import pronounce
+    from animatronic.align.spread import spread, word_phones
+    text = " ".join(w for _, _, w in words)
+    pron = pronounce(text, lang)
+    per_word = word_phones(words, pron, lang)
+    if audio is None:
+        phones = spread(words, per_word)
+        end = max(e for _, e, _ in words)
+        return assemble(phones, [(s, e, w) for s, e, w in words], SILENCE[lang], end)
+    from animatronic.align.audio import load_audio
+    samples, rate = load_audio(audio)
+    return _in_spans(words, per_word, lang, samples, rate, os.fspath(audio), progress)
+
+
+def align_words_samples(path: str | os.PathLike[str], lang: str, samples: np.ndarray, rate: int,
+                        name: str, *, progress: Progress | None = None) -> Alignment:
+    """`align_word_file` with the recording already decoded (`name`: where it came from)."""
+    from animatronic.align.frontend import pronounce
+    from animatronic.align.spread import word_phones
+    from animatronic.align.wordfiles import read_words
+    check_lang(lang)
+    words = read_words(path)
+    per_word = word_phones(words, pronounce(" ".join(w for _, _, w in words), lang), lang)
+    return _in_spans(words, per_word, lang, samples, rate, name, progress)
+
+
+def _in_spans(words, per_word, lang: str, samples: np.ndarray, rate: int, name: str,
+              progress: Progress | None) -> Alignment:
+    from animatronic.align.spans import align_in_spans
+    if len(samples) < LONG_AUDIO * rate:
+        progress = None
+    return align_in_spans(samples, rate, words, per_word, lang, name, progress=progress)
+
+
+def recognize_audio(audio: str | os.PathLike[str], lang: str = "en", *,
+                    progress: Progress | None = None) -> Alignment:
+    """Phones of a recording with no text: English only (pocketsphinx's phone model)."""
+    check_lang(lang)
+    name = os.fspath(audio)
+    _check_recognizer(lang, name, "give the words with --text or --text-file")
+    from animatronic.align.audio import load_audio
+    samples, rate = load_audio(name)
+    return recognize_samples(samples, rate, lang, name, progress=progress)
+
+
+def _check_recognizer(lang: str, name: str, hint: str) -> None:
+    if lang != "en":
+        raise ConfigError(f"{name}: there is no {lang!r} phone recogniser (English only): {hint}")
+
+
+def recognize_samples(samples: np.ndarray, rate: int, lang: str, name: str, *,
+                      progress: Progress | None = None,
+                      hint: str = "give the words with --text or --text-file") -> Alignment:
+    _check_recognizer(lang, name, hint)
+    from animatronic.align.audio import resampled
+    from animatronic.align.sphinx import RATE, recognize_phones
+    from animatronic.align.english import FRAME_CENTRE
+    x = resampled(samples, rate, RATE)
+    phones = recognize_phones(x, name, progress=progress if len(x) >= LONG_AUDIO * RATE else None)
+    # the frame-centre correction of the aligner's boundaries (english.py) holds for these too
+    phones = [(label, s + FRAME_CENTRE if s > 0 else 0.0, e + FRAME_CENTRE) for label, s, e in phones]
+    return assemble(phones, [], SILENCE[lang], len(x) / RATE)
+
+
+def assemble(phones: list[tuple[str, float, float]], words: list[tuple[float, float, str]],
+             silence: str, duration: float | None = None) -> Alignment:
+    """One timeline from 0: `phones` in time order (one that overlaps the previous starts where that one ends),
+    gaps (and the stretch before the first phone and after the last, up to `duration`) silence,
+    neighbouring silences merged."""
+    out: list[Segment] = []
+
+    def add(label: str, start: float, end: float) -> None:
+        # times to the tenth of a millisecond: finer than any aligner's precision, short to print
+        start, end = round(max(start, out[-1].end if out else 0.0), 4), round(end, 4)
+        if end - start < MIN_PHONE:
+            return
+        if out and out[-1].end < start:
+            add(silence, out[-1].end, start)
+        elif not out and start > 0.0:
+            out.append(Segment(silence, 0.0, start))
+        if out and label == silence and out[-1].label == silence:
+            out[-1] = Segment(silence, out[-1].start, end)
+        else:
+            out.append(Segment(label, start, end))
+
+    for label, start, end in sorted(phones, key=lambda p: p[1]):
+        add(label, float(start), float(end))
+    if duration is not None and out and duration - out[-1].end >= MIN_PHONE:
+        add(silence, out[-1].end, duration)
+    if not any(s.label != silence for s in out):
+        raise TimingError("the alignment produced no phones")
+    return Alignment(out, [(round(float(s), 4), round(float(e), 4), w) for s, e, w in words])

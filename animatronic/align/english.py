@@ -1,0 +1,172 @@
+"""English audio + text -> phones: the front end's words, pocketsphinx's alignment, then checks.
+
+Boundaries: pocketsphinx reports the first frame of each phone; frame k is computed over the
+25.6 ms window starting at sample k * 10 ms, so it describes the audio around k * 10 + 12.8 ms,
+and the change between frame k-1 and frame k lies half-way between their centres, at
+k * 10 + 7.8 ms. Every boundary is moved there (FRAME_CENTRE): a property of the feature
+analysis, the same for every recording. (Measured in docs/performance.md: this, not any
+per-recording tuning, is what moves the mean signed error towards zero.)
+
+A text that does not match the audio is an error, and no timing is made up: pocketsphinx finds no
+path through its words; or it places them with acoustic scores (per 10 ms frame, pocketsphinx's
+units) that words really spoken do not get (the floors below, measured on the real recordings and
+on Festival speech, MP3 and 20 dB noise included); speech the text leaves out, absorbed into a
+pause, scores far below any pause.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from animatronic.align.audio import resampled
+from animatronic.align.core import Alignment, assemble
+from animatronic.align.frontend import Word, start_pronounce
+from animatronic.align.refine import refine_sibilants
+from animatronic.align.sphinx import RATE, Aligned, align_words, decoder
+from animatronic.errors import TimingError
+
+SILENCE = "pau"
+FRAME_CENTRE = 0.0078
+#: Per-frame acoustic scores (pocketsphinx units) below which the text is not what was said: a
+#: placed word's (spoken words scored down to -37; substituted ones -62 to -79, though one on the
+#: /sa/ series scored -43 and is not told apart), the words' mean (spoken: down to -19; other
+#: words: -45 to -50), a pause of MIN_SCORED_PAUSE or more (pauses: -1 to -7).
+WORD_SCORE_FLOOR = -50.0
+MEAN_SCORE_FLOOR = -30.0
+PAUSE_SCORE_FLOOR = -25.0
+MIN_SCORED_FRAMES = 8
+MIN_SCORED_PAUSE = 0.3     # seconds: a short pause may hold a breath or a click
+#: Long recordings are aligned WINDOW seconds of expected speech at a time (see align_windows).
+WINDOW = 30.0
+SLACK = 1.4
+KEEP_BACK = 3
+STOPS = frozenset("p b t d k g".split())
+#: How much of a pause before a stop is the stop's closure (a stop closure lasts 50-100 ms).
+STOP_CLOSURE = 0.08
+MIN_PAUSE = 0.02
+
+
+def align_english(samples: np.ndarray, rate: int, text: str, name: str, *,
+                  progress: Callable[[float], None] | None = None, **options: object) -> Alignment:
+    pending = start_pronounce(text, "en")
+    dec = decoder(**options)              # the model loads while Festival reads the text
+    x = resampled(samples, rate, RATE)
+    words = list(pending.result().words)
+    phones, spans = align_english_words(x, words, name, progress=progress, dec=dec)
+    return assemble(phones, spans, SILENCE, len(x) / RATE)
+
+
+def align_english_words(x: np.ndarray, words: list[Word], name: str, *,
+                        progress: Callable[[float], None] | None = None, dec=None, **options: object
+                        ) -> tuple[list[tuple[str, float, float]], list[tuple[float, float, str]]]:
+    """Phones `(label, start, end)` and words `(start, end, name)` of the 16 kHz `x` aligned to
+    `words`; TimingError when the words are not in the audio."""
+    if dec is None:
+        dec = decoder(**options)
+    aligned = align_windows(x, words, name, dec, progress)
+    bad = [(words[i].name, start) for start, end, i, score in aligned.words
+           if score < WORD_SCORE_FLOOR and (end - start) * 100 >= MIN_SCORED_FRAMES]
+    if bad:
+        listed = ", ".join(f"{w!r} (at {t:.2f} s)" for w, t in bad[:5])
+        raise TimingError(f"{name}: the text does not match the audio: {listed} "
+                          f"{'is' if len(bad) == 1 else 'are'} not in it")
+    if aligned.score_per_frame < MEAN_SCORE_FLOOR:
+        raise TimingError(f"{name}: the text does not match the audio (its words score "
+                          f"{aligned.score_per_frame:.0f} per frame; words that are there score above "
+                          f"{MEAN_SCORE_FLOOR:.0f})")
+    unsaid = [(s, e) for s, e, score in aligned.silences
+              if e - s >= MIN_SCORED_PAUSE and score < PAUSE_SCORE_FLOOR]
+    if unsaid:
+        s, e = unsaid[0]
+        raise TimingError(f"{name}: the text does not match the audio: it has speech the text does "
+                          f"not say ({s:.2f}-{e:.2f} s)")
+    duration = len(x) / RATE
+    phones = [(label, _shift(start), _shift(end, duration)) for label, start, end in aligned.phones]
+    phones = refine_sibilants(closures_from_pauses(phones), x, RATE)
+    spans = [(_shift(s), _shift(e, duration), words[i].name) for s, e, i, _ in aligned.words]
+    return phones, spans
+
+
+def align_windows(x: np.ndarray, words: list[Word], name: str, dec,
+                  progress: Callable[[float], None] | None = None) -> Aligned:
+    """`sphinx.align_words` over the whole recording, or, when it is longer than 1.5 WINDOW, a
+    window at a time: pocketsphinx's time and memory grow faster than the audio (measured: 2
+    minutes took 6 s and 0.5 GB in one pass, 4 minutes 25 s and 1 GB). Each window holds the words
+    the front end's durations (scaled to the audio left) expect in WINDOW seconds, with SLACK more
+    audio than that; its last KEEP_BACK words, which may have been stretched into audio that is
+    the next words', are left to the next window, which starts where the last word kept ends."""
+    duration = len(x) / RATE
+    if duration <= 1.5 * WINDOW:
+        return align_words(x, words, name, progress=progress, dec=dec)
+    expected = [max(sum(d for _, d in w.phones), 0.01) for w in words]
+    phones: list[tuple[str, float, float]] = []
+    placed: list[tuple[float, float, int, float]] = []
+    pauses: list[tuple[float, float, float]] = []
+    t0, i0 = 0.0, 0
+    while i0 < len(words):
+        scale = max(duration - t0, 0.01) / sum(expected[i0:])
+        i1, span = i0, 0.0
+        while i1 < len(words) and (i1 == i0 or span + expected[i1] * scale <= WINDOW):
+            span += expected[i1] * scale
+            i1 += 1
+        i1 = max(i1, min(i0 + KEEP_BACK + 1, len(words)))
+        last = i1 >= len(words) or duration - (t0 + span * SLACK) < WINDOW / 2
+        if last:
+            i1 = len(words)
+        a = _window(x, words[i0:i1], t0, duration if last else min(duration, t0 + span * SLACK), last, name, dec)
+        keep = a.words if last else a.words[:max(1, len(a.words) - KEEP_BACK)]
+        end = keep[-1][1] if not last else duration - t0
+        phones += [(label, t0 + s, t0 + min(e, end)) for label, s, e in a.phones if s < end]
+        placed += [(t0 + s, t0 + e, i0 + i, score) for s, e, i, score in keep]
+        pauses += [(t0 + s, t0 + min(e, end), score) for s, e, score in a.silences if s < end]
+        i0 += keep[-1][2] + 1 if not last else len(words)
+        t0 += end
+        if progress is not None:
+            progress(min(t0 / duration, 1.0))
+    frames = sum(e - s for s, e, _, _ in placed) or 1.0
+    mean = sum(score * (e - s) for s, e, _, score in placed) / frames
+    return Aligned(phones, placed, mean, int(round(duration * 100)), pauses)
+
+
+def _window(x: np.ndarray, words: list[Word], t0: float, t1: float, last: bool, name: str, dec) -> Aligned:
+    """One window's alignment (times from the window's start); a window that finds no path through
+    its words is tried once more with twice the audio (the speech ran slower than expected)."""
+    for attempt in range(2):
+        piece = x[int(t0 * RATE):int(np.ceil(t1 * RATE))]
+        try:
+            return align_words(piece, words, f"{name} ({t0:.1f}-{t1:.1f} s)", dec=dec)
+        except TimingError:
+            if attempt or last or t1 >= len(x) / RATE:
+                raise
+            t1 = min(len(x) / RATE, t0 + 2 * (t1 - t0))
+    raise AssertionError("unreachable")
+
+
+def closures_from_pauses(phones: list[tuple[str, float, float]]) -> list[tuple[str, float, float]]:
+    """A stop's closure back from the silence the aligner put before it.
+
+    The closure of a stop (/p b t d k g/) is near silence, so an aligner that may insert a pause
+    between words often labels it pause, and the stop keeps only its burst: the midpoint of a /b/
+    then falls in a pause, and the lips would not close for it. The stop takes back up to
+    STOP_CLOSURE of the silence before it (all of a shorter one)."""
+    out = list(phones)
+    for i in range(1, len(out)):
+        label, start, end = out[i]
+        prev_label, prev_start, prev_end = out[i - 1]
+        if label in STOPS and prev_label == SILENCE and prev_end == start:
+            new_start = max(prev_start, start - STOP_CLOSURE)
+            if new_start - prev_start < MIN_PAUSE:
+                new_start = prev_start
+            out[i - 1] = (prev_label, prev_start, new_start)
+            out[i] = (label, new_start, end)
+    return [p for p in out if p[2] > p[1]]
+
+
+def _shift(t: float, duration: float | None = None) -> float:
+    """A reported boundary at the frame change it stands for (0 and the end stay where they are)."""
+    if t <= 0.0:
+        return 0.0
+    shifted = t + FRAME_CENTRE
+    return min(shifted, duration) if duration is not None else shifted
