@@ -208,6 +208,10 @@ def bench_joins(head, text: str) -> None:
           f"within 0.4 s of one (target 0.1 mm)")
     print(f"  shaped goals vs shaped in one piece: max {units[~near].max():.0f} units away from the "
           f"joins, {units[near].max():.0f} near them; median {np.median(units):.0f}")
+    reach = [(p.count - p.changed_from) / rate for p in reply.parts[:-1] if p.changed_from is not None]
+    print(f"  the next part's phones changed a part's goals from at most {max(reach):.2f} s before its "
+          f"end (the next part is prepared from the part's first frame on; parts last "
+          f"{min(p.count for p in reply.parts) / rate:.1f} s or more)")
     print(f"  each part's stretch of the one-piece plan shaped alone: max {np.abs(alone - whole).max():.0f} "
           f"units from the one-piece shaping, {np.abs(alone - goals).max():.0f} from the joined goals")
 

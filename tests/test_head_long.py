@@ -126,6 +126,10 @@ def test_a_long_reply_is_one_plan_across_its_joins_streamed_without_a_gap(monkey
     # Every part was planned again with its successor's phones before its last frame was sent.
     assert all(p.with_next for p in parts)
     assert all(p.swapped_at is not None and p.swapped_at < p.count for p in parts[:-1])
+    # ... and what it changed was not sent yet: the frames sent before the swap are the same
+    # in both plans, so no seam there.
+    for p in parts[:-1]:
+        assert p.changed_from is not None and p.swapped_at <= p.changed_from, (p.swapped_at, p.changed_from)
 
     # The joined plan against the one-piece plan of the same phones on the same timeline.
     one = plan(prepared.segments(), params, rate=rate).values

@@ -56,13 +56,14 @@ class Part:
     segments: list[Segment]          # on the part's own clock (0 = its first sample)
     first: int                       # the reply's frame index of this part's frame 0
     count: int
-    samples: bytes                   # its audio, padded with silence to exactly `count` frames
+    samples: bytes = field(repr=False)   # its audio, padded with silence to exactly `count` frames
     plan: np.ndarray = field(repr=False, default_factory=lambda: np.zeros((0, 0)))   # mm
     goals: np.ndarray = field(repr=False, default_factory=lambda: np.zeros((0, 0), np.int64))
     predicted_end: np.ndarray | None = field(repr=False, default=None)   # servos at the last frame
     goal_end: np.ndarray | None = field(repr=False, default=None)        # the last goal
     with_next: bool = False          # planned with the next part's phones (or it is the last)
     swapped_at: int | None = None    # frames of it already sent when the replanned goals came
+    changed_from: int | None = None  # the first frame the replanned goals changed (None: none)
     reader: "PartFrames | None" = field(default=None, repr=False, compare=False)
 
 
@@ -85,7 +86,7 @@ class PartFrames:
 class Reply:
     """A long reply being prepared part by part (a `Prepared` for the head's runner). The head's
     preparing thread calls `prepare_next` until it returns False; the streaming thread reads the
-    parts with `frames`."""
+    parts with `wait_part`."""
 
     def __init__(self, texts: list[str], synthesise: Synthesise, params: "ParamSet",
                  robot: "Robot", cal: "Calibration", shaping: bool = True,
@@ -232,6 +233,8 @@ class Reply:
         goals = np.asarray(motion.goals, dtype=np.int64)
         if len(part.goals) == len(goals) and part.goals.size:
             part.swapped_at = 0 if part.reader is None else part.reader.next
+            changed = np.flatnonzero(np.any(goals != part.goals, axis=1))
+            part.changed_from = int(changed[0]) if len(changed) else None
         part.plan, part.goals = plan, goals            # one assignment each: the loop reads either
         part.predicted_end = np.asarray(motion.predicted[-1], float)
         part.goal_end = goals[-1].astype(float)
