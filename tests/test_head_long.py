@@ -51,7 +51,11 @@ class Events:
 
 def test_a_reply_is_cut_at_sentences_and_a_long_first_sentence_at_its_first_clause():
     assert split_reply("Ciao, come stai?") == ["Ciao, come stai?"]
-    assert split_reply("Va bene. A domani!") == ["Va bene.", "A domani!"]
+    assert split_reply("Va bene, grazie mille. A domani!") == ["Va bene, grazie mille.", "A domani!"]
+    # Short opening sentences are joined to the next: a first part of a few words at least.
+    assert split_reply("Sì. Certo. Oggi il mare è calmo. A domani!") == [
+        "Sì. Certo. Oggi il mare è calmo.", "A domani!"]
+    assert split_reply("Va bene. A domani!") == ["Va bene. A domani!"]
     long_first = ("Il papà mangia una mela buona con la mamma, e poi tutti insieme andiamo al mare "
                   "a vedere le barche. Ciao.")
     parts = split_reply(long_first)

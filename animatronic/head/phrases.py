@@ -1,7 +1,8 @@
 """Where a long reply is cut into the parts the head prepares one after another (head/chain.py).
 
 A reply's first frame waits for its first part only, so the first part is short: the first
-sentence, or, when that sentence is long, its first clause (up to a comma, semicolon, colon or
+sentence (with the next ones while it has fewer than `MIN_FIRST_WORDS` words), or, when that
+sentence is long, its first clause (up to a comma, semicolon, colon or
 dash). The rest is cut at sentence ends and gathered into parts of about `PART_WORDS` words:
 fewer parts are fewer Festival requests and fewer joins, and a part is prepared in a small
 fraction of the time the one before it takes to speak. Cuts are only where speech pauses anyway
@@ -17,6 +18,10 @@ import re
 FIRST_WORDS = 16
 #: A first clause has at least this many words (a lone "Sì," is no phrase to start on).
 MIN_CLAUSE_WORDS = 3
+#: A first part has at least this many words: short opening sentences ("Sì. Certo.") are joined
+#: to the next, since the next part's phones reach about a second back into the part before
+#: (docs/performance.md, long replies) and must be known before that much of it has played.
+MIN_FIRST_WORDS = 4
 #: Later parts gather sentences up to about this many words.
 PART_WORDS = 40
 
@@ -54,6 +59,8 @@ def split_reply(text: str) -> list[str]:
     parts = sentences(text)
     if not parts:
         return [text]
+    while len(parts) > 1 and _words(parts[0]) < MIN_FIRST_WORDS:
+        parts[0:2] = [f"{parts[0]} {parts[1]}"]
     first = parts[0]
     if _words(first) > FIRST_WORDS and (cut := first_clause(first)) is not None:
         parts[0:1] = list(cut)
