@@ -166,7 +166,7 @@ class Reply:
         info, samples = wav_samples(wav)
         os.unlink(wav)
         width = info.sample_width * info.channels
-        if k > 0 and segments and self._is_silence(segments[0].label):
+        if k > 0 and len(segments) > 1 and self._is_silence(segments[0].label):
             # Festival opens every utterance with a pause (0.3 s) and ends one with a pause: the
             # part before ends with its own, as long as Festival's pause between two sentences
             # of one text. The opening pause is left out (its phones and its samples), so the
