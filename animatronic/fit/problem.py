@@ -220,3 +220,44 @@ def _sharpness_cells(ps: ParamSet, phonemes: Sequence[int], free: Sequence[FreeP
                     cells.append(SharpnessCell(tj, cj, float(ps.table[IDX[f"theta_{side}"], p, c]),
                                                float(ps.table[IDX[f"c_{side}"], p, c])))
     return tuple(cells)
+
+
+def identical_classes(ps: ParamSet, phonemes: Sequence[int]) -> list[tuple[str, ...]]:
+    """Groups (of two or more) of `phonemes` to which `ps` gives identical coefficients on every channel.
+
+    A parameter file built by mapping each phone onto the nearest measured one (the shipped English
+    set takes the Italian measurement of the nearest articulation) holds its classes this way; fitting
+    them as one (`--tie-classes`) lets a phone the corpus covers carry its class-mates, and spends one
+    free parameter per class instead of one per phone on a corpus of a few sentences.
+    """
+    groups: dict[bytes, list[int]] = {}
+    for p in phonemes:
+        groups.setdefault(np.ascontiguousarray(ps.table[:, p, :]).tobytes(), []).append(p)
+    return [tuple(ps.phonemes[p] for p in members) for members in groups.values() if len(members) > 1]
+
+
+def keep_closures(problem: Problem, lip_channels: Sequence[str] = ("ULO", "LLO")) -> Problem:
+    """The problem without the file's closure phones' dominance, resistance and lip targets
+    (`--keep-closures`): of those phones only the targets of the other channels (the jaw) move.
+
+    The closure phones' resistance and dominance (Table 2 for /p b m/ in the shipped sets) are what
+    makes the lips close at any speech rate (docs/model.md, property 3), and their lip targets say
+    how far they press: a corpus of sentences pins the first poorly, and articulography cannot see
+    the second (the lips stop at contact). Kept, they also pin the model's frame on the lip
+    channels, which a per-speaker offset and gain (--normalise) would otherwise leave free: every
+    other phone's lip target is fitted relative to the closure.
+    """
+    ps = problem.params
+    closing = {p for p in range(len(ps.phonemes)) if ps.closure_kind(ps.phonemes[p]) is not None}
+    def kept(fp: FreeParameter) -> bool:
+        return bool(closing & set(fp.phonemes)) and (fp.coef != "target" or ps.channels[fp.channel] in lip_channels)
+
+    keep = [j for j, fp in enumerate(problem.free) if not kept(fp)]
+    if not keep:
+        raise ConfigError("--keep-closures: nothing left to fit (every free coefficient is a closure phone's)")
+    free = tuple(problem.free[j] for j in keep)
+    lower, upper, x0 = problem.lower[keep], problem.upper[keep], problem.x0[keep]
+    used = sorted({p for fp in free for p in fp.phonemes})
+    cells = _sharpness_cells(ps, used, free) if problem.sharpness else ()
+    from dataclasses import replace
+    return replace(problem, free=free, x0=x0, lower=lower, upper=upper, cells=cells)
