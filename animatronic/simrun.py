@@ -17,6 +17,8 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+import numpy as np
+
 from animatronic.engine.params import ParamSet
 from animatronic.segments import Segment
 from animatronic.shaping import ShapedMotion, shape
@@ -91,13 +93,22 @@ def run_on_sim(robot: Robot, params: ParamSet, segments: Sequence[Segment], *, s
 
 
 def best_delay_fidelity(run: SimRun, robot: Robot, max_s: float = 0.02,
-                        step_s: float = 0.0025) -> tuple[float, float]:
-    """(predicted vs achieved, mm RMS; the delay, s) at the constant delay of the achieved motion
-    (within +/- `max_s`, in steps of `step_s`) that fits the prediction best: what the model gets
-    right apart from a delay it cannot know (a PCA9685's PWM phase against the frames)."""
+                        step_s: float = 0.0025, window_s: float = 2.0) -> tuple[float, float]:
+    """(predicted vs achieved, mm RMS; the median delay, s) with the achieved motion shifted, in
+    each `window_s` stretch, by the delay (within +/- `max_s`, in steps of `step_s`) that fits the
+    prediction best: what the model gets right apart from a delay it cannot know. A PCA9685 takes
+    a frame's pulses at the start of its next PWM period, whose phase against the frames no one
+    knows and which drifts during a run (at 50 Hz its period is 122 x 4096 / 25 MHz = 19.988 ms
+    against the frames' 20: 0.6 ms a second), so the delay is fitted per stretch, not once."""
     cal = Calibration(robot, channels=run.plan.channels)
     start, end = float(run.plan.times[0]) + max_s, float(run.plan.times[-1]) - max_s
     a = run.achieved
     n = int(round(max_s / step_s))
-    return min((rms_mm(run.predicted, Trajectory(a.times - k * step_s, a.values, a.channels), cal, start, end),
-                k * step_s) for k in range(-n, n + 1))
+    edges = np.linspace(start, end, max(1, int(round((end - start) / window_s))) + 1)
+    squares, delays = [], []
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        rms, delay = min((rms_mm(run.predicted, Trajectory(a.times - k * step_s, a.values, a.channels),
+                                 cal, lo, hi), k * step_s) for k in range(-n, n + 1))
+        squares.append(rms ** 2 * (hi - lo))
+        delays.append(delay)
+    return float(np.sqrt(sum(squares) / (end - start))), float(np.median(delays))

@@ -6,9 +6,9 @@ in /p b m/, streamed with shaping on through `--port sim` on every shipped head.
   and 1.5x on every head; at 2x 100 % on the Dynamixel and Feetech heads and at least 27 of 29 (the
   same share of the English text's 34) on the hobby heads.
 - Model fidelity: the shaper's predicted motion within 0.3 mm RMS of the present positions; on the
-  PCA9685 head up to a constant delay of at most one PWM period (its outputs change at the start of
-  the board's next period, whose phase against the frames nobody knows: the planner takes half a
-  period, the simulator's exact 25 MHz clock keeps one phase for a whole run).
+  PCA9685 head up to a delay of at most one PWM period, fitted per 2 s stretch (its outputs change
+  at the start of the board's next period, whose phase against the frames nobody knows and which
+  drifts 0.6 ms a second at 50 Hz: the planner takes half a period).
 
 Each utterance is streamed once (real time, ~2.5 minutes in all) and shared by both tests.
 
@@ -35,7 +35,7 @@ from calib.robot import load_robot
 
 ROOT = Path(__file__).resolve().parents[1]
 HEADS = ("dynamixel", "maestro", "ssc32", "feetech", "pca9685")
-#: Heads whose fidelity is judged up to a constant delay (see the PCA9685 fidelity test below).
+#: Heads whose fidelity is judged up to a delay fitted per stretch (see the PCA9685 fidelity test below).
 PHASE_FREE = ("pca9685",)
 SPEEDS = (1.0, 1.5, 2.0)
 FIDELITY_MM = 0.3
@@ -170,11 +170,11 @@ def fidelity(run, head: str) -> tuple[float, float]:
 @pytest.mark.parametrize("speed", SPEEDS, ids=[f"pca9685-{s:g}x" for s in SPEEDS])
 def test_predicted_motion_matches_the_pca9685_up_to_its_pwm_phase(runs, speed):
     """The board takes a frame's pulses at the next start of its PWM period (20 ms at 50 Hz), at a
-    phase to the frames that no one knows and that drifts with the board's clock (the planner
-    takes the mean, half a period). On the simulator's exact clock the phase stays put for a
-    run, so the run's motion is the prediction shifted by a constant of at most one period: the
-    fidelity is judged at the best such shift."""
+    phase to the frames that no one knows and that drifts (the planner takes the mean, half a
+    period): its period is 19.988 ms against the frames' 20, so the phase moves 0.6 ms a second.
+    The fidelity is judged with the achieved motion shifted, in each 2 s stretch, by the delay
+    of at most one period that fits best (simrun.best_delay_fidelity)."""
     run = runs("it", "pca9685", speed)
     best, shift = fidelity(run, "pca9685")
-    judge(run, best <= FIDELITY_MM, f"predicted vs achieved: {best:.3f} mm RMS at the best constant delay "
-                                    f"({shift * 1000:+.1f} ms; {run.fidelity_rmse_mm:.3f} mm without)")
+    judge(run, best <= FIDELITY_MM, f"predicted vs achieved: {best:.3f} mm RMS at the best delay per 2 s (median "
+                                    f"{shift * 1000:+.1f} ms; {run.fidelity_rmse_mm:.3f} mm without)")
