@@ -41,19 +41,13 @@ def open_robot_bus(bus_config: Any, servos: Mapping[str, Any], sim_faults: str |
                         baud=bus_config.baud, faults=sim_faults or None, trace_path=trace_path,
                         stream_rate_hz=rate_hz)
     except ConfigError as e:
-        # The simulator names its own option (`sim --faults`); here the user typed --sim-faults.
-        text = str(e)
-        raise ConfigError("--sim-faults:" + text[len("--faults:"):] if text.startswith("--faults:")
-                          else text) from None
+        raise _as_sim_faults_error(e) from None
     try:
         bus = open_bus(dataclasses.replace(bus_config, port=sim.port), servos)
     except BaseException:
         sim.stop()
         raise
-    bus.sim = sim
-    bus.add_closer(sim.stop)
-    bus.add_voice_listener(sim.mark_voice_start)
-    return bus
+    return _attach(bus, sim)
 
 
 def _open_in_process(firmware: Any, family: Any, bus_config: Any, servos: Mapping[str, Any], specs: list,
@@ -65,15 +59,24 @@ def _open_in_process(firmware: Any, family: Any, bus_config: Any, servos: Mappin
         sim = firmware.start(specs, bus_config, faults=sim_faults or None, trace_path=trace_path,
                              stream_rate_hz=rate_hz)
     except ConfigError as e:
-        text = str(e)
-        raise ConfigError("--sim-faults:" + text[len("--faults:"):] if text.startswith("--faults:")
-                          else text) from None
+        raise _as_sim_faults_error(e) from None
     try:
         bus = family.driver_class().on_transport(sim.transport, bus_config,
                                                  {s.id: name for name, s in servos.items()}, "sim")
     except BaseException:
         sim.stop()
         raise
+    return _attach(bus, sim)
+
+
+def _as_sim_faults_error(e: ConfigError) -> ConfigError:
+    """The simulator names its own option (`sim --faults`); here the user typed --sim-faults."""
+    text = str(e)
+    return ConfigError("--sim-faults:" + text[len("--faults:"):] if text.startswith("--faults:") else text)
+
+
+def _attach(bus: StreamingBus, sim: Any) -> StreamingBus:
+    """Tie the simulator to the bus: closing the bus stops it, and it hears when the voice starts."""
     bus.sim = sim
     bus.add_closer(sim.stop)
     bus.add_voice_listener(sim.mark_voice_start)
