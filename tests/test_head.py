@@ -7,7 +7,6 @@ limit, and the last goal of every servo at neutral.
 
 from __future__ import annotations
 
-import threading
 import time
 
 import numpy as np
@@ -15,25 +14,10 @@ import pytest
 
 from animatronic import Head
 from animatronic.errors import ConfigError, FaultError, TimingError
+from headevents import Events
 from simtrace import goal_jumps
 
 SENTENCE = "Il papà mangia una mela buona, e la mamma mangia una pera matura."
-
-
-class Events:
-    def __init__(self) -> None:
-        self.rows: list[tuple[object, str, dict]] = []
-        self.lock = threading.Lock()
-
-    def __call__(self, uid, name, fields) -> None:
-        with self.lock:
-            self.rows.append((uid, name, fields))
-
-    def of(self, uid) -> list[str]:
-        return [n for u, n, _ in self.rows if u == uid]
-
-    def field(self, uid, name, key):
-        return next(f[key] for u, n, f in self.rows if u == uid and n == name)
 
 
 def open_head(events=None, **kw) -> Head:

@@ -13,7 +13,6 @@ under 0.4 s; the bound is checked both there and near the joins.
 from __future__ import annotations
 
 import shutil
-import threading
 import time
 
 import numpy as np
@@ -25,28 +24,13 @@ from animatronic.head.phrases import split_reply
 from animatronic.stream.audio import ChainedPlayer
 from animatronic.tts.festival_session import FestivalSession
 from animatronic.tts.wav import WavInfo
+from headevents import Events
 
 needs_festival = pytest.mark.skipif(shutil.which("festival") is None, reason="Festival is not installed")
 
 SENTENCES = ["Il papà mangia una mela buona.", "Oggi il mare è calmo e il cielo è sereno.",
              "Domani andiamo al mercato, a comprare le arance.", "Mi piace molto la musica."]
 NEAR_S = 0.4
-
-
-class Events:
-    def __init__(self) -> None:
-        self.rows: list[tuple[object, str, dict]] = []
-        self.lock = threading.Lock()
-
-    def __call__(self, uid, name, fields) -> None:
-        with self.lock:
-            self.rows.append((uid, name, fields))
-
-    def of(self, uid) -> list[str]:
-        return [n for u, n, _ in self.rows if u == uid]
-
-    def field(self, uid, name, key):
-        return next(f[key] for u, n, f in self.rows if u == uid and n == name)
 
 
 def test_a_reply_is_cut_at_sentences_and_a_long_first_sentence_at_its_first_clause():
