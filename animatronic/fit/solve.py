@@ -19,6 +19,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -243,34 +244,48 @@ FTOL = 1e-4
 def solve(problem: Problem, tokens: Sequence[FitToken], *, max_evaluations: int = 100,
           ftol: float = FTOL, progress: Progress | None = None) -> Solution:
     """Least squares from problem.x0 within the bounds (scipy `least_squares`, method `trf`)."""
+    res = Residuals(problem, tokens)
+    out, seconds, rmse = least_squares_trf(res.residual, res.jacobian, res.n_rows, problem.x0,
+                                           (problem.lower, problem.upper), ftol=ftol,
+                                           max_evaluations=max_evaluations, progress=progress)
+    r = out.fun[: res.n_rows]
+    J = out.jac[: res.n_rows]
+    return Solution(out.x, problem.paramset(out.x), int(out.njev), int(out.nfev), seconds, rmse,
+                    str(out.message), standard_errors(J, r, len(out.x)))
+
+
+def least_squares_trf(residual: Callable[[np.ndarray], np.ndarray], jacobian: Callable[[np.ndarray], Any],
+                      n_data: int, x0: np.ndarray, bounds: tuple[np.ndarray, np.ndarray], *, ftol: float,
+                      max_evaluations: int, progress: Progress | None = None):
+    """scipy `least_squares` (`trf`, `lsmr`) from x0 (clipped into the bounds), counting the
+    evaluations for `progress`, which gets the RMSE of the first `n_data` rows (the data; the rest
+    are penalties and priors). Returns (scipy's result, seconds, RMSE of the data rows at the
+    solution). `solve` and the per-speaker fit (fit/speakers.py) share it."""
     from scipy.optimize import least_squares
 
-    res = Residuals(problem, tokens)
     started = time.perf_counter()
     counts = {"f": 0, "j": 0}
 
     def fun(x: np.ndarray) -> np.ndarray:
         counts["f"] += 1
-        return res.residual(x)
+        return residual(x)
 
     def jac(x: np.ndarray):
         counts["j"] += 1
-        J = res.jacobian(x)
+        J = jacobian(x)
         if progress is not None:
-            r = res.residual(x)[: res.n_rows]
+            r = residual(x)[:n_data]
             progress(counts["j"] - 1, float(np.sqrt(np.mean(r * r))), counts["f"], time.perf_counter() - started)
         return J
 
-    x0 = np.clip(problem.x0, problem.lower, problem.upper)
-    out = least_squares(fun, x0, jac=jac, bounds=(problem.lower, problem.upper), method="trf",
+    lo, hi = bounds
+    out = least_squares(fun, np.clip(x0, lo, hi), jac=jac, bounds=(lo, hi), method="trf",
                         tr_solver="lsmr", x_scale="jac", ftol=ftol, xtol=1e-8, gtol=1e-8,
                         max_nfev=max_evaluations)
     seconds = time.perf_counter() - started
-    r = out.fun[: res.n_rows]
+    r = out.fun[:n_data]
     rmse = float(np.sqrt(np.mean(r * r))) if r.size else 0.0
-    J = out.jac[: res.n_rows]
-    return Solution(out.x, problem.paramset(out.x), int(out.njev), int(out.nfev), seconds, rmse,
-                    str(out.message), standard_errors(J, r, len(out.x)))
+    return out, seconds, rmse
 
 
 def standard_errors(jac, r: np.ndarray, n: int) -> np.ndarray:

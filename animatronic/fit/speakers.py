@@ -39,14 +39,13 @@ A speaker is the part of a token's name before its first `_` (MOCHA `fsew0_001`,
 
 from __future__ import annotations
 
-import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from animatronic.fit.problem import Problem
-from animatronic.fit.solve import FitToken, Progress, Residuals, standard_errors
+from animatronic.fit.solve import FitToken, Progress, Residuals, least_squares_trf, standard_errors
 
 #: sigma_j of the prior, by coefficient: an absolute scale; ("relative", f, floor) for f * |x0|, for
 #: coefficients whose size varies by orders of magnitude; ("spread", f, floor) for f times the
@@ -238,31 +237,10 @@ def solve_normalised(problem: Problem, tokens: Sequence[FitToken], *, prior_weig
     """Least squares of the model with a normalisation per speaker (scipy `least_squares`, `trf`);
     prior_factor multiplies each free parameter's prior row, gain_range and offset_margin bound the
     normalisation (NormalisedResiduals)."""
-    from scipy.optimize import least_squares
-
     res = NormalisedResiduals(problem, tokens, prior_weight, prior_factor, gain_range, offset_margin)
-    started = time.perf_counter()
-    counts = {"f": 0, "j": 0}
-
-    def fun(x: np.ndarray) -> np.ndarray:
-        counts["f"] += 1
-        return res.residual(x)
-
-    def jac(x: np.ndarray):
-        counts["j"] += 1
-        J = res.jacobian(x)
-        if progress is not None:
-            r = res.residual(x)[: res.n_data]
-            progress(counts["j"] - 1, float(np.sqrt(np.mean(r * r))), counts["f"], time.perf_counter() - started)
-        return J
-
-    lo, hi = res.bounds()
-    x0 = np.clip(res.x0(), lo, hi)
-    out = least_squares(fun, x0, jac=jac, bounds=(lo, hi), method="trf", tr_solver="lsmr",
-                        x_scale="jac", ftol=ftol, xtol=1e-8, gtol=1e-8, max_nfev=max_evaluations)
-    seconds = time.perf_counter() - started
+    out, seconds, rmse = least_squares_trf(res.residual, res.jacobian, res.n_data, res.x0(), res.bounds(),
+                                           ftol=ftol, max_evaluations=max_evaluations, progress=progress)
     r = out.fun[: res.n_data]
-    rmse = float(np.sqrt(np.mean(r * r))) if r.size else 0.0
     xm = out.x[: res.n_model]
     J = out.jac[: res.n_data]
     se = standard_errors(J, r, len(out.x))[: res.n_model]
