@@ -44,7 +44,79 @@ def wav_duration(path: str | Path) -> float:
     return wav_info(path).duration
 
 
-class AudioPlayer:
+def aplay_argv(info: WavInfo) -> list[str]:
+    """aplay reading raw samples of `info`'s format from its stdin, with the short buffer."""
+    fmt = {1: "U8", 2: "S16_LE", 3: "S24_3LE", 4: "S32_LE"}[info.sample_width]
+    return ["aplay", "-q", "-t", "raw", "-f", fmt, "-r", str(info.rate),
+            "-c", str(info.channels), f"--buffer-time={BUFFER_US}", "-"]
+
+
+class _PipedPlayer:
+    """What `AudioPlayer` and `ChainedPlayer` share: a player process fed through its stdin by a
+    feeder thread, started ahead and warmed up, ended on `stop`."""
+
+    proc: "subprocess.Popen[bytes] | None"
+    _feeder: threading.Thread | None
+    _spawned: float
+    message: str
+
+    @property
+    def playing(self) -> bool:
+        return self.proc is not None
+
+    def _spawn(self, argv: list[str]) -> bool:
+        """Start the player now (it opens the device meanwhile); False, and says so, if it cannot."""
+        try:
+            self.proc = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                                         stderr=subprocess.DEVNULL)
+            self._spawned = time.monotonic()
+        except OSError as e:
+            self.proc = None
+            self.message = f"no audio (aplay failed: {e}): streaming on the same clock without it"
+            return False
+        return True
+
+    def _warm_up(self) -> float:
+        """Wait out what is left of WARMUP_S since the spawn; returns the time playback begins."""
+        remaining = self._spawned + WARMUP_S - time.monotonic()
+        if remaining > 0:
+            time.sleep(remaining)
+        return time.monotonic()
+
+    def _feed(self, feed) -> None:
+        self._feeder = threading.Thread(target=feed, name="audio-feed", daemon=True)
+        self._feeder.start()
+
+    def _end_process(self) -> None:
+        """Terminate the player if it still runs (kill it if it will not go) and reap it."""
+        assert self.proc is not None
+        if self.proc.poll() is None:
+            self.proc.terminate()
+        try:
+            self.proc.wait(timeout=2.0)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+
+    def _join_feeder(self) -> None:
+        if self._feeder is not None:
+            self._feeder.join(timeout=1.0)
+            self._feeder = None
+
+    def stop(self) -> None:
+        raise NotImplementedError
+
+    def wait(self, timeout: float = 5.0) -> None:
+        """Let the audio finish after the last frame."""
+        if self.proc is not None:
+            try:
+                self.proc.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                pass
+        self.stop()
+
+
+class AudioPlayer(_PipedPlayer):
     """Plays one wav in step with the stream. `start()` returns the stream's time zero."""
 
     def __init__(self, wav: str | Path | None, enabled: bool = True, log=None) -> None:
@@ -66,34 +138,17 @@ class AudioPlayer:
         else:
             self._prepare()
 
-    @property
-    def playing(self) -> bool:
-        return self.proc is not None
-
     def _prepare(self) -> None:
         assert self.wav is not None
         info, self._frames = wav_samples(self.wav)
-        fmt = {1: "U8", 2: "S16_LE", 3: "S24_3LE", 4: "S32_LE"}[info.sample_width]
-        try:
-            self.proc = subprocess.Popen(
-                ["aplay", "-q", "-t", "raw", "-f", fmt, "-r", str(info.rate),
-                 "-c", str(info.channels), f"--buffer-time={BUFFER_US}", "-"],
-                stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-            self._spawned = time.monotonic()
-        except OSError as e:
-            self.proc = None
-            self.message = f"no audio (aplay failed: {e}): streaming on the same clock without it"
-            return
-        self.message = f"audio: {self.wav.name} through aplay"
+        if self._spawn(aplay_argv(info)):
+            self.message = f"audio: {self.wav.name} through aplay"
 
     def start(self) -> float:
         """Begin playback now; returns the monotonic time of the audio's first sample."""
         if self.proc is None or self.proc.stdin is None:
             return time.monotonic()
-        remaining = self._spawned + WARMUP_S - time.monotonic()
-        if remaining > 0:
-            time.sleep(remaining)
-        t0 = time.monotonic()
+        t0 = self._warm_up()
         stdin = self.proc.stdin
 
         def feed() -> None:
@@ -103,8 +158,7 @@ class AudioPlayer:
             except (BrokenPipeError, OSError, ValueError):
                 pass
 
-        self._feeder = threading.Thread(target=feed, name="audio-feed", daemon=True)
-        self._feeder.start()
+        self._feed(feed)
         # Playback begins once aplay's buffer is full: the buffer's worth of samples arrives
         # through the pipe in well under a millisecond, so the start is t0 plus the device latency.
         return t0
@@ -112,29 +166,12 @@ class AudioPlayer:
     def stop(self) -> None:
         """Stop playing (Ctrl-C, fault) or reap the finished player. Idempotent."""
         if self.proc is not None:
-            if self.proc.poll() is None:
-                self.proc.terminate()
-            try:
-                self.proc.wait(timeout=2.0)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
+            self._end_process()
             self.proc = None
-        if self._feeder is not None:
-            self._feeder.join(timeout=1.0)
-            self._feeder = None
-
-    def wait(self, timeout: float = 5.0) -> None:
-        """Let the audio finish after the last frame."""
-        if self.proc is not None:
-            try:
-                self.proc.wait(timeout=timeout)
-            except subprocess.TimeoutExpired:
-                pass
-        self.stop()
+        self._join_feeder()
 
 
-class ChainedPlayer:
+class ChainedPlayer(_PipedPlayer):
     """One `aplay` for audio that arrives in pieces (a long reply's parts, head/chain.py), played
     back to back from one pipe: no gap and no click at a join as long as each piece is appended
     before the one before it has played out (a part is prepared in a fraction of the time the
@@ -160,22 +197,9 @@ class ChainedPlayer:
         if not ok:
             self.message = f"no audio ({why}): streaming on the same clock without it"
             return
-        fmt = {1: "U8", 2: "S16_LE", 3: "S24_3LE", 4: "S32_LE"}[info.sample_width]
-        argv = command or ["aplay", "-q", "-t", "raw", "-f", fmt, "-r", str(info.rate),
-                           "-c", str(info.channels), f"--buffer-time={BUFFER_US}", "-"]
-        try:
-            self.proc = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
-                                         stderr=subprocess.DEVNULL)
-            self._spawned = time.monotonic()
-        except OSError as e:
-            self.proc = None
-            self.message = f"no audio (aplay failed: {e}): streaming on the same clock without it"
-            return
-        self.message = f"audio: {name} through aplay, part by part"
-
-    @property
-    def playing(self) -> bool:
-        return self.proc is not None
+        default = aplay_argv(info)       # also where a sample width aplay has no format is refused
+        if self._spawn(command or default):
+            self.message = f"audio: {name} through aplay, part by part"
 
     def append(self, samples: bytes) -> None:
         """The next piece, played right after the ones before it (queued until `start`)."""
@@ -192,10 +216,7 @@ class ChainedPlayer:
         """Begin playback now; returns the monotonic time of the audio's first sample."""
         if self.proc is None or self.proc.stdin is None:
             return time.monotonic()
-        remaining = self._spawned + WARMUP_S - time.monotonic()
-        if remaining > 0:
-            time.sleep(remaining)
-        t0 = time.monotonic()
+        t0 = self._warm_up()
         stdin, pieces = self.proc.stdin, self._pieces
 
         def feed() -> None:
@@ -207,8 +228,7 @@ class ChainedPlayer:
             except (BrokenPipeError, OSError, ValueError):
                 pass
 
-        self._feeder = threading.Thread(target=feed, name="audio-feed", daemon=True)
-        self._feeder.start()
+        self._feed(feed)
         return t0
 
     def stop(self) -> None:
@@ -216,28 +236,11 @@ class ChainedPlayer:
         self._finished = True
         self._pieces.put(None)             # the feeder's last piece, if it still waits for one
         if self.proc is not None:
-            if self.proc.poll() is None:
-                self.proc.terminate()
-            try:
-                self.proc.wait(timeout=2.0)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
+            self._end_process()
             if self.proc.stdin is not None:
                 try:
                     self.proc.stdin.close()
                 except (BrokenPipeError, OSError, ValueError):
                     pass
             self.proc = None
-        if self._feeder is not None:
-            self._feeder.join(timeout=1.0)
-            self._feeder = None
-
-    def wait(self, timeout: float = 5.0) -> None:
-        """Let the audio finish after the last frame."""
-        if self.proc is not None:
-            try:
-                self.proc.wait(timeout=timeout)
-            except subprocess.TimeoutExpired:
-                pass
-        self.stop()
+        self._join_feeder()
