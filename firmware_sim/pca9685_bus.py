@@ -30,7 +30,6 @@ from __future__ import annotations
 import ctypes
 import errno
 import heapq
-import itertools
 import math
 import os
 import threading
@@ -38,12 +37,13 @@ import time
 from collections.abc import Callable, Sequence
 
 from animatronic.errors import ConfigError
-from animatronic.tracefile import VOICE_START, TraceRecorder, TraceRow, write_trace_csv
+from animatronic.tracefile import TraceRecorder, TraceRow, write_trace_csv
 from firmware_sim.family import SimFirmware
 from firmware_sim.faults import FaultDice, FaultSpec, parse_faults
 from firmware_sim.hobby import HOBBY_MODELS, HobbyServo, canonical_model
 from firmware_sim.pca9685 import CHANNELS, NOMINAL_OSC_HZ, Pca9685Chip, Pca9685Output
 from firmware_sim.servo import SimContext, SimServo, SimServoSpec
+from firmware_sim.simbase import SimBusApi, check_trace_dir
 from firmware_sim.wire import Wire
 
 I2C_M_RD = 0x0001
@@ -111,7 +111,7 @@ class SimI2CBus:
         self.closed = True
 
 
-class Pca9685Simulator:
+class Pca9685Simulator(SimBusApi):
     """A running simulated PCA9685 with hobby servos on its channels. Use `start_pca9685_sim`."""
 
     kind = "pca9685"
@@ -133,10 +133,7 @@ class Pca9685Simulator:
         self.fault_spec = faults if isinstance(faults, FaultSpec) else parse_faults(faults)
         self.dice = FaultDice(self.fault_spec)
         self.trace_path = trace_path
-        if trace_path is not None:
-            directory = os.path.dirname(os.fspath(trace_path)) or "."
-            if not os.path.isdir(directory) or not os.access(directory, os.W_OK):
-                raise ConfigError(f"--trace {os.fspath(trace_path)}: no writable directory {directory}")
+        check_trace_dir(trace_path)
         self.trace = TraceRecorder()
         self.ctx = SimContext(self.trace)
         self.lock = self.ctx.lock
@@ -150,14 +147,8 @@ class Pca9685Simulator:
         self.port = "sim"
         self.error: BaseException | None = None
 
-        self._timers: list[tuple[float, int, Callable[[], None]]] = []
-        self._seq = itertools.count()
         self._wakeup = threading.Condition(self.lock)
-        for fault in self.fault_spec.timed:
-            self.at(fault.at_s, lambda f=fault: self.trigger(f.kind, f.servo))
-        for at_s, action in events:
-            self.at(at_s, lambda a=action: a(self))
-        self.at(0.0, self._sample)
+        self._start_timers(events)
         self.ctx.wake = self._wake
         self._running = True
         self._stopped = False
@@ -238,30 +229,9 @@ class Pca9685Simulator:
             else:
                 self.trace.record(now, channel, "goal", round(pulse))
 
-    # -- API (the same as firmware_sim.Simulator's) ---------------------------------------------
-    def servo(self, ident: int) -> SimServo:
-        try:
-            return self._servos[ident]
-        except KeyError:
-            raise KeyError(f"no simulated servo {ident} (ids: {sorted(self._servos)})") from None
-
-    @property
-    def servos(self) -> dict[int, SimServo]:
-        return dict(self._servos)
-
-    def now(self) -> float:
-        return self.ctx.now()
-
+    # -- API (the rest is firmware_sim.simbase.SimBusApi's, the same as firmware_sim.Simulator's) --
     def trace_rows(self) -> list[TraceRow]:
         return self.trace.rows()
-
-    def mark_voice_start(self, t_monotonic: float) -> None:
-        self.trace.insert(t_monotonic - self.ctx.t0, 0, VOICE_START, 0)
-
-    def at(self, at_s: float, action: Callable[[], None]) -> None:
-        with self.lock:
-            heapq.heappush(self._timers, (at_s, next(self._seq), action))
-        self._wake()
 
     def trigger(self, kind: str, servo: int | None = None) -> None:
         """unplug / replug a servo (its channel) or the board (its address), or brownout."""
@@ -322,9 +292,7 @@ class Pca9685Simulator:
             self.trace.record(now, ident, "present", s.reported_position())
         for out in self.chip.outputs:
             out.forget_before(now)
-        period = 1.0 / self.stream_rate_hz
-        next_t = (int(now / period) + 1) * period
-        heapq.heappush(self._timers, (next_t, next(self._seq), self._sample))
+        self._next_sample(now)
 
     def _serve(self) -> None:
         try:

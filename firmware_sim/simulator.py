@@ -9,7 +9,6 @@ re-entrant lock, shared with the in-process API.
 from __future__ import annotations
 
 import heapq
-import itertools
 import math
 import os
 import select
@@ -18,10 +17,11 @@ from collections.abc import Callable, Sequence
 
 import animatronic.families as families
 from animatronic.errors import ConfigError
-from animatronic.tracefile import VOICE_START, TraceRecorder, TraceRow, write_trace_csv
+from animatronic.tracefile import TraceRecorder, TraceRow, write_trace_csv
 from firmware_sim.faults import FaultDice, FaultSpec, parse_faults
 from firmware_sim.pty import PtyLink
 from firmware_sim.servo import SimContext, SimServo, SimServoSpec
+from firmware_sim.simbase import SimBusApi, check_trace_dir
 from firmware_sim.trace import with_voice_mark
 from firmware_sim.wire import Wire
 
@@ -31,7 +31,7 @@ MAX_SLEEP_S = 0.05
 STARVED_SLACK_S = 0.002
 
 
-class Simulator:
+class Simulator(SimBusApi):
     """A running simulated bus. Use `start_sim(...)`; stop with `.stop()` or a `with` block."""
 
     def __init__(self, kind: str, servos: Sequence[SimServoSpec], *, protocol: int | None = None,
@@ -56,10 +56,7 @@ class Simulator:
         self.stream_rate_hz = float(stream_rate_hz)
         self.fault_spec = faults if isinstance(faults, FaultSpec) else parse_faults(faults)
         self.trace_path = trace_path
-        if trace_path is not None:
-            directory = os.path.dirname(os.fspath(trace_path)) or "."
-            if not os.path.isdir(directory) or not os.access(directory, os.W_OK):
-                raise ConfigError(f"--trace {os.fspath(trace_path)}: no writable directory {directory}")
+        check_trace_dir(trace_path)
         self.trace = TraceRecorder()
         # A separate process is never told when the voice starts: it takes the stream's first frame.
         self.infer_voice = infer_voice
@@ -75,13 +72,7 @@ class Simulator:
 
         self._wake_r, self._wake_w = os.pipe()
         os.set_blocking(self._wake_w, False)
-        self._timers: list[tuple[float, int, Callable[[], None]]] = []
-        self._seq = itertools.count()
-        for fault in self.fault_spec.timed:
-            self.at(fault.at_s, lambda f=fault: self.trigger(f.kind, f.servo))
-        for at_s, action in events:
-            self.at(at_s, lambda a=action: a(self))
-        self.at(0.0, self._sample)
+        self._start_timers(events)
 
         self.ctx.wake = self._wake
         self._running = True
@@ -135,33 +126,9 @@ class Simulator:
         """The pseudo-terminal's device path (/dev/pts/N) clients open."""
         return self.link.path
 
-    def servo(self, ident: int) -> SimServo:
-        """The servo built from the spec with this id (Maestro/SSC-32: channel)."""
-        try:
-            return self._servos[ident]
-        except KeyError:
-            raise KeyError(f"no simulated servo {ident} (ids: {sorted(self._servos)})") from None
-
-    @property
-    def servos(self) -> dict[int, SimServo]:
-        return dict(self._servos)
-
-    def now(self) -> float:
-        return self.ctx.now()
-
     def trace_rows(self) -> list[TraceRow]:
         rows = self.trace.rows()
         return with_voice_mark(rows) if self.infer_voice else rows
-
-    def mark_voice_start(self, t_monotonic: float) -> None:
-        """The client's audio starts at `t_monotonic` (time.monotonic(), this machine's clock)."""
-        self.trace.insert(t_monotonic - self.ctx.t0, 0, VOICE_START, 0)
-
-    def at(self, at_s: float, action: Callable[[], None]) -> None:
-        """Run `action` (under the lock, in the serving thread) `at_s` seconds after the start."""
-        with self.lock:
-            heapq.heappush(self._timers, (at_s, next(self._seq), action))
-        self._wake()
 
     def trigger(self, kind: str, servo: int | None = None) -> None:
         """Raise a fault now: unplug / replug / overload / overheat (one servo) or brownout (all)."""
@@ -225,10 +192,7 @@ class Simulator:
         for ident, s in self._servos.items():
             s.advance(now)
             self.trace.record(now, ident, "present", s.reported_position())
-        # Schedule on the grid so samples do not drift with loop latency.
-        period = 1.0 / self.stream_rate_hz
-        next_t = (int(now / period) + 1) * period
-        heapq.heappush(self._timers, (next_t, next(self._seq), self._sample))
+        self._next_sample(now)
 
     def _serve(self) -> None:
         self._last_read = self.now()
