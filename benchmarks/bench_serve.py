@@ -271,8 +271,23 @@ def bench_soak(n: int, syllable: str, tmp: str) -> None:
     states = {}
     for e in answered.values():
         states[e["event"]] = states.get(e["event"], 0) + 1
+    goals, outside, jumps, trips = trace_goals(trace, robot)
+    frames = sum(e.get("frames", 0) for e in answered.values())
+    skipped = sum(e.get("skipped", 0) for e in answered.values())
+    print(f"soak: {n} play requests in {wall:.0f} s, {len(answered)} answered ({states}), serve exit {rc}; "
+          f"{frames} frames sent, {skipped} skipped; goals received: "
+          f"{sum(len(v) for v in goals.values())}, {outside} outside the limits, {jumps} faster than the speed limit, "
+          f"{trips} watchdog trips (each lets one step be longer: see docs/hardware.md)")
+    print(f"soak: server RSS {rss[100] / 1024:.1f} MiB at the 100th answer, {rss[n] / 1024:.1f} MiB at "
+          f"the last: growth {(rss[n] - rss[100]) / 1024:+.2f} MiB (target < 5 MiB)")
+
+
+def trace_goals(trace: str, robot) -> tuple[dict[int, list[int]], int, int, int]:
+    """What the simulator's trace says the servos received: (goals per servo id, how many outside
+    the limits, how many steps beyond one frame's speed limit, watchdog trips: goals that reached a
+    servo late were refused, a stall)."""
     goals: dict[int, list[int]] = {s.id: [] for s in robot.servos.values()}
-    trips = 0          # watchdog trips: goals that reached a servo late were refused (a stall)
+    trips = 0
     with open(trace) as f:
         next(f)
         for line in f:
@@ -286,14 +301,7 @@ def bench_soak(n: int, syllable: str, tmp: str) -> None:
         outside += int(np.sum((v < s.limits[0]) | (v > s.limits[1])))
         if s.max_speed:
             jumps += int(np.sum(np.abs(np.diff(v)) > max(1, int(s.max_speed / robot.rate_hz))))
-    frames = sum(e.get("frames", 0) for e in answered.values())
-    skipped = sum(e.get("skipped", 0) for e in answered.values())
-    print(f"soak: {n} play requests in {wall:.0f} s, {len(answered)} answered ({states}), serve exit {rc}; "
-          f"{frames} frames sent, {skipped} skipped; goals received: "
-          f"{sum(len(v) for v in goals.values())}, {outside} outside the limits, {jumps} faster than the speed limit, "
-          f"{trips} watchdog trips (each lets one step be longer: see docs/hardware.md)")
-    print(f"soak: server RSS {rss[100] / 1024:.1f} MiB at the 100th answer, {rss[n] / 1024:.1f} MiB at "
-          f"the last: growth {(rss[n] - rss[100]) / 1024:+.2f} MiB (target < 5 MiB)")
+    return goals, outside, jumps, trips
 
 
 def start_serve(args: list[str], stdin=subprocess.PIPE) -> tuple[subprocess.Popen, list[str]]:
@@ -427,19 +435,7 @@ def bench_soak_tls(n: int, clients: int, syllable: str, tmp: str) -> None:
     serve.wait(30)
     sim.send_signal(2)
     sim.wait(30)
-    goals: dict[int, list[int]] = {s.id: [] for s in robot.servos.values()}
-    with open(trace) as f:
-        next(f)
-        for line in f:
-            _, servo, command, value = line.rstrip("\n").split(",")
-            if command == "goal" and int(servo) in goals:
-                goals[int(servo)].append(int(float(value)))
-    outside = jumps = 0
-    for s in robot.servos.values():
-        v = np.asarray(goals[s.id])
-        outside += int(np.sum((v < s.limits[0]) | (v > s.limits[1])))
-        if s.max_speed:
-            jumps += int(np.sum(np.abs(np.diff(v)) > max(1, int(s.max_speed / robot.rate_hz))))
+    goals, outside, jumps, _ = trace_goals(trace, robot)
     states: dict[str, int] = {}
     for state in answered.values():
         states[state] = states.get(state, 0) + 1
