@@ -25,7 +25,6 @@ per period, until it is: the clock then restarts at that part, and so does its a
 from __future__ import annotations
 
 import os
-import shutil
 import tempfile
 import threading
 import time
@@ -35,6 +34,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from animatronic.head.prepare import release
 from animatronic.segments import Segment
 
 if TYPE_CHECKING:
@@ -291,9 +291,4 @@ class Reply:
             self._closed = True
             self._cv.notify_all()
         self.started.set()
-        if self.player is not None:
-            self.player.stop()
-            self.player = None
-        if self.tmpdir is not None:
-            shutil.rmtree(self.tmpdir, ignore_errors=True)
-            self.tmpdir = None
+        release(self)

@@ -50,12 +50,18 @@ class Prepared:
 
     def discard(self) -> None:
         """Stop its player (if it never played) and remove its temporary files."""
-        if self.player is not None:
-            self.player.stop()
-            self.player = None
-        if self.tmpdir is not None:
-            shutil.rmtree(self.tmpdir, ignore_errors=True)
-            self.tmpdir = None
+        release(self)
+
+
+def release(item: "Prepared | Reply") -> None:
+    """Stop an item's player (if it never played) and remove its temporary folder: the end of
+    `Prepared.discard` and of a long reply's (`head.chain.Reply.discard`)."""
+    if item.player is not None:
+        item.player.stop()
+        item.player = None
+    if item.tmpdir is not None:
+        shutil.rmtree(item.tmpdir, ignore_errors=True)
+        item.tmpdir = None
 
 
 class Planner:
