@@ -2,24 +2,15 @@
 
 from __future__ import annotations
 
-import csv
 import time
 
-import numpy as np
 import pytest
 
 from animatronic.bus.base import BusFault
 from animatronic.bus.maestro import MaestroBus
 from animatronic.bus.ssc32 import SSC32Bus
-from animatronic.errors import FaultError
-from animatronic.engine.params import load_default_params
-from animatronic.paths import shipped
-from animatronic.stream.session import RobotSession, unshaped
-from animatronic.simbus import open_robot_bus
-from animatronic.trajectory import Trajectory
-from calib.robot import load_robot
-from calib.transmission import Calibration
 from firmware_sim import SimServoSpec, start_sim
+from simrun import stream_head_on_sim
 
 
 def test_maestro_set_multiple_targets_reach_every_channel_and_get_position_reads_them():
@@ -60,24 +51,7 @@ def test_ssc32_group_move_and_query_pulse_width():
 
 
 def hobby_run(name: str, faults: str | None, tmp_path):
-    params = load_default_params("it")
-    robot = load_robot(shipped("robots", name), channels=params.channels)
-    cal = Calibration(robot, channels=params.channels)
-    t = np.arange(0, 1.2, 1 / robot.rate_hz)
-    values = np.zeros((len(t), len(params.channels)))
-    values[:, params.channels.index("JO")] = 6 * (1 - np.cos(2 * np.pi * 3 * t))
-    values[:, params.channels.index("LW")] = -3 * np.sin(2 * np.pi * 2 * t)
-    trace = tmp_path / "trace.csv"
-    session = RobotSession(robot, cal, opener=open_robot_bus, port="sim", trace_path=str(trace), sim_faults=faults,
-                           log=lambda s: None)
-    error = None
-    try:
-        with session:
-            session.stream(unshaped(Trajectory(t, values, params.channels), cal, robot), status=False)
-    except FaultError as e:
-        error = e
-    with open(trace, newline="") as f:
-        rows = [(float(a), int(b), c, float(d)) for a, b, c, d in list(csv.reader(f))[1:]]
+    session, _, cal, rows, error = stream_head_on_sim(name, tmp_path, faults)
     return session, cal, rows, error
 
 

@@ -6,8 +6,6 @@ nothing left running) and a brown-out (the board set up again, every servo broug
 
 from __future__ import annotations
 
-import csv
-import threading
 import time
 
 import numpy as np
@@ -15,39 +13,20 @@ import pytest
 
 from animatronic.bus.base import BusFault
 from animatronic.engine.params import load_default_params
-from animatronic.errors import FaultError
 from animatronic.paths import shipped
-from animatronic.simbus import open_robot_bus
 from animatronic.stream.session import RobotSession, unshaped
 from animatronic.trajectory import Trajectory
 from calib.robot import load_robot
 from calib.transmission import Calibration
+from simrun import stream_head_on_sim
 
 
 def pca_run(tmp_path, faults: str | None = None, start: int | None = None, seconds: float = 1.2):
-    params = load_default_params("it")
-    robot = load_robot(shipped("robots", "pca9685-head.yaml"), channels=params.channels)
-    cal = Calibration(robot, channels=params.channels)
-    t = np.arange(0, seconds, 1 / robot.rate_hz)
-    values = np.zeros((len(t), len(params.channels)))
-    values[:, params.channels.index("JO")] = 6 * (1 - np.cos(2 * np.pi * 3 * t))
-    values[:, params.channels.index("LW")] = -3 * np.sin(2 * np.pi * 2 * t)
-    trace = tmp_path / "trace.csv"
     notes: list[str] = []
-    before = {th for th in threading.enumerate() if th.is_alive()}
-    session = RobotSession(robot, cal, opener=open_robot_bus, port="sim", trace_path=str(trace),
-                           sim_faults=faults, log=notes.append,
-                           sim_start=None if start is None else {i: start for i in cal.ids})
-    error = None
-    try:
-        with session:
-            session.stream(unshaped(Trajectory(t, values, params.channels), cal, robot), status=False)
-    except FaultError as e:
-        error = e
-    assert {th for th in threading.enumerate() if th.is_alive()} <= before, "a thread outlived the session"
+    session, robot, cal, rows, error = stream_head_on_sim(
+        "pca9685-head.yaml", tmp_path, faults, seconds=seconds, log=notes.append, sim_start=start,
+        no_thread_outlives=True)
     assert session.bus is None
-    with open(trace, newline="") as f:
-        rows = [(float(a), int(b), c, float(d)) for a, b, c, d in list(csv.reader(f))[1:]]
     return session, robot, cal, rows, error, "".join(notes)
 
 
