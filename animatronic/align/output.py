@@ -44,18 +44,7 @@ def write_textgrid(result: Alignment, f) -> None:
     """A two-tier TextGrid: phones, then words (blank intervals between words, as Praat wants)."""
     xmax = max([s.end for s in result.phones] + [e for _, e, _ in result.words] + [0.0])
     phones = [(s.start, s.end, s.label) for s in result.phones]
-    words: list[tuple[float, float, str]] = []
-    t = 0.0
-    for s, e, w in result.words:
-        s = max(s, t)
-        if e <= s:
-            continue
-        if s > t:
-            words.append((t, s, ""))
-        words.append((s, e, w))
-        t = e
-    if xmax > t:
-        words.append((t, xmax, ""))
+    words = _filled(_no_overlap(result.words), xmax)
     tiers = [("phones", _filled(phones, xmax)), ("words", words or [(0.0, xmax, "")])]
     q = lambda s: '"' + s.replace('"', '""') + '"'  # noqa: E731
     f.write('File type = "ooTextFile"\nObject class = "TextGrid"\n\n')
@@ -66,6 +55,19 @@ def write_textgrid(result: Alignment, f) -> None:
         for i, (a, b, label) in enumerate(intervals, start=1):
             f.write(f"        intervals [{i}]:\n            xmin = {a!r} \n            xmax = {b!r} \n"
                     f"            text = {q(label)} \n")
+
+
+def _no_overlap(words: list[tuple[float, float, str]]) -> list[tuple[float, float, str]]:
+    """Each word from where the one before it ended at the earliest; a word left empty is dropped."""
+    out: list[tuple[float, float, str]] = []
+    t = 0.0
+    for s, e, w in words:
+        s = max(s, t)
+        if e <= s:
+            continue
+        out.append((s, e, w))
+        t = e
+    return out
 
 
 def _filled(intervals: list[tuple[float, float, str]], xmax: float) -> list[tuple[float, float, str]]:
