@@ -10,9 +10,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from animatronic.errors import ConfigError
 from firmware_sim.family import SimFirmware
-from firmware_sim.hobby import HOBBY_MODELS, HobbyServo, canonical_model
+from firmware_sim.hobby import HobbyServo, check_models
 from firmware_sim.servo import SimContext, SimServo, SimServoSpec
 from firmware_sim.wire import Wire
 
@@ -54,10 +53,7 @@ class HobbySim(SimFirmware):
         raise NotImplementedError
 
     def check(self, specs: Sequence[SimServoSpec], protocol: int | None, baud: int) -> int:
-        for spec in specs:
-            if canonical_model(spec.model) is None:
-                raise ConfigError(f"channel {spec.id}: unknown hobby servo model '{spec.model}' "
-                                  f"(known: {', '.join(HOBBY_MODELS)}, maestro-channel, ssc32-channel)")
+        check_models(specs, ", maestro-channel, ssc32-channel")
         return 0
 
     def reach(self, spec: SimServoSpec) -> tuple[int, int] | None:

@@ -13,8 +13,10 @@ MG90S and MG996R, with 1000 us of pulse = 90 degrees. `maestro-channel` and `ssc
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Protocol
 
+from animatronic.errors import ConfigError
 from firmware_sim.physics import Motion
 from firmware_sim.servo import SimContext, SimServo, SimServoSpec
 
@@ -48,6 +50,15 @@ class PulseSource(Protocol):
 def canonical_model(model: str) -> str | None:
     model = ALIASES.get(model, model)
     return model if model in HOBBY_MODELS else None
+
+
+def check_models(specs: Sequence[SimServoSpec], also_known: str = "") -> None:
+    """Refuse a spec whose model is no hobby servo this simulator knows (`also_known`: the names a
+    board's own aliases add to the list the error gives)."""
+    for spec in specs:
+        if canonical_model(spec.model) is None:
+            raise ConfigError(f"channel {spec.id}: unknown hobby servo model '{spec.model}' "
+                              f"(known: {', '.join(HOBBY_MODELS)}{also_known})")
 
 
 class HobbyServo(SimServo):

@@ -40,7 +40,7 @@ from animatronic.errors import ConfigError
 from animatronic.tracefile import TraceRecorder, TraceRow, write_trace_csv
 from firmware_sim.family import SimFirmware
 from firmware_sim.faults import FaultDice, FaultSpec, parse_faults
-from firmware_sim.hobby import HOBBY_MODELS, HobbyServo, canonical_model
+from firmware_sim.hobby import HOBBY_MODELS, HobbyServo, canonical_model, check_models
 from firmware_sim.pca9685 import CHANNELS, NOMINAL_OSC_HZ, Pca9685Chip, Pca9685Output
 from firmware_sim.servo import SimContext, SimServo, SimServoSpec
 from firmware_sim.simbase import SimBusApi, check_trace_dir
@@ -321,10 +321,7 @@ class Pca9685Sim(SimFirmware):
               "calibrate runs its simulated board in the same process (docs/hardware.md#pca9685)")
 
     def check(self, specs: Sequence[SimServoSpec], protocol: int | None, baud: int) -> int:
-        for spec in specs:
-            if canonical_model(spec.model) is None:
-                raise ConfigError(f"channel {spec.id}: unknown hobby servo model '{spec.model}' "
-                                  f"(known: {', '.join(HOBBY_MODELS)})")
+        check_models(specs)
         return 0
 
     def reach(self, spec: SimServoSpec) -> tuple[int, int] | None:
