@@ -349,3 +349,21 @@ def test_play_takes_the_audio_inline(tmp_path, token_file):
     c.until(8, "finished")
     assert serve.finish() == 0
     assert leftovers() == before                                  # every inline copy removed
+
+
+def test_the_limits_defaults_in_help_are_numbers_the_option_takes():
+    """`serve --help` shows each limit's default as a value the option accepts (an int option
+    printed with %g, `1.67772e+07`, is neither the default nor a valid --max-line)."""
+    import argparse
+    import re
+
+    from animatronic.serve.limits import OPTIONS, Limits, add_arguments, from_args
+    p = argparse.ArgumentParser()
+    add_arguments(p)
+    text = " ".join(p.format_help().split())
+    for option, name in (("--max-line", "max_line"), ("--max-audio", "max_audio"),
+                         ("--max-text", "max_text"), ("--max-clients", "max_clients")):
+        helptext = re.escape(f"{option} N {OPTIONS[option][1]} (default ")
+        shown = re.search(helptext + r"([^):]+)", text).group(1)
+        args = p.parse_args([option, shown])
+        assert getattr(from_args(args), name) == getattr(Limits(), name), (option, shown)

@@ -50,7 +50,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     for option, (name, text) in OPTIONS.items():
         value = getattr(defaults, name)
         group.add_argument(option, dest=f"limit_{name}", metavar="N", default=None,
-                           type=type(value), help=f"{text} (default {value:g})")
+                           type=type(value), help=f"{text} (default {shown(value)})")
+
+
+def shown(value: float) -> str:
+    """A default as a user would type it: 16777216, not %g's 1.67772e+07 (which argparse's own
+    int() refuses); whole numbers of MiB say so beside it."""
+    if isinstance(value, int) and value >= 1 << 20 and value % (1 << 20) == 0:
+        return f"{value}: {value >> 20} MiB"
+    return f"{value:g}"
 
 
 def from_args(args: argparse.Namespace) -> Limits:
