@@ -12,12 +12,15 @@ import numpy as np
 import pytest
 
 from animatronic.bus.base import BusFault
+from animatronic.bus.pca9685 import Pca9685Bus
 from animatronic.engine.params import load_default_params
 from animatronic.paths import shipped
 from animatronic.stream.session import RobotSession, unshaped
 from animatronic.trajectory import Trajectory
 from calib.robot import load_robot
 from calib.transmission import Calibration
+from firmware_sim import SimServoSpec
+from firmware_sim.pca9685_bus import start_pca9685_sim
 from simrun import stream_head_on_sim
 
 
@@ -143,3 +146,31 @@ def test_a_board_left_holding_a_pose_is_read_back_and_the_servos_go_to_neutral_g
     # with frames and periods both about 20 ms two steps now and then land in one period.
     k = max(1, round(0.2 * robot.rate_hz))
     assert (np.abs(p[k:] - p[:-k]) / (ts[k:] - ts[:-k])).max() <= 1.15 * robot.neutral_speed
+
+
+def test_a_goal_at_a_limit_makes_a_pulse_inside_it(tmp_path):
+    """The board's pulses are whole counts (4.88 µs at 50 Hz): the count nearest a goal at a limit
+    can lie beyond it (on this head: 1450 µs -> 297 counts = 1449.4 µs, 1950 -> 400 = 1952,
+    1800 -> 369 = 1800.7). The session gives the driver the safety stage's limits, and the
+    pulse the board then generates for a goal at a limit (read back from it) is inside."""
+    session, robot, cal, rows, error, _ = pca_run(tmp_path, seconds=0.1)
+    assert error is None
+    assert session.bus_limits == {s.id: s.limits for s in robot.servos.values()}
+    with board(len(cal.ids)) as sim:
+        bus = Pca9685Bus(sim.transport, port_name="sim")
+        bus.keep_within(session.bus_limits)
+        for end in (cal.lo, cal.hi):
+            bus.write_goals(dict(zip(cal.ids, (int(v) for v in end))))
+            time.sleep(0.05)                               # the next PWM period carries them
+            with sim.lock:
+                t = sim.now()
+                pulses = [sim.chip.outputs[i].pulse_at(t) for i in cal.ids]
+            for j, p in enumerate(pulses):
+                assert cal.lo[j] <= p <= cal.hi[j], (cal.servo_names[j], cal.lo[j], cal.hi[j], p)
+                assert abs(p - end[j]) < bus.tick_us
+        # Elsewhere, the nearest count, as before.
+        assert all(abs(bus.counts(v, 0) * bus.tick_us - v) <= bus.tick_us / 2 + 1e-6 for v in range(1460, 1940))
+
+
+def board(n: int):
+    return start_pca9685_sim([SimServoSpec(id=c, model="hobby", position=1500) for c in range(n)])

@@ -154,6 +154,13 @@ class StreamingBus(Bus):
         name = getattr(self, "names", {}).get(servo_id)
         return f"servo '{name}' (id {servo_id})" if name else f"servo id {servo_id}"
 
+    def keep_within(self, limits: Mapping[int, tuple[int, int]]) -> None:
+        """The limits the streaming session's safety stage keeps goals inside, {id: (lo, hi)} in
+        the device units the goals come in, given once the bus is open. A device that takes those
+        units exactly needs nothing (the stage already keeps every goal inside); one that rounds
+        them onto a coarser grid of its own (the PCA9685's 4096 counts a period) rounds toward
+        the inside with them."""
+
     def prepare_streaming(self, ids: Iterable[int], rate_hz: float) -> None:
         """Device settings for streaming (return delay, watchdog...). Called once, before the
         positions are read. A device whose settings need torque off switches it off here

@@ -29,6 +29,7 @@ Register facts (docs/hardware.md#pca9685 has the wiring):
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Iterable, Mapping
 from typing import Any, Protocol
@@ -168,6 +169,7 @@ class Pca9685Bus(StreamingBus):
         self.trace = DriverTrace(trace_path) if trace_path else None
         self._bus: I2CTransport | None = transport
         self._ids: list[int] = []
+        self._count_range: dict[int, tuple[int, int]] = {}
         self._rate_hz = 100.0
         self._last_goal: dict[int, int] = {}
         self._configured = False
@@ -223,9 +225,21 @@ class Pca9685Bus(StreamingBus):
             self._configure()
 
     # ---- units ------------------------------------------------------------------------------
-    def counts(self, pulse_us: int) -> int:
-        """OFF count for a pulse (ON = 0): at least 1, at most 4095 (a whole period is full ON)."""
-        return max(1, min(COUNTS - 1, round(pulse_us / self.tick_us)))
+    def keep_within(self, limits: Mapping[int, tuple[int, int]]) -> None:
+        # The nearest count to a goal at a limit can lie up to half a count (2.4 µs at 50 Hz)
+        # beyond it (1950 µs -> 400 counts = 1952 µs): the counts a channel may take are those
+        # whose pulse is inside its limits.
+        self._count_range = {ch: (math.ceil(lo / self.tick_us - 1e-9), math.floor(hi / self.tick_us + 1e-9))
+                             for ch, (lo, hi) in limits.items()}
+
+    def counts(self, pulse_us: int, channel: int | None = None) -> int:
+        """OFF count for a pulse (ON = 0): at least 1, at most 4095 (a whole period is full ON);
+        on a channel with limits (`keep_within`), a count whose pulse is inside them."""
+        count = round(pulse_us / self.tick_us)
+        lo, hi = self._count_range.get(channel, (1, COUNTS - 1))
+        if lo <= hi:                  # limits narrower than one count: the nearest, as before
+            count = max(lo, min(hi, count))
+        return max(1, min(COUNTS - 1, count))
 
     def _pulse_us(self, on_l: int, on_h: int, off_l: int, off_h: int) -> int:
         if off_h & FULL or on_h & FULL:
@@ -264,7 +278,7 @@ class Pca9685Bus(StreamingBus):
         if not goals:
             return
         self._ensure_configured()
-        self._rdwr(*frame_messages(self.address, {ch: (0, self.counts(v)) for ch, v in goals.items()}))
+        self._rdwr(*frame_messages(self.address, {ch: (0, self.counts(v, ch)) for ch, v in goals.items()}))
         self._last_goal.update(goals)
         self._record(goals, "goal")
 

@@ -129,6 +129,8 @@ class RobotSession:
         self.neutral = np.asarray(cal.neutral, dtype=np.int64)
         speeds = [robot.servos[n].max_speed for n in cal.servo_names]
         self.stage = SafetyStage(cal.lo, cal.hi, speeds, self.rate_hz)
+        #: {id: (lo, hi)}: the stage's limits, given to the driver (`StreamingBus.keep_within`)
+        self.bus_limits = {i: (int(lo), int(hi)) for i, lo, hi in zip(self.ids, cal.lo, cal.hi)}
         self.bus: StreamingBus | None = None
         self.sim = None             # the simulator behind --port sim (kept for inspection)
         self.pose: Pose | None = None
@@ -167,6 +169,9 @@ class RobotSession:
                                rate_hz=self.rate_hz, sim_start=self.sim_start)
         bus = self.bus
         self.sim = getattr(bus, "sim", None)
+        # The limits the safety stage keeps every goal inside, for a device that rounds goals
+        # onto a grid of its own (not in the opener: calibrate jogs past the file's limits).
+        bus.keep_within(self.bus_limits)
         found = bus.ping(self.ids)
         silent = [i for i in self.ids if found.get(i) is None]
         # First contact: a bus that is still waking up (servos booting after power-on, a USB
