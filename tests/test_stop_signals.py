@@ -393,3 +393,39 @@ def test_a_servo_that_misses_the_shutdowns_first_pings_still_goes_home(tmp_path)
     assert not any("left where it is" in note for note in session.shutdown_notes)
     jaw = [r[3] for r in rows if r[1] == 1 and r[2] == "goal"]
     assert jaw[-1] == 2048
+
+
+# ---- the Feetech and PCA9685 heads, simulated in-process (`--port sim`) ----------------------
+
+@pytest.mark.parametrize("robot_file", ["feetech-head.yaml", "pca9685-head.yaml"])
+@pytest.mark.parametrize("on_exit", ["hold", "release"])
+def test_say_on_the_other_heads_stopped_mid_utterance_ends_at_rest(tmp_path, robot_file, on_exit):
+    """SIGTERM mid-utterance on the Feetech and PCA9685 heads: one error line, exit 143, and the
+    simulator's trace (what the servos received) ends at neutral with torque as the robot file's
+    on_exit says (release: torque off on Feetech, full OFF, no pulses, on the PCA9685)."""
+    import yaml
+    doc = yaml.safe_load(shipped("robots", robot_file).read_text())
+    doc["on_exit"] = on_exit
+    robot_path = tmp_path / robot_file
+    robot_path.write_text(yaml.safe_dump(doc))
+    trace = tmp_path / "trace.csv"
+    code, err = run_and_stop_retrying(["say", LONG, "--robot", str(robot_path), "--port", "sim",
+                                       "--no-audio", "--trace", str(trace)], signal.SIGTERM, STREAMING, 0.7)
+    assert_stopped_by(code, err, signal.SIGTERM)
+    robot = load_robot(robot_path)
+    with open(trace, newline="") as f:
+        rows = list(csv.reader(f))[1:]
+    voice = next(float(r[0]) for r in rows if r[2] == "voice_start")
+    goals = [(float(r[0]), int(r[1]), int(r[3])) for r in rows if r[2] == "goal"]
+    assert max(t for t, _, _ in goals) > voice + 0.3          # stopped mid-utterance, not before
+    # PCA9685: whole counts of 4.88 µs, so neutral is the nearest count to it.
+    tolerance = 3 if robot.bus.kind == "pca9685" else 0
+    for s in robot.servos.values():
+        t_last, last = [(t, v) for t, i, v in goals if i == s.id][-1]
+        assert abs(last - s.neutral) <= tolerance, (s.name, last, s.neutral, err)
+        # The PCA9685's trace has torque rows only for full OFF (its pulses are the torque).
+        torque = [(float(r[0]), int(r[3])) for r in rows if r[2] == "torque" and int(r[1]) == s.id]
+        if on_exit == "hold":
+            assert not torque or torque[-1][1] == 1, (s.name, torque, err)
+        else:
+            assert torque and torque[-1][1] == 0 and torque[-1][0] >= t_last, (s.name, torque, t_last, err)
