@@ -401,8 +401,8 @@ def _read_trajectory(request: Request, ctx: Context) -> Resolved:
 def _claims_audio(source: str) -> bool:
     if not _is_file(source):
         return False
-    from animatronic.align.audio import looks_like_audio
-    return looks_like_audio(source)
+    from animatronic.align.audio import looks_like_audio, named_audio
+    return looks_like_audio(source) or named_audio(source)
 
 
 def _claims_words(source: str) -> bool:

@@ -90,6 +90,23 @@ def test_bad_audio_is_one_error_naming_the_file(tmp_path, content, why):
         load_audio(path)
 
 
+@pytest.mark.parametrize("command", [["align"], ["stream", "--port", "sim", "--no-audio"]])
+@pytest.mark.parametrize("name, content, why", [
+    ("empty.wav", b"", "empty audio file"),
+    ("cut.mp3", b"not audio at all, only text", "not a readable audio file"),
+])
+def test_a_broken_recording_is_said_to_be_one_not_a_timing_file(tmp_path, capsys, command, name, content, why):
+    """An empty or undecodable file named as audio is a broken recording: the error says so
+    (before, `align x.wav --text ...` on an empty file said "not a word timing file", `stream`
+    "unknown timing format")."""
+    path = tmp_path / name
+    path.write_bytes(content)
+    code, out, err = run_cli(command[0], str(path), "--text", "ciao", *command[1:], capsys=capsys)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and err.startswith(f"error: {path}: {why}"), err
+    assert sorted(p.name for p in tmp_path.iterdir()) == [name]
+
+
 def test_silent_audio_is_refused(tmp_path, capsys):
     path = tmp_path / "silence.wav"
     soundfile.write(path, np.zeros(16000, np.float32), 16000)

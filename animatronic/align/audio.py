@@ -126,6 +126,15 @@ def is_wav_container(path: str | os.PathLike[str]) -> bool:
     return head[:4] in (b"RIFF", b"RF64") and head[8:12] == b"WAVE"
 
 
+#: Suffixes that name a file audio: one that does not decode is a broken recording (empty, cut
+#: short, renamed), and says so, rather than being read as some other kind of file.
+AUDIO_SUFFIXES = (".wav", ".flac", ".ogg", ".oga", ".opus", ".mp3", ".m4a")
+
+
+def named_audio(path: str | os.PathLike[str]) -> bool:
+    return os.path.splitext(os.fspath(path))[1].lower() in AUDIO_SUFFIXES
+
+
 def looks_like_audio(path: str | os.PathLike[str]) -> bool:
     """Whether the file at `path` begins as an audio file does (it may still fail to decode)."""
     try:

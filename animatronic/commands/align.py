@@ -53,7 +53,8 @@ def resolve(path: str, *, audio: str | None, text: str | None, lang: str, progre
     from animatronic.align import align_audio, align_word_file, recognize_audio
     from animatronic.align.wordfiles import file_kind
     from animatronic.errors import ConfigError
-    kind = file_kind(path)
+    from animatronic.align.audio import named_audio
+    kind = None if named_audio(path) else file_kind(path)
     if kind == "text":
         from animatronic.align.wordfiles import read_words
         read_words(path)        # says which of the word formats it is not (or reads one after all)
