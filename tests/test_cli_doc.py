@@ -50,3 +50,27 @@ def test_robot_file_example_loads(tmp_path):
 def test_scenario_example_loads(tmp_path):
     scenario = load_scenario(write(tmp_path, "scenario.yaml", example("kind:")))
     assert len(scenario.servos) == 2 and len(scenario.events) == 4
+
+
+def section(command: str) -> str:
+    """docs/cli.md's `## command` section, up to the next `## `."""
+    match = re.search(rf"^## {command}\n(.*?)(?=^## )", PAGE, flags=re.S | re.M)
+    assert match, f"docs/cli.md has no section '## {command}'"
+    return match.group(1)
+
+
+@pytest.mark.parametrize("command", sorted(COMMANDS))
+def test_every_option_of_a_command_is_in_its_section(command):
+    """Each option `--help` lists appears in the command's section of docs/cli.md (serve's
+    --shaping was missing there)."""
+    import argparse
+
+    from animatronic.cli import build_parser
+    parser = build_parser(command)
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices[command]
+    text = section(command)
+    named = lambda o: re.search(re.escape(o) + r"(?![\w-])", text)  # noqa: E731
+    missing = [a.option_strings[-1] for a in sub._actions
+               if a.option_strings and "--help" not in a.option_strings
+               and not any(named(o) for o in a.option_strings)]
+    assert not missing, f"docs/cli.md ## {command} does not mention {missing}"
