@@ -1,72 +1,24 @@
 """The dynamixel-sdk port as this driver uses it: real receive timeouts, polite polling, port faults.
 
-The SDK assumes a 16 ms USB latency timer and polls its port in a tight loop; `PortHandler` uses
-the port's real latency (sysfs; 4 ms for a pseudo-terminal), yields while it waits, and turns
-a port that stops working (adapter unplugged) into a `BusFault` naming the bus.
+The overrides themselves are `sdk_port.SdkPort`'s, shared with the Feetech driver's port (both
+SDKs' `PortHandler` have the same shape); this module binds them to dynamixel-sdk's.
 """
 
 from __future__ import annotations
 
-import os
-import time
-
 import dynamixel_sdk as sdk
 
-from animatronic.bus.base import PORT_ERRORS, port_gone
+from animatronic.bus import sdk_port
+from animatronic.bus.sdk_port import POLL_S, SdkPort
 
-#: Pause between polls of an empty receive buffer (about 1 byte time at 115200 baud).
-POLL_S = 0.0001
+__all__ = ["POLL_S", "PortHandler", "default_latency_ms"]
 
 
 def default_latency_ms(port: str) -> float:
-    """The USB-serial latency timer of `port` (sysfs), 4 ms for a pseudo-terminal, else 16 ms.
-
-    The SDK's receive timeout is `bytes x byte_time + 2 x LATENCY_TIMER + 2` ms with a fixed 16 ms;
-    with the real value a lost reply costs a few ms instead of 34 ms, so telemetry fits in a frame.
-    A pseudo-terminal has no latency timer; 4 ms covers the in-process simulator thread's scheduling.
-    """
-    real = os.path.realpath(port)
-    if real.startswith("/dev/pts/"):
-        return 4.0
-    sysfs = f"/sys/bus/usb-serial/devices/{os.path.basename(real)}/latency_timer"
-    try:
-        with open(sysfs) as f:
-            return float(f.read().strip())
-    except (OSError, ValueError):
-        return float(sdk.port_handler.LATENCY_TIMER)
+    """The USB-serial latency timer of `port` (sysfs), 4 ms for a pseudo-terminal, else
+    dynamixel-sdk's 16 ms (see `sdk_port.default_latency_ms`)."""
+    return sdk_port.default_latency_ms(port, sdk.port_handler.LATENCY_TIMER)
 
 
-class PortHandler(sdk.PortHandler):
-    """The SDK's port with the receive timeout computed from this port's real latency."""
-
-    latency_ms: float = 16.0
-
-    # Every SDK transaction goes through these three: a port that stops working mid-run (USB
-    # adapter unplugged) becomes a BusFault naming the bus, never a raw OSError/termios.error.
-    def readPort(self, length: int) -> bytes:  # noqa: N802 (SDK's name)
-        # The SDK polls this in a tight loop while it waits for a reply. Yielding for a moment
-        # when nothing has arrived keeps that wait from burning a core and, with the in-process
-        # simulator, lets the simulator's thread take the GIL and answer in time.
-        try:
-            data = self.ser.read(length)
-        except PORT_ERRORS as e:
-            raise port_gone(self.port_name, e) from None
-        if not data:
-            time.sleep(POLL_S)
-        return data
-
-    def writePort(self, packet) -> int:  # noqa: N802 (SDK's name)
-        try:
-            return self.ser.write(packet)
-        except PORT_ERRORS as e:
-            raise port_gone(self.port_name, e) from None
-
-    def clearPort(self) -> None:  # noqa: N802 (SDK's name)
-        try:
-            self.ser.reset_input_buffer()
-        except PORT_ERRORS as e:
-            raise port_gone(self.port_name, e) from None
-
-    def setPacketTimeout(self, packet_length: int) -> None:  # noqa: N802 (SDK's name)
-        self.packet_start_time = self.getCurrentTime()
-        self.packet_timeout = self.tx_time_per_byte * packet_length + 2.0 * self.latency_ms + 2.0
+class PortHandler(SdkPort, sdk.PortHandler):
+    """dynamixel-sdk's port with the receive timeout computed from this port's real latency."""

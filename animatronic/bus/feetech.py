@@ -19,22 +19,20 @@ values reach this module.
 
 from __future__ import annotations
 
-import os
-import time
 from collections.abc import Iterable, Mapping
 from typing import Any
 
 import scservo_sdk as sdk
 from scservo_sdk.protocol_packet_handler import protocol_packet_handler
 
-from animatronic.bus.base import PORT_ERRORS, BusFault, DriverTrace, open_failure, port_gone
+from animatronic.bus import sdk_port
+from animatronic.bus.base import BusFault, DriverTrace, open_failure
 from animatronic.bus.packet_bus import RETRIES, PacketBus
 from animatronic.bus.feetech_table import (ERROR_MASK, SDK_BAUDS, TABLES, describe_error,
                                            from_bytes, to_bytes)
+from animatronic.bus.sdk_port import SdkPort
 from animatronic.errors import BusError
 
-#: Pause between polls of an empty receive buffer (about 1 byte time at 115200 baud).
-POLL_S = 0.0001
 #: The gentle moves (homing, the way to neutral) ramp up to their speed over this long.
 HOMING_RAMP_S = 0.2
 COMM_NAMES = {sdk.COMM_RX_TIMEOUT: "no reply", sdk.COMM_RX_CORRUPT: "corrupted reply",
@@ -42,50 +40,14 @@ COMM_NAMES = {sdk.COMM_RX_TIMEOUT: "no reply", sdk.COMM_RX_CORRUPT: "corrupted r
 
 
 def default_latency_ms(port: str) -> float:
-    """The USB-serial latency timer of `port` (sysfs), 4 ms for a pseudo-terminal, else 16 ms.
-
-    The SDK's receive timeout assumes 16 ms; with the real value a lost reply costs a few ms."""
-    real = os.path.realpath(port)
-    if real.startswith("/dev/pts/"):
-        return 4.0
-    try:
-        with open(f"/sys/bus/usb-serial/devices/{os.path.basename(real)}/latency_timer") as f:
-            return float(f.read().strip())
-    except (OSError, ValueError):
-        return float(sdk.port_handler.LATENCY_TIMER)
+    """The USB-serial latency timer of `port` (sysfs), 4 ms for a pseudo-terminal, else
+    feetech-servo-sdk's 16 ms (see `sdk_port.default_latency_ms`)."""
+    return sdk_port.default_latency_ms(port, sdk.port_handler.LATENCY_TIMER)
 
 
-class PortHandler(sdk.PortHandler):
-    """The SDK's port with real receive timeouts, polite polling, and port faults as `BusFault`."""
-
-    latency_ms: float = 16.0
-
-    def readPort(self, length: int) -> bytes:  # noqa: N802 (SDK's name)
-        try:
-            data = self.ser.read(length)
-        except PORT_ERRORS as e:
-            raise port_gone(self.port_name, e) from None
-        if not data:
-            time.sleep(POLL_S)   # the SDK polls in a tight loop; let the other threads run
-        return data
-
-    def writePort(self, packet) -> int:  # noqa: N802 (SDK's name)
-        try:
-            return self.ser.write(bytes(packet))
-        except PORT_ERRORS as e:
-            raise port_gone(self.port_name, e) from None
-
-    def clearPort(self) -> None:  # noqa: N802 (SDK's name)
-        # The SDK only flushes output here; a late reply left in the input buffer would then pass
-        # for the answer to the next request, so drop it (as dynamixel-sdk does).
-        try:
-            self.ser.reset_input_buffer()
-        except PORT_ERRORS as e:
-            raise port_gone(self.port_name, e) from None
-
-    def setPacketTimeout(self, packet_length: int) -> None:  # noqa: N802 (SDK's name)
-        self.packet_start_time = self.getCurrentTime()
-        self.packet_timeout = self.tx_time_per_byte * packet_length + 2.0 * self.latency_ms + 2.0
+class PortHandler(SdkPort, sdk.PortHandler):
+    """The SDK's port with real receive timeouts, polite polling, and port faults as `BusFault`
+    (`sdk_port.SdkPort`'s, shared with the Dynamixel driver's port)."""
 
 
 class FeetechBus(PacketBus):

@@ -1,0 +1,78 @@
+"""What the vendor SDKs' serial ports (dynamixel-sdk, feetech-servo-sdk) need from this driver.
+
+Both SDKs have the same `PortHandler` shape: they assume a 16 ms USB latency timer in their
+receive timeout and poll their port in a tight loop. `SdkPort` is mixed in before each SDK's
+`PortHandler` (`dynamixel_port`, `feetech`): it uses the port's real latency (sysfs; 4 ms for a
+pseudo-terminal), yields while it waits, drops stale input before a request, and turns a port
+that stops working (adapter unplugged) into a `BusFault` naming the bus. Packets are each
+protocol's own; nothing here reads or builds one.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+from animatronic.bus.base import PORT_ERRORS, port_gone
+
+#: Pause between polls of an empty receive buffer (about 1 byte time at 115200 baud).
+POLL_S = 0.0001
+
+
+def default_latency_ms(port: str, fallback_ms: float) -> float:
+    """The USB-serial latency timer of `port` (sysfs), 4 ms for a pseudo-terminal, else
+    `fallback_ms` (the SDK's own assumption, 16 ms in both).
+
+    The SDKs' receive timeout is `bytes x byte_time + 2 x LATENCY_TIMER + 2` ms with a fixed 16 ms;
+    with the real value a lost reply costs a few ms instead of 34 ms, so telemetry fits in a frame.
+    A pseudo-terminal has no latency timer; 4 ms covers the in-process simulator thread's scheduling.
+    """
+    real = os.path.realpath(port)
+    if real.startswith("/dev/pts/"):
+        return 4.0
+    sysfs = f"/sys/bus/usb-serial/devices/{os.path.basename(real)}/latency_timer"
+    try:
+        with open(sysfs) as f:
+            return float(f.read().strip())
+    except (OSError, ValueError):
+        return float(fallback_ms)
+
+
+class SdkPort:
+    """Overrides of an SDK `PortHandler`'s port methods (`self.ser`, `self.port_name`,
+    `self.tx_time_per_byte` are the SDK's): put it first, `class P(SdkPort, sdk.PortHandler)`."""
+
+    latency_ms: float = 16.0
+
+    # Every SDK transaction goes through these: a port that stops working mid-run (USB adapter
+    # unplugged) becomes a BusFault naming the bus, never a raw OSError/termios.error.
+    def readPort(self, length: int) -> bytes:  # noqa: N802 (SDK's name)
+        # The SDK polls this in a tight loop while it waits for a reply. Yielding for a moment
+        # when nothing has arrived keeps that wait from burning a core and, with the in-process
+        # simulator, lets the simulator's thread take the GIL and answer in time.
+        try:
+            data = self.ser.read(length)
+        except PORT_ERRORS as e:
+            raise port_gone(self.port_name, e) from None
+        if not data:
+            time.sleep(POLL_S)
+        return data
+
+    def writePort(self, packet) -> int:  # noqa: N802 (SDK's name)
+        # The SDKs hand over a list of byte values; pyserial turns it into these same bytes.
+        try:
+            return self.ser.write(bytes(packet))
+        except PORT_ERRORS as e:
+            raise port_gone(self.port_name, e) from None
+
+    def clearPort(self) -> None:  # noqa: N802 (SDK's name)
+        # feetech-servo-sdk only flushes output here; a late reply left in the input buffer would
+        # then pass for the answer to the next request, so drop it (as dynamixel-sdk does).
+        try:
+            self.ser.reset_input_buffer()
+        except PORT_ERRORS as e:
+            raise port_gone(self.port_name, e) from None
+
+    def setPacketTimeout(self, packet_length: int) -> None:  # noqa: N802 (SDK's name)
+        self.packet_start_time = self.getCurrentTime()
+        self.packet_timeout = self.tx_time_per_byte * packet_length + 2.0 * self.latency_ms + 2.0
