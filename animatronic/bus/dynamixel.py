@@ -21,7 +21,8 @@ from animatronic.bus.base import BusFault, DriverTrace, open_failure
 from animatronic.bus.dynamixel_port import PortHandler, default_latency_ms
 from animatronic.bus.dynamixel_table import (ALERT_BIT, AX_SERIES, P1_ERROR_BITS,
                                              WATCHDOG_UNIT_S, X_SERIES, describe_hardware_error)
-from animatronic.bus.packet_bus import MAX_TELEMETRY_GAP_S, RETRIES, SILENT_MIN_S, PacketBus
+from animatronic.bus.packet_bus import MAX_TELEMETRY_GAP_S, RETRIES, SILENT_MIN_S
+from animatronic.bus.sdk_port import SdkBus
 from animatronic.errors import BusError
 
 __all__ = ["DynamixelBus", "MAX_TELEMETRY_GAP_S", "RETRIES", "SILENT_MIN_S"]
@@ -29,7 +30,7 @@ COMM_NAMES = {sdk.COMM_RX_TIMEOUT: "no reply", sdk.COMM_RX_CORRUPT: "corrupted r
               sdk.COMM_TX_FAIL: "write failed", sdk.COMM_PORT_BUSY: "port busy"}
 
 
-class DynamixelBus(PacketBus):
+class DynamixelBus(SdkBus):
     """One Dynamixel bus. `names` maps id -> servo name for messages."""
 
     def __init__(self, port: str, baud: int = 1_000_000, protocol: int = 2,
@@ -112,16 +113,6 @@ class DynamixelBus(PacketBus):
         self._check(servo_id, result, error, what)
 
     # ---- Bus interface ------------------------------------------------------------------------
-    def close(self) -> None:
-        try:
-            if self._open:
-                self._open = False
-                self._port.closePort()
-                if self.trace:
-                    self.trace.close()
-        finally:
-            self.run_closers()   # e.g. stop the simulator, whatever happened above
-
     def ping(self, ids: Iterable[int]) -> dict[int, int | None]:
         found: dict[int, int | None] = {}
         self._finish_pending()
@@ -249,17 +240,6 @@ class DynamixelBus(PacketBus):
         for i, (value, _) in self._read_block(ids, self.table.present_position,
                                               self.table.present_size).items():
             self.hold_at(i, _signed(value, self.table.present_size))
-
-    def recover(self) -> None:
-        # An exception inside an SDK transaction leaves the port marked busy (every later
-        # transaction would fail with COMM_PORT_BUSY) and maybe half a reply in the buffer.
-        self._port.is_using = False
-        self._pending = None
-        self._collected = None
-        try:
-            self._port.clearPort()
-        except Exception:
-            pass
 
     def end_frames(self, ids: Iterable[int]) -> None:
         """Disarm the watchdog, so a servo holding its pose between runs of frames keeps holding."""

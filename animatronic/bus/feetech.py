@@ -27,10 +27,10 @@ from scservo_sdk.protocol_packet_handler import protocol_packet_handler
 
 from animatronic.bus import sdk_port
 from animatronic.bus.base import BusFault, DriverTrace, open_failure
-from animatronic.bus.packet_bus import RETRIES, PacketBus
+from animatronic.bus.packet_bus import RETRIES
 from animatronic.bus.feetech_table import (ERROR_MASK, SDK_BAUDS, TABLES, describe_error,
                                            from_bytes, to_bytes)
-from animatronic.bus.sdk_port import SdkPort
+from animatronic.bus.sdk_port import SdkBus, SdkPort
 from animatronic.errors import BusError
 
 #: The gentle moves (homing, the way to neutral) ramp up to their speed over this long.
@@ -50,7 +50,7 @@ class PortHandler(SdkPort, sdk.PortHandler):
     (`sdk_port.SdkPort`'s, shared with the Dynamixel driver's port)."""
 
 
-class FeetechBus(PacketBus):
+class FeetechBus(SdkBus):
     """One Feetech bus of one family (`protocol`: "sts" or "scs"). `names`: id -> servo name.
 
     The telemetry schedule, silence counting and counters are `PacketBus`'s; this class says how
@@ -131,16 +131,6 @@ class FeetechBus(PacketBus):
         return None
 
     # ---- Bus interface ------------------------------------------------------------------------
-    def close(self) -> None:
-        try:
-            if self._open:
-                self._open = False
-                self._port.closePort()
-                if self.trace:
-                    self.trace.close()
-        finally:
-            self.run_closers()
-
     def ping(self, ids: Iterable[int]) -> dict[int, int | None]:
         """PING, then the model number (addresses 3-4) in this bus's byte order, per id."""
         found: dict[int, int | None] = {}
@@ -248,17 +238,6 @@ class FeetechBus(PacketBus):
         for i in self.streaming_ids:
             if delays.get(i, ([None], 0))[0][0] != 0:     # only where it is not 0 already
                 self._write(i, self.table.return_delay, [0], "return delay", "return_delay_time")
-
-    def recover(self) -> None:
-        # An exception inside an SDK transaction leaves the port marked busy and maybe half a
-        # reply in the buffer.
-        self._port.is_using = False
-        self._pending = None
-        self._collected = None
-        try:
-            self._port.clearPort()
-        except Exception:
-            pass
 
     def read_estimate_s(self, n: int, size: int) -> float:
         """Typical time of reading `n` servos x `size` bytes: bytes on the wire plus one latency

@@ -4,16 +4,20 @@ Both SDKs have the same `PortHandler` shape: they assume a 16 ms USB latency tim
 receive timeout and poll their port in a tight loop. `SdkPort` is mixed in before each SDK's
 `PortHandler` (`dynamixel_port`, `feetech`): it uses the port's real latency (sysfs; 4 ms for a
 pseudo-terminal), yields while it waits, drops stale input before a request, and turns a port
-that stops working (adapter unplugged) into a `BusFault` naming the bus. Packets are each
-protocol's own; nothing here reads or builds one.
+that stops working (adapter unplugged) into a `BusFault` naming the bus. `SdkBus` is what a
+driver over one of these ports does with it whatever the protocol: close it, and make it usable
+again after a transaction was cut short. Packets are each protocol's own; nothing here reads or
+builds one.
 """
 
 from __future__ import annotations
 
 import os
 import time
+from typing import Any
 
 from animatronic.bus.base import PORT_ERRORS, port_gone
+from animatronic.bus.packet_bus import PacketBus
 
 #: Pause between polls of an empty receive buffer (about 1 byte time at 115200 baud).
 POLL_S = 0.0001
@@ -76,3 +80,35 @@ class SdkPort:
     def setPacketTimeout(self, packet_length: int) -> None:  # noqa: N802 (SDK's name)
         self.packet_start_time = self.getCurrentTime()
         self.packet_timeout = self.tx_time_per_byte * packet_length + 2.0 * self.latency_ms + 2.0
+
+
+class SdkBus(PacketBus):
+    """A `PacketBus` driver over an SDK port (the Dynamixel and Feetech drivers). The subclass
+    opens `_port` (an `SdkPort` PortHandler) and keeps in `_pending` / `_collected` a telemetry
+    read in flight and its replies not yet checked."""
+
+    _port: Any
+    _open: bool
+    _pending: Any
+    _collected: Any
+
+    def close(self) -> None:
+        try:
+            if self._open:
+                self._open = False
+                self._port.closePort()
+                if self.trace:
+                    self.trace.close()
+        finally:
+            self.run_closers()   # e.g. stop the simulator, whatever happened above
+
+    def recover(self) -> None:
+        # An exception inside an SDK transaction leaves the port marked busy (every later
+        # transaction would fail with COMM_PORT_BUSY) and maybe half a reply in the buffer.
+        self._port.is_using = False
+        self._pending = None
+        self._collected = None
+        try:
+            self._port.clearPort()
+        except Exception:
+            pass
