@@ -1,8 +1,10 @@
-"""Step 3 of `animatronic calibrate`: servo dynamics measured from step responses (Dynamixel) or
-taken from the model / typed (hobby servos), and written into the robot file's `dynamics:` block.
+"""Step 3 of `animatronic calibrate`: servo dynamics measured from step responses (Dynamixel,
+Feetech) or taken from the model / typed (hobby servos), and written into the robot file's
+`dynamics:` block.
 
 The measurement must recover the simulator's own physics (firmware_sim's per-model motor speed,
-acceleration and deadband, which the planner's datasheet table in calib/models.py does not share):
+acceleration and deadband: firmware_sim/control_tables.py, firmware_sim/feetech/tables.py; which
+the planner's datasheet tables in calib/models.py and animatronic/families/feetech.py do not share):
 speed within 5 %, acceleration within 15 %, lag under 5 ms (the simulator has no response lag
 beyond the wire), deadband within one unit (the horn may rest a fraction of a unit off its
 reading, and a busy machine delays it)."""
@@ -23,7 +25,8 @@ from animatronic.calibrate.stepfit import StepRecord, deadband_from_probes, fit_
 from animatronic.calibrate.terminal import PlainScreen, ScriptedKeys
 from animatronic.paths import shipped
 from calib.robot import load_robot
-from firmware_sim.control_tables import MODELS as SIM_MODELS
+from firmware_sim.control_tables import MODELS as DYNAMIXEL_SIM_MODELS
+from firmware_sim.feetech.tables import MODELS as FEETECH_SIM_MODELS
 
 
 def synthetic_step(start: float, goal: float, speed: float, accel: float, lag: float,
@@ -62,23 +65,31 @@ def test_deadband_is_the_largest_change_that_did_not_move_it() -> None:
     assert deadband_from_probes([(k, False) for k in range(1, 9)]) == 8
 
 
-def one_servo_robot(tmp_path: Path, model: str, protocol: int, limits: tuple[int, int], neutral: int) -> Path:
+#: The simulator's own physics per family (firmware_sim's tables), by model name.
+SIM_MODELS = {"dynamixel": DYNAMIXEL_SIM_MODELS, "feetech": FEETECH_SIM_MODELS}
+
+
+def one_servo_robot(tmp_path: Path, kind: str, model: str, protocol: int | str, limits: tuple[int, int],
+                    neutral: int) -> Path:
     p = tmp_path / "r.yaml"
-    p.write_text(f"bus: {{kind: dynamixel, baud: 1000000, protocol: {protocol}}}\nservos:\n  jaw:\n    id: 1\n"
+    p.write_text(f"bus: {{kind: {kind}, baud: 1000000, protocol: {protocol}}}\nservos:\n  jaw:\n    id: 1\n"
                  f"    model: {model}\n    drive: {{JO: 1.0}}\n"
                  f"    calibration: [[0, {neutral}], [10, {limits[1] - 10}]]\n"
                  f"    limits: [{limits[0]}, {limits[1]}]\n    neutral: {neutral}\n")
     return p
 
 
-@pytest.mark.parametrize("model,protocol,limits,neutral", [
-    ("XL430-W250-T", 2, (1900, 2700), 2048),
-    ("XM430-W210-T", 2, (1500, 2600), 2048),
-    ("AX-12A", 1, (300, 700), 512),
+@pytest.mark.parametrize("kind,model,protocol,limits,neutral", [
+    ("dynamixel", "XL430-W250-T", 2, (1900, 2700), 2048),
+    ("dynamixel", "XM430-W210-T", 2, (1500, 2600), 2048),
+    ("dynamixel", "AX-12A", 1, (300, 700), 512),
+    ("feetech", "STS3215", "sts", (1500, 2700), 2048),
+    ("feetech", "SCS0009", "scs", (300, 700), 512),
 ])
-def test_measurement_recovers_the_simulated_servos_physics(tmp_path: Path, model, protocol, limits, neutral) -> None:
-    robot = load_robot(one_servo_robot(tmp_path, model, protocol, limits, neutral))
-    info = SIM_MODELS[model]
+def test_measurement_recovers_the_simulated_servos_physics(tmp_path: Path, kind, model, protocol, limits,
+                                                           neutral) -> None:
+    robot = load_robot(one_servo_robot(tmp_path, kind, model, protocol, limits, neutral))
+    info = SIM_MODELS[kind][model]
     true_speed = info.no_load_rpm * info.ticks_per_rev / 60.0
     with open_robot_bus(robot) as bus:
         bus.set_torque([1], True)
