@@ -1,5 +1,9 @@
 """One test per fault kind, injected by the simulator mid-sentence: every run ends in the safe pose.
 
+The shipped Dynamixel head, and where a fault must end the same way on both packet families (a
+servo unplugged, a brown-out, replies later than any timeout) the shipped Feetech head too; the
+Feetech-only cases are tests/test_stream_faults_feetech.py's.
+
 Faults that a robust driver rides out (a few dropped, corrupted or late telemetry replies) end the
 run normally; the others raise a FaultError naming the servo, after every servo that still
 answers was brought to neutral. Nothing is left running afterwards.
@@ -13,60 +17,25 @@ import threading
 import numpy as np
 import pytest
 
-from animatronic.bus.base import BusFault
-from animatronic.errors import BusError, FaultError
-from animatronic.engine.model import plan
-from animatronic.engine.params import load_default_params
-from animatronic.paths import shipped
-from animatronic.segments import Segment
-from animatronic.stream.session import RobotSession, unshaped
-from animatronic.simbus import open_robot_bus
-from calib.robot import load_robot
-from calib.transmission import Calibration
+from faultrun import FAULT_AT, assert_safe_pose, run, shipped_head, threads_now
 
-# "mamma mia, che pupa" - about 1.6 s, lips and jaw busy all the way through.
-PHRASE = [("#", 0.0, 0.1), ("m", 0.1, 0.17), ("a1", 0.17, 0.3), ("m", 0.3, 0.36), ("m", 0.36, 0.42),
-          ("a", 0.42, 0.54), ("m", 0.54, 0.61), ("i1", 0.61, 0.72), ("a", 0.72, 0.84),
-          ("k", 0.84, 0.9), ("e", 0.9, 1.0), ("p", 1.0, 1.07), ("u1", 1.07, 1.2), ("p", 1.2, 1.27),
-          ("a", 1.27, 1.45), ("#", 1.45, 1.6)]
-FAULT_AT = 0.7     # seconds after the simulator started: mid-sentence
+from animatronic.bus.base import BusFault
+from animatronic.errors import BusError
+from animatronic.simbus import open_robot_bus
+from animatronic.stream.session import RobotSession, unshaped
+
+HEADS = {"dynamixel": "dynamixel-head.yaml", "feetech": "feetech-head.yaml"}
 
 
 @pytest.fixture(scope="module")
 def setup():
-    params = load_default_params("it")
-    robot = load_robot(shipped("robots", "dynamixel-head.yaml"), channels=params.channels)
-    traj = plan([Segment(l, s, e) for l, s, e in PHRASE], params, rate=robot.rate_hz)
-    return robot, Calibration(robot, channels=traj.channels), traj
+    return shipped_head(HEADS["dynamixel"])
 
 
-def threads_now() -> set[threading.Thread]:
-    return {t for t in threading.enumerate() if t.is_alive()}
-
-
-def run(setup, faults: str):
-    robot, cal, traj = setup
-    before = threads_now()
-    session = RobotSession(robot, cal, opener=open_robot_bus, port="sim", sim_faults=faults, log=lambda s: None)
-    error = None
-    result = None
-    try:
-        with session:
-            result = session.stream(unshaped(traj, cal, robot), status=False)
-    except FaultError as e:
-        error = e
-    assert threads_now() <= before, "a thread outlived the session"
-    assert session.bus is None
-    return session, result, error
-
-
-def assert_safe_pose(session, cal, skip=()):
-    for i, n in zip(cal.ids, cal.neutral):
-        if i in skip:
-            continue
-        servo = session.sim.servo(i)
-        assert abs(servo.present_position - n) <= 25, f"servo {i} not at neutral"
-        assert servo.torque_enabled, f"servo {i} not holding (on_exit: hold)"
+@pytest.fixture(scope="module", params=sorted(HEADS))
+def head(request):
+    """The shipped head of each packet family, for the faults both end the same way."""
+    return shipped_head(HEADS[request.param])
 
 
 def test_dropped_telemetry_replies_are_ridden_out(setup):
@@ -90,21 +59,26 @@ def test_late_replies_within_the_timeout_are_ridden_out(setup):
     assert_safe_pose(session, setup[1])
 
 
-def test_replies_later_than_any_timeout_are_refused_before_anything_moves(setup):
-    robot, cal, traj = setup
+@pytest.mark.parametrize("family, message", [
+    ("dynamixel", r"^servo 'jaw' \(id 1\) does not answer on sim \(nor 4 more\); tried Dynamixel protocol 2 "),
+    ("feetech", r"^servo 'jaw' \(id 1\) does not answer on sim \(nor 4 more\); "
+                r"tried Feetech STS at 1000000 baud: SCS servos \(bus.protocol\)"),
+])
+def test_replies_later_than_any_timeout_are_refused_before_anything_moves(family, message):
+    robot, cal, traj = shipped_head(HEADS[family])
     session = RobotSession(robot, cal, opener=open_robot_bus, port="sim", sim_faults="delay=200", log=lambda s: None)
-    with pytest.raises(BusError, match=r"^servo 'jaw' \(id 1\) does not answer on sim \(nor 4 more\); tried Dynamixel protocol 2 "):
+    with pytest.raises(BusError, match=message):
         with session:
             pytest.fail("the session must not open")
     assert session.bus is None
     assert not any(session.sim.servo(i).torque_enabled for i in cal.ids)
 
 
-def test_unplugged_servo_ends_the_run_and_the_others_go_to_neutral(setup):
-    session, result, error = run(setup, f"unplug=2@{FAULT_AT}")
+def test_unplugged_servo_ends_the_run_and_the_others_go_to_neutral(head):
+    session, result, error = run(head, f"unplug=2@{FAULT_AT}")
     assert isinstance(error, BusFault)
     assert str(error).startswith("servo 'upper_lip' (id 2): stopped answering")
-    assert_safe_pose(session, setup[1], skip={2})
+    assert_safe_pose(session, head[1], skip={2})
 
 
 @pytest.mark.parametrize("kind, words", [("overload", "overload"), ("overheat", "overheating")])
@@ -116,11 +90,11 @@ def test_hardware_error_names_the_servo_and_the_error(setup, kind, words):
     assert_safe_pose(session, setup[1], skip={1})
 
 
-def test_brownout_resets_every_servo_and_they_are_brought_back_to_neutral(setup):
-    session, result, error = run(setup, f"brownout={FAULT_AT}")
+def test_brownout_resets_every_servo_and_they_are_brought_back_to_neutral(head):
+    session, result, error = run(head, f"brownout={FAULT_AT}")
     assert isinstance(error, BusFault)
     assert "torque switched off by the servo" in str(error)
-    assert_safe_pose(session, setup[1])
+    assert_safe_pose(session, head[1])
 
 
 def test_ctrl_c_mid_sentence_ends_at_neutral_and_propagates(setup):
