@@ -5,6 +5,7 @@ makes one instance per simulated bus and asks it the family-specific things: whi
 and line rates the device accepts, where a servo may start, how the device is built on the
 pseudo-terminal, and what a brownout does. The checks every family shares (ids in the record's
 range, no id twice, hard stops in order, a start inside the model's reach) are the simulator's.
+`ServoBusFirmware` is what the families of addressed servos with their own tables share.
 """
 
 from __future__ import annotations
@@ -46,3 +47,17 @@ class SimFirmware(ABC):
     @abstractmethod
     def brownout(self, device: Any, servos: dict[int, SimServo], ctx: SimContext, now: float) -> None:
         """Every servo (and the controller) resets: torque off, RAM back to defaults."""
+
+
+class ServoBusFirmware(SimFirmware):
+    """A bus of addressed servos that each keep their own table (Dynamixel, Feetech): the servos
+    report hardware errors, and a brownout resets each servo still on the bus by itself (there
+    is no controller in between)."""
+
+    hardware_errors = True
+
+    def brownout(self, device: Any, servos: dict[int, SimServo], ctx: SimContext, now: float) -> None:
+        for s in servos.values():
+            if not s.unplugged:
+                s.reset()
+        ctx.trace.record(now, -1, "brownout", 0)

@@ -8,15 +8,13 @@ from typing import Any
 
 from animatronic.errors import ConfigError
 from firmware_sim.control_tables import MODELS, baud_code
-from firmware_sim.family import SimFirmware
+from firmware_sim.family import ServoBusFirmware
 from firmware_sim.servo import SimContext, SimServo, SimServoSpec
 from firmware_sim.wire import Wire
 
 
-class DynamixelFirmware(SimFirmware):
+class DynamixelFirmware(ServoBusFirmware):
     """Dynamixel servos on one bus, Protocol 1.0 or 2.0 (as their models speak)."""
-
-    hardware_errors = True
 
     def check(self, specs: Sequence[SimServoSpec], protocol: int | None, baud: int) -> int:
         protocols: set[int] = set()
@@ -48,9 +46,3 @@ class DynamixelFirmware(SimFirmware):
         built = [DynamixelServo(ctx, spec, baud) for spec in specs]
         servos: dict[int, SimServo] = {s.spec.id: s for s in built}
         return (Protocol2Bus if protocol == 2 else Protocol1Bus)(built, wire), servos
-
-    def brownout(self, device: Any, servos: dict[int, SimServo], ctx: SimContext, now: float) -> None:
-        for s in servos.values():
-            if not s.unplugged:
-                s.reset()
-        ctx.trace.record(now, -1, "brownout", 0)

@@ -10,7 +10,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from animatronic.errors import ConfigError
-from firmware_sim.family import SimFirmware
+from firmware_sim.family import ServoBusFirmware
 from firmware_sim.feetech.tables import BAUD_CODES, MODELS, baud_code
 from firmware_sim.servo import SimContext, SimServo, SimServoSpec
 from firmware_sim.wire import Wire
@@ -18,10 +18,8 @@ from firmware_sim.wire import Wire
 PROTOCOLS = ("sts", "scs")
 
 
-class FeetechFirmware(SimFirmware):
+class FeetechFirmware(ServoBusFirmware):
     """Feetech servos on one bus, STS/SMS (little-endian) or SCS (big-endian), as their models speak."""
-
-    hardware_errors = True
 
     def check(self, specs: Sequence[SimServoSpec], protocol: str | int | None, baud: int) -> str:
         """The bus's protocol ("sts" or "scs") for these servos; ConfigError for anything wrong."""
@@ -54,9 +52,3 @@ class FeetechFirmware(SimFirmware):
         built = [FeetechServo(ctx, spec, baud) for spec in specs]
         servos: dict[int, SimServo] = {s.spec.id: s for s in built}
         return FeetechBus(built, wire, protocol), servos
-
-    def brownout(self, device: Any, servos: dict[int, SimServo], ctx: SimContext, now: float) -> None:
-        for s in servos.values():
-            if not s.unplugged:
-                s.reset()
-        ctx.trace.record(now, -1, "brownout", 0)
