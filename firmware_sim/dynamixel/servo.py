@@ -17,9 +17,9 @@ from __future__ import annotations
 
 from enum import IntEnum
 
-from firmware_sim.control_tables import MODELS, Item, baud_code, items
-from firmware_sim.physics import Motion
-from firmware_sim.servo import SimContext, SimServo, SimServoSpec
+from firmware_sim.control_tables import MODELS, baud_code, items
+from firmware_sim.bus_servo import BusServo
+from firmware_sim.servo import SimContext, SimServoSpec
 
 BOOT_TIME_S = 0.05          # a rebooting servo is deaf this long
 TRACE_NAMES = {"Goal Position": "goal", "Torque Enable": "torque", "Profile Velocity": "velocity",
@@ -48,28 +48,18 @@ def trace_name(item_name: str) -> str:
     return TRACE_NAMES.get(item_name, item_name.lower().replace(" ", "_").replace("(", "_").replace(")", ""))
 
 
-class DynamixelServo(SimServo):
+class DynamixelServo(BusServo):
     """One Dynamixel on the bus: control-table memory, the firmware's rules, and its horn."""
     units = "ticks"
 
     def __init__(self, ctx: SimContext, spec: SimServoSpec, bus_baud: int) -> None:
         if spec.model not in MODELS:
             raise KeyError(spec.model)
-        self.model = spec.model
-        self.info = MODELS[spec.model]
-        self.items: dict[str, Item] = items(spec.model)
-        self.by_address: dict[int, tuple[str, Item]] = {it.address: (n, it) for n, it in self.items.items()}
+        super().__init__(ctx, spec, bus_baud, MODELS[spec.model], items(spec.model))
         self.owner: dict[int, str] = {}
         for name, it in self.items.items():
             for a in range(it.address, it.address + it.size):
                 self.owner[a] = name
-        self.table_end = max(it.address + it.size for it in self.items.values())
-        self.mem = bytearray(self.table_end)
-        self.bus_baud = bus_baud
-        start = self.info.position_max / 2 if spec.position is None else spec.position
-        motion = Motion(start, v_max=self._no_load_speed(), a_max=self.info.max_accel_ticks_s2,
-                        deadband=self.info.deadband, hard_stops=spec.hard_stops)
-        super().__init__(ctx, spec, motion)
         self.protocol = self.info.protocol
         self.deaf_until = 0.0
         self.last_heard = 0.0
@@ -92,9 +82,6 @@ class DynamixelServo(SimServo):
         it = self.items[name]
         self.mem[it.address:it.address + it.size] = (int(value) & ((1 << (8 * it.size)) - 1)).to_bytes(it.size, "little")
 
-    def has(self, name: str) -> bool:
-        return name in self.items
-
     def _factory_defaults(self, keep_id: bool, keep_baud: bool) -> None:
         kept = {n: self.get(n) for n, keep in (("ID", keep_id), ("Baud Rate", keep_baud)) if keep}
         for name, it in self.items.items():
@@ -113,10 +100,6 @@ class DynamixelServo(SimServo):
         self.set("Goal Position", self._raw_to_reported(self.motion.position))
 
     # -- plug state -----------------------------------------------------------------------------
-    @property
-    def id(self) -> int:
-        return self.get("ID")
-
     def listening(self, now: float) -> bool:
         """Powered, plugged, booted, and at the bus's baud rate."""
         if self.unplugged or now < self.deaf_until:
@@ -146,9 +129,6 @@ class DynamixelServo(SimServo):
         self.reboot(self.ctx.now())
 
     # -- physics link ---------------------------------------------------------------------------
-    def _no_load_speed(self) -> float:
-        return self.info.no_load_rpm * self.info.ticks_per_rev / 60.0
-
     def _offset(self) -> int:
         return self.get("Homing Offset") if self.has("Homing Offset") else 0
 
@@ -240,16 +220,6 @@ class DynamixelServo(SimServo):
             effort = self._effort()
             self.set("Present Load", min(1023, round(abs(effort) * 1023)) | (0x400 if effort < 0 else 0))
 
-    def _effort(self) -> float:
-        """Signed fraction of full effort: full against a hard stop, a little while accelerating."""
-        m = self.motion
-        if m.goal is None or m.frozen:
-            return 0.0
-        direction = 1.0 if m.goal >= m.position else -1.0
-        if m.stalled:
-            return direction
-        return 0.1 * direction if m.moving else 0.0
-
     # -- hardware errors ------------------------------------------------------------------------
     def raise_hardware_error(self, kind: str) -> None:
         if kind not in HW_ERROR_BITS:
@@ -339,7 +309,3 @@ class DynamixelServo(SimServo):
                 self.last_heard = now
         if any(name in PROFILE_ITEMS for name, _ in changes):
             self._apply_profile()
-
-    @property
-    def no_load_speed(self) -> float:
-        return self._no_load_speed()

@@ -21,10 +21,10 @@ other than the speed unit, the potentiometer's dead zone of the SCS series.
 
 from __future__ import annotations
 
+from firmware_sim.bus_servo import BusServo
 from firmware_sim.feetech.tables import (BAUD_CODES, EEPROM_END, ERROR_BITS, MODELS, TABLES,
-                                         UNLOADING, Item, baud_code)
-from firmware_sim.physics import Motion
-from firmware_sim.servo import SimContext, SimServo, SimServoSpec
+                                         UNLOADING, baud_code)
+from firmware_sim.servo import SimContext, SimServoSpec
 
 #: The servo is deaf for this long after power-up (boot), as after a brown-out.
 BOOT_TIME_S = 0.05
@@ -46,24 +46,15 @@ def decode(data: bytes, big_endian: bool, sign: int | None) -> int:
     return raw
 
 
-class FeetechServo(SimServo):
+class FeetechServo(BusServo):
     """One STS/SMS or SCS servo on the bus."""
 
     units = "steps"
 
     def __init__(self, ctx: SimContext, spec: SimServoSpec, bus_baud: int) -> None:
-        self.model = spec.model
-        self.info = MODELS[spec.model]
-        self.protocol = self.info.protocol
-        self.items: dict[str, Item] = TABLES[self.protocol]
-        self.by_address = {it.address: (n, it) for n, it in self.items.items()}
-        self.table_end = max(it.address + it.size for it in self.items.values())
-        self.mem = bytearray(self.table_end)
-        self.bus_baud = bus_baud
-        start = self.info.position_max / 2 if spec.position is None else spec.position
-        motion = Motion(start, v_max=self._no_load_speed(), a_max=self.info.max_accel_ticks_s2,
-                        deadband=self.info.deadband, hard_stops=spec.hard_stops)
-        super().__init__(ctx, spec, motion)
+        info = MODELS[spec.model]
+        self.protocol = info.protocol
+        super().__init__(ctx, spec, bus_baud, info, TABLES[self.protocol])
         self.deaf_until = 0.0
         self.registered: tuple[int, bytes] | None = None
         for name, it in self.items.items():
@@ -85,9 +76,6 @@ class FeetechServo(SimServo):
         it = self.items[name]
         self.mem[it.address:it.address + it.size] = encode(value, it.size, self.info.big_endian, it.sign)
 
-    def has(self, name: str) -> bool:
-        return name in self.items
-
     def _ram_defaults(self) -> None:
         self.mem[:EEPROM_END] = self.saved
         for name, it in self.items.items():
@@ -99,10 +87,6 @@ class FeetechServo(SimServo):
         self.set("Goal_Position", self.reported_position())
 
     # -- plug state -----------------------------------------------------------------------------
-    @property
-    def id(self) -> int:
-        return self.get("ID")
-
     def listening(self, now: float) -> bool:
         """Powered, plugged, booted, and at the bus's baud rate."""
         if self.unplugged or now < self.deaf_until:
@@ -119,9 +103,6 @@ class FeetechServo(SimServo):
         self.deaf_until = now + BOOT_TIME_S
 
     # -- physics link ---------------------------------------------------------------------------
-    def _no_load_speed(self) -> float:
-        return self.info.no_load_rpm * self.info.ticks_per_rev / 60.0
-
     def _offset(self) -> int:
         return self.get("Homing_Offset") if self.has("Homing_Offset") else 0
 
@@ -151,15 +132,6 @@ class FeetechServo(SimServo):
         effort = self._effort()
         self.set("Present_Load", round(effort * 1000))
         self.set("Present_Current", round(abs(effort) * 150))
-
-    def _effort(self) -> float:
-        m = self.motion
-        if m.goal is None or m.frozen:
-            return 0.0
-        direction = 1.0 if m.goal >= m.position else -1.0
-        if m.stalled:
-            return direction
-        return 0.1 * direction if m.moving else 0.0
 
     # -- hardware errors ------------------------------------------------------------------------
     @property
@@ -238,10 +210,6 @@ class FeetechServo(SimServo):
             self.saved = bytes(self.mem[:EEPROM_END])
         if any(name in ("Goal_Velocity", "Acceleration") for name, _ in changes):
             self._apply_profile()
-
-    @property
-    def no_load_speed(self) -> float:
-        return self._no_load_speed()
 
 
 #: Trace command names: the words the other firmwares use for the same things.
