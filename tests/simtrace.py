@@ -2,8 +2,25 @@
 
 from __future__ import annotations
 
+import csv
 import math
 from collections.abc import Iterable
+from pathlib import Path
+
+from animatronic.cli import main
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def stream_trace(robot: str, path: Path) -> list[tuple[float, int, str, float]]:
+    """Stream docs/papa.segs with no audio to the shipped robot file `robot` (config/robots/) on
+    the simulator, tracing to `path`: its rows as (time_s, servo, command, value)."""
+    assert main(["stream", str(REPO / "docs" / "papa.segs"), "--robot",
+                 str(REPO / "config" / "robots" / robot), "--no-audio",
+                 "--trace", str(path)]) == 0
+    with open(path, newline="") as f:
+        return [(float(r["time_s"]), int(r["servo"]), r["command"], float(r["value"]))
+                for r in csv.DictReader(f)]
 
 
 def goal_jumps(rows: Iterable[tuple[float, int, str, float]], servo: int, step: float,

@@ -4,14 +4,13 @@ own arithmetic, so the page cannot drift from the code."""
 
 from __future__ import annotations
 
-import csv
 import re
 from pathlib import Path
 
 import pytest
+from simtrace import stream_trace
 
 from animatronic.bus import dynamixel
-from animatronic.cli import main
 
 REPO = Path(__file__).resolve().parents[1]
 PAGE = (REPO / "docs" / "hardware.md").read_text(encoding="utf-8")
@@ -26,13 +25,7 @@ def found(pattern: str) -> re.Match[str]:
 
 @pytest.fixture(scope="module")
 def trace(tmp_path_factory) -> list[tuple[float, int, str, float]]:
-    path = tmp_path_factory.mktemp("hw") / "trace.csv"
-    assert main(["stream", str(REPO / "docs" / "papa.segs"), "--robot",
-                 str(REPO / "config" / "robots" / "dynamixel-head.yaml"), "--no-audio",
-                 "--trace", str(path)]) == 0
-    with open(path, newline="") as f:
-        return [(float(r["time_s"]), int(r["servo"]), r["command"], float(r["value"]))
-                for r in csv.DictReader(f)]
+    return stream_trace("dynamixel-head.yaml", tmp_path_factory.mktemp("hw") / "trace.csv")
 
 
 def test_return_delay_is_set_to_what_the_page_says(trace):

@@ -4,14 +4,13 @@ head on the simulator (what the servos received) and the driver's own constants.
 
 from __future__ import annotations
 
-import csv
 import re
 from pathlib import Path
 
 import pytest
+from simtrace import stream_trace
 
 from animatronic.bus import feetech, packet_bus
-from animatronic.cli import main
 from animatronic.families import get
 
 REPO = Path(__file__).resolve().parents[1]
@@ -28,13 +27,7 @@ def found(pattern: str) -> re.Match[str]:
 
 @pytest.fixture(scope="module")
 def trace(tmp_path_factory) -> list[tuple[float, int, str, float]]:
-    path = tmp_path_factory.mktemp("hw") / "trace.csv"
-    assert main(["stream", str(REPO / "docs" / "papa.segs"), "--robot",
-                 str(REPO / "config" / "robots" / "feetech-head.yaml"), "--no-audio",
-                 "--trace", str(path)]) == 0
-    with open(path, newline="") as f:
-        return [(float(r["time_s"]), int(r["servo"]), r["command"], float(r["value"]))
-                for r in csv.DictReader(f)]
+    return stream_trace("feetech-head.yaml", tmp_path_factory.mktemp("hw") / "trace.csv")
 
 
 def test_return_delay_is_set_to_what_the_page_says(trace):
