@@ -1,5 +1,5 @@
-"""What both Dynamixel protocols' device sides share: the receive buffer, the abandoned-packet rule,
-and which servos hear a packet.
+"""What both Dynamixel protocols' device sides share: the receive buffer, the abandoned-packet rule
+(`packet_device.PacketDevice`'s), and which servos hear a packet.
 
 A packet that never completes is dropped once the line has been quiet for `PACKET_TIMEOUT_S`, as the
 firmware does, so junk never wedges the bus. Every servo that hears an instruction is brought up to
@@ -9,33 +9,22 @@ the present and has its Bus Watchdog fed (`DynamixelServo.heard`).
 from __future__ import annotations
 
 from firmware_sim.dynamixel.servo import DynamixelServo
+from firmware_sim.packet_device import PacketDevice
 from firmware_sim.wire import Wire
 
 BROADCAST_ID = 0xFE
 PACKET_TIMEOUT_S = 0.010
 
 
-class PacketBus:
+class PacketBus(PacketDevice):
     """Base of `Protocol1Bus` and `Protocol2Bus`: every servo on one bus, as the bus sees them."""
 
+    packet_timeout_s = PACKET_TIMEOUT_S
+
     def __init__(self, servos: list[DynamixelServo], wire: Wire) -> None:
+        super().__init__(wire)
         self.servos = servos
-        self.wire = wire
-        self.buffer = bytearray()
-        self.last_rx = 0.0
         self.arrived: float | None = None   # earliest arrival of the bytes being fed (see heard)
-        self.packets = 0          # well-formed instruction packets handled
-        self.rejected = 0         # bad checksums, false headers, abandoned partial packets
-
-    def partial_deadline(self) -> float | None:
-        """When a partial packet counts as abandoned (None if nothing is pending)."""
-        return self.last_rx + PACKET_TIMEOUT_S if self.buffer else None
-
-    def drop_partial(self) -> None:
-        """The line stayed quiet past the deadline: forget the partial packet, as the firmware does."""
-        if self.buffer:
-            self.buffer.clear()
-            self.rejected += 1
 
     @staticmethod
     def _reply_context(servo: DynamixelServo) -> tuple[int, int, int]:

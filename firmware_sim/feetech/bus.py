@@ -17,6 +17,7 @@ Written from the protocol facts in docs/hardware.md ("Feetech bus servos"), not 
 from __future__ import annotations
 
 from firmware_sim.feetech.servo import FeetechServo
+from firmware_sim.packet_device import PacketDevice
 from firmware_sim.wire import Wire
 
 BROADCAST_ID = 0xFE
@@ -35,27 +36,18 @@ def packet(ident: int, first: int, params: bytes = b"") -> bytes:
     return b"\xff\xff" + body + bytes([checksum(body)])
 
 
-class FeetechBus:
-    """Every servo on one Feetech bus, as the bus sees them (one protocol: sts or scs)."""
+class FeetechBus(PacketDevice):
+    """Every servo on one Feetech bus, as the bus sees them (one protocol: sts or scs). The receive
+    buffer and the abandoned-packet rule are `packet_device.PacketDevice`'s."""
+
+    packet_timeout_s = PACKET_TIMEOUT_S
 
     def __init__(self, servos: list[FeetechServo], wire: Wire, protocol: str) -> None:
+        super().__init__(wire)
         self.servos = servos
-        self.wire = wire
         self.protocol = protocol
-        self.buffer = bytearray()
-        self.last_rx = 0.0
-        self.packets = 0
-        self.rejected = 0
 
     # -- receive buffer -------------------------------------------------------------------------
-    def partial_deadline(self) -> float | None:
-        return self.last_rx + PACKET_TIMEOUT_S if self.buffer else None
-
-    def drop_partial(self) -> None:
-        if self.buffer:
-            self.buffer.clear()
-            self.rejected += 1
-
     def feed(self, data: bytes, now: float) -> None:
         self.buffer += data
         self.last_rx = now
