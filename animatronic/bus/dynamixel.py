@@ -146,17 +146,10 @@ class DynamixelBus(SdkBus):
             raise BusFault(f"bus {self.port_name}: sync write failed: {COMM_NAMES.get(result, result)}",
                            None, "bus")
 
-    def read_positions(self, ids: Iterable[int]) -> dict[int, int | None]:
-        ids = list(ids)
-        out: dict[int, int | None] = {i: None for i in ids}
-        for _ in range(RETRIES):
-            missing = [i for i in ids if out[i] is None]
-            if not missing:
-                break
-            replies = self._read_block(missing, self.table.present_position, self.table.present_size)
-            for i, (value, _) in replies.items():
-                out[i] = _signed(value, self.table.present_size)
-        return out
+    def _read_present(self, ids: list[int]) -> dict[int, int]:
+        size = self.table.present_size
+        return {i: _signed(value, size)
+                for i, (value, _) in self._read_block(ids, self.table.present_position, size).items()}
 
     def read_position_limits(self, ids: Iterable[int]) -> dict[int, tuple[int, int]] | None:
         """Min/Max Position Limit per id (X series; None on Protocol 1.0), each read tried

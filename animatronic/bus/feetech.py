@@ -186,16 +186,9 @@ class FeetechBus(SdkBus):
             raise BusFault(f"bus {self.port_name}: sync write failed: {COMM_NAMES.get(result, result)}",
                            None, "bus")
 
-    def read_positions(self, ids: Iterable[int]) -> dict[int, int | None]:
-        ids = list(ids)
-        out: dict[int, int | None] = {i: None for i in ids}
-        for _ in range(RETRIES):
-            missing = [i for i in ids if out[i] is None]
-            if not missing:
-                break
-            for i, (data, _) in self._read_block(missing, self.table.present_position, 2).items():
-                out[i] = from_bytes(data, self.table)
-        return out
+    def _read_present(self, ids: list[int]) -> dict[int, int]:
+        return {i: from_bytes(data, self.table)
+                for i, (data, _) in self._read_block(ids, self.table.present_position, 2).items()}
 
     def set_torque(self, ids: Iterable[int], on: bool) -> None:
         """Torque on holds Goal_Position (the caller has sent it); EEPROM stays locked either way:

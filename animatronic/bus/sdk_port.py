@@ -14,10 +14,11 @@ from __future__ import annotations
 
 import os
 import time
+from collections.abc import Iterable
 from typing import Any
 
 from animatronic.bus.base import PORT_ERRORS, port_gone
-from animatronic.bus.packet_bus import PacketBus
+from animatronic.bus.packet_bus import RETRIES, PacketBus
 
 #: Pause between polls of an empty receive buffer (about 1 byte time at 115200 baud).
 POLL_S = 0.0001
@@ -101,6 +102,21 @@ class SdkBus(PacketBus):
                     self.trace.close()
         finally:
             self.run_closers()   # e.g. stop the simulator, whatever happened above
+
+    def read_positions(self, ids: Iterable[int]) -> dict[int, int | None]:
+        """Present positions; a servo whose reply is lost is asked again, `RETRIES` reads in all."""
+        ids = list(ids)
+        out: dict[int, int | None] = {i: None for i in ids}
+        for _ in range(RETRIES):
+            missing = [i for i in ids if out[i] is None]
+            if not missing:
+                break
+            out.update(self._read_present(missing))
+        return out
+
+    def _read_present(self, ids: list[int]) -> dict[int, int]:
+        """One read of the present position of `ids`: {id: position} for those that replied."""
+        raise NotImplementedError
 
     def recover(self) -> None:
         # An exception inside an SDK transaction leaves the port marked busy (every later
