@@ -106,9 +106,16 @@ def test_measurement_recovers_the_simulated_servos_physics(tmp_path: Path, kind,
     assert goals and min(goals) >= limits[0] and max(goals) <= limits[1]     # never outside the limits
 
 
-def test_measured_dynamics_are_written_into_the_robot_file(tmp_path: Path) -> None:
+STS3215 = FEETECH_SIM_MODELS["STS3215"]
+
+
+@pytest.mark.parametrize("robot_file, speed, deadband", [
+    ("dynamixel-head.yaml", 7031, 1),
+    ("feetech-head.yaml", STS3215.no_load_rpm * 4096 / 60, STS3215.deadband),
+])
+def test_measured_dynamics_are_written_into_the_robot_file(tmp_path: Path, robot_file, speed, deadband) -> None:
     path = tmp_path / "head.yaml"
-    shutil.copy(shipped("robots", "dynamixel-head.yaml"), path)
+    shutil.copy(shipped("robots", robot_file), path)
     robot = load_robot(path)
     with open_robot_bus(robot) as bus:
         out = io.StringIO()
@@ -119,7 +126,7 @@ def test_measured_dynamics_are_written_into_the_robot_file(tmp_path: Path) -> No
     block = text.split("  jaw:")[1].split("  upper_lip:")[0]
     assert "    dynamics:\n      speed: " in block and "      lag_s: " in block and "      deadband: " in block
     jaw = load_robot(path).servos["jaw"]
-    assert jaw.dynamics.speed == pytest.approx(7031, rel=0.05) and abs(jaw.dynamics.deadband - 1) <= 1
+    assert jaw.dynamics.speed == pytest.approx(speed, rel=0.05) and abs(jaw.dynamics.deadband - deadband) <= 1
     assert load_robot(path).servos["upper_lip"].dynamics == robot.servos["upper_lip"].dynamics
 
 

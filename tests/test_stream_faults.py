@@ -63,7 +63,7 @@ def test_late_replies_within_the_timeout_are_ridden_out(setup):
     ("dynamixel", r"^servo 'jaw' \(id 1\) does not answer on sim \(nor 4 more\); tried Dynamixel protocol 2 "),
     ("feetech", r"^servo 'jaw' \(id 1\) does not answer on sim \(nor 4 more\); "
                 r"tried Feetech STS at 1000000 baud: SCS servos \(bus.protocol\)"),
-])
+], ids=["dynamixel", "feetech"])
 def test_replies_later_than_any_timeout_are_refused_before_anything_moves(family, message):
     robot, cal, traj = shipped_head(HEADS[family])
     session = RobotSession(robot, cal, opener=open_robot_bus, port="sim", sim_faults="delay=200", log=lambda s: None)
