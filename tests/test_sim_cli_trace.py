@@ -88,6 +88,9 @@ def test_cli_serves_the_real_sdk_and_exits_0_on_signal(tmp_path, sig):
     (["dynamixel", "--baud", "0"], ["--baud 0"]),
     (["dynamixel", "--position", "99999"], ["start position 99999", "0..4095"]),
     (["ssc32", "--position", "9000"], ["channel 0", "start position 9000", "500..2500"]),
+    # A protocol for a bus that has none was ignored: said, since the user believes it another bus.
+    (["maestro", "--protocol", "2"], ["--protocol 2", "maestro bus has no protocol"]),
+    (["ssc32", "--protocol", "sts"], ["--protocol sts", "ssc32 bus has no protocol"]),
 ])
 def test_cli_bad_input_is_one_error_line_and_exit_2(args, words, tmp_path):
     result = subprocess.run([sys.executable, "-m", "animatronic", "sim", *args, "--trace", str(tmp_path / "t.csv")],

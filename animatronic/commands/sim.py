@@ -103,6 +103,10 @@ def _specs(args: argparse.Namespace):
         raise ConfigError(f"sim: say which bus to simulate: {', '.join(names[:-1])} or {names[-1]} "
                           "(or give --robot)")
     family = families.get(kind)
+    if args.protocol is not None and not any(m.protocols for m in family.models):
+        # Said, not ignored: a user who typed it believes the bus is another one.
+        raise ConfigError(f"--protocol {args.protocol}: a {kind} bus has no protocol "
+                          "(only dynamixel and feetech have one)")
     if args.ids is not None or not specs:
         model = args.model or family.sim_model(protocol)
         specs = [SimServoSpec(id=i, model=model, position=args.position)
