@@ -13,7 +13,12 @@ import articulatory
 from animatronic.cli import main
 from animatronic.fit.corpus import load_corpus
 from animatronic.fit.pipeline import Options, fit_corpus
-from animatronic.engine.params import load_default_params
+from animatronic.engine.params import load_default_params, load_params
+
+#: The fits below start where docs/fit.md's do: from the English set mapped from the Italian
+#: measurements, the set these recordings were first fitted from (the shipped en.yaml is now
+#: itself fitted on them, so it would start near the end).
+MAPPED_EN = Path(__file__).resolve().parents[1] / "docs" / "fit" / "en-mapped.yaml"
 
 MOCHA = "mocha/fsew0_001.ema"
 XRMB = "xrmb/jw11_tp005.txy"
@@ -55,7 +60,7 @@ def test_imported_corpora(corpora):
 @needs_data
 def test_fit_xrmb_holding_out_repetitions(corpora):
     _, xrmb = corpora
-    o = fit_corpus(xrmb, load_default_params("en"), Options(holdout=3))
+    o = fit_corpus(xrmb, load_params(MAPPED_EN), Options(holdout=3))
     assert [t.name for t in o.held_tokens] == ["jw11_tp005_03", "jw11_tp005_05", "jw11_tp005_07"]
     assert o.after.rmse < o.before.rmse / 4
     # Held out: what the fitted model says about repetitions it never saw. The speaker's
@@ -66,7 +71,7 @@ def test_fit_xrmb_holding_out_repetitions(corpora):
 @needs_data
 def test_fit_mocha_sentence(corpora):
     mocha, _ = corpora
-    o = fit_corpus(mocha, load_default_params("en"), Options(free="target,theta_bw,theta_fw"))
+    o = fit_corpus(mocha, load_params(MAPPED_EN), Options(free="target,theta_bw,theta_fw"))
     assert o.after.rmse < 0.5 < o.before.rmse
 
 
