@@ -1,5 +1,5 @@
 """`python -m animatronic` runs the same CLI as the `animatronic` console script."""
 
-from animatronic.cli import main
+from animatronic.cli import run_module
 
-raise SystemExit(main())
+raise SystemExit(run_module())

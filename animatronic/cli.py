@@ -99,7 +99,10 @@ def _main(argv: Sequence[str] | None) -> int:
         # Ctrl-C, SIGTERM or SIGHUP (animatronic.signals): the servos are at rest by now.
         _error_line(signals.describe(e))
         return signals.exit_status(e)
-    except ImportError as e:
+    except Exception as e:
+        # A stop signal can surface wrapped: arriving while a C extension imports (numpy's
+        # PyCapsule_Import: an ImportError) or while a class body is built (dataclasses'
+        # __set_name__: a RuntimeError), its KeyboardInterrupt is the cause. Anything else is a bug.
         interrupt = signals.interrupt_behind(e)
         if interrupt is None:
             raise
@@ -107,12 +110,31 @@ def _main(argv: Sequence[str] | None) -> int:
         return signals.exit_status(interrupt)
 
 
+#: Whether this process printed its `error:` line (an interrupt escaping `main` after it did is
+#: not reported twice: see `run_module`).
+reported = False
+
+
 def _error_line(message: str) -> None:
+    global reported
+    reported = True
     # After SIGHUP the terminal may be gone (EIO): the exit status still says what happened.
     with contextlib.suppress(OSError):
         sys.stderr.write(f"error: {message}\n")
         sys.stderr.flush()
 
 
+def run_module() -> int:
+    """`python -m animatronic`: `main`, and a stop signal that escapes it (one arriving as `main`
+    returns and restores the handlers, after it reported the first) ends with its exit status and
+    one `error:` line, never a traceback or death by the signal."""
+    try:
+        return main()
+    except KeyboardInterrupt as e:
+        if not reported:
+            _error_line(signals.describe(e))
+        return signals.exit_status(e)
+
+
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(run_module())

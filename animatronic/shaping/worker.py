@@ -41,8 +41,12 @@ class ShapingWorker:
         # The stop signals stay blocked from the fork until the worker has its own handlers (a
         # signal in between would run the command's, inherited: a traceback, or a worker that
         # goes on); one that arrives meanwhile is delivered to the command when they unblock.
-        blocked = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
+        # The mask is read first, changing nothing: pthread_sigmask runs the handlers of pending
+        # signals once it has set a mask, so a Ctrl-C already on its way would raise from the
+        # blocking call itself, leaving the signals blocked with nothing to restore them.
+        blocked = signal.pthread_sigmask(signal.SIG_BLOCK, ())
         try:
+            signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
             ctx = multiprocessing.get_context("fork")
             self._conn, child = ctx.Pipe()
             proc = ctx.Process(target=_serve, args=(child, self._conn, blocked), name="shaping", daemon=True)
