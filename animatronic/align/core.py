@@ -72,36 +72,38 @@ def check_lang(lang: str) -> str:
 
 
 def align_audio(audio: str | os.PathLike[str], text: str, lang: str = "en", *,
-                progress: Progress | None = None, **options: object) -> Alignment:
-    """Forced alignment of the recording at `audio` to `text`."""
+                progress: Progress | None = None, check: bool = True, **options: object) -> Alignment:
+    """Forced alignment of the recording at `audio` to `text`. Not `check`: the scores that say
+    the text is not what the recording says are not looked at (docs/align.md: a recording the
+    models misjudge); an alignment that cannot be made at all is still an error."""
     from animatronic.align.audio import load_audio
     check_lang(lang)
     name = os.fspath(audio)
     samples, rate = load_audio(name)
-    return align_samples(samples, rate, text, lang, name, progress=progress, **options)
+    return align_samples(samples, rate, text, lang, name, progress=progress, check=check, **options)
 
 
 def align_samples(samples: np.ndarray, rate: int, text: str, lang: str, name: str, *,
-                  progress: Progress | None = None, **options: object) -> Alignment:
+                  progress: Progress | None = None, check: bool = True, **options: object) -> Alignment:
     if not text or not any(c.isalnum() for c in text):
         raise TimingError(f"{name}: the text to align has no words")
     if len(samples) < LONG_AUDIO * rate:
         progress = None
     if lang == "en":
         from animatronic.align.english import align_english
-        return align_english(samples, rate, text, name, progress=progress, **options)
-    return by_synthesis(samples, rate, text, lang, name, progress)
+        return align_english(samples, rate, text, name, progress=progress, check=check, **options)
+    return by_synthesis(samples, rate, text, lang, name, progress, check)
 
 
 def by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, name: str,
-                  progress: Progress | None) -> Alignment:
+                  progress: Progress | None, check: bool = True) -> Alignment:
     try:
         from animatronic.align.synthesis import align_by_synthesis
     except ImportError:
         raise TimingError(f"{name}: aligning {lang!r} audio needs animatronic.align.synthesis, "
                           "which this installation lacks") from None
     try:
-        phones, words = align_by_synthesis(samples, rate, text, lang, progress=progress)
+        phones, words = align_by_synthesis(samples, rate, text, lang, progress=progress, check=check)
     except TimingError as e:          # its messages say what is wrong; the file is named here
         message = str(e)
         raise TimingError(message if message.startswith(name) else f"{name}: {message}") from None
@@ -129,18 +131,18 @@ def embedded_recording(path: str | os.PathLike[str], folder: str | os.PathLike[s
 
 def align_word_file(path: str | os.PathLike[str], lang: str = "en", *,
                     audio: str | os.PathLike[str] | None = None,
-                    progress: Progress | None = None) -> Alignment:
+                    progress: Progress | None = None, check: bool = True) -> Alignment:
     """Phones for the words of a timing file (wordfiles.py reads it): spread over each word's span
     in the synthesiser's proportions; with `audio`, aligned to the recording inside those spans."""
     from animatronic.align.wordfiles import read_words
     check_lang(lang)
     words = read_words(path)
-    return align_words(words, lang, os.fspath(path), audio=audio, progress=progress)
+    return align_words(words, lang, os.fspath(path), audio=audio, progress=progress, check=check)
 
 
 def align_words(words: list[tuple[float, float, str]], lang: str, name: str, *,
                 audio: str | os.PathLike[str] | None = None,
-                progress: Progress | None = None) -> Alignment:
+                progress: Progress | None = None, check: bool = True) -> Alignment:
     from animatronic.align.frontend import pronounce
     from animatronic.align.spread import spread, word_phones
     text = " ".join(w for _, _, w in words)
@@ -152,11 +154,11 @@ def align_words(words: list[tuple[float, float, str]], lang: str, name: str, *,
         return assemble(phones, [(s, e, w) for s, e, w in words], SILENCE[lang], end)
     from animatronic.align.audio import load_audio
     samples, rate = load_audio(audio)
-    return _in_spans(words, per_word, lang, samples, rate, os.fspath(audio), progress)
+    return _in_spans(words, per_word, lang, samples, rate, os.fspath(audio), progress, check)
 
 
 def align_words_samples(path: str | os.PathLike[str], lang: str, samples: np.ndarray, rate: int,
-                        name: str, *, progress: Progress | None = None) -> Alignment:
+                        name: str, *, progress: Progress | None = None, check: bool = True) -> Alignment:
     """`align_word_file` with the recording already decoded (`name`: where it came from)."""
     from animatronic.align.frontend import pronounce
     from animatronic.align.spread import word_phones
@@ -164,15 +166,15 @@ def align_words_samples(path: str | os.PathLike[str], lang: str, samples: np.nda
     check_lang(lang)
     words = read_words(path)
     per_word = word_phones(words, pronounce(" ".join(w for _, _, w in words), lang), lang)
-    return _in_spans(words, per_word, lang, samples, rate, name, progress)
+    return _in_spans(words, per_word, lang, samples, rate, name, progress, check)
 
 
 def _in_spans(words, per_word, lang: str, samples: np.ndarray, rate: int, name: str,
-              progress: Progress | None) -> Alignment:
+              progress: Progress | None, check: bool = True) -> Alignment:
     from animatronic.align.spans import align_in_spans
     if len(samples) < LONG_AUDIO * rate:
         progress = None
-    return align_in_spans(samples, rate, words, per_word, lang, name, progress=progress)
+    return align_in_spans(samples, rate, words, per_word, lang, name, progress=progress, check=check)
 
 
 def recognize_audio(audio: str | os.PathLike[str], lang: str = "en", *,

@@ -20,7 +20,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from animatronic.align.audio import resampled
+from animatronic.align.audio import dithered, resampled
 from animatronic.align.core import Alignment, assemble
 from animatronic.align.frontend import Word, start_pronounce
 from animatronic.align.refine import refine_sibilants
@@ -49,34 +49,41 @@ MIN_PAUSE = 0.02
 
 
 def align_english(samples: np.ndarray, rate: int, text: str, name: str, *,
-                  progress: Callable[[float], None] | None = None, **options: object) -> Alignment:
+                  progress: Callable[[float], None] | None = None, check: bool = True,
+                  **options: object) -> Alignment:
     pending = start_pronounce(text, "en")
     dec = decoder(**options)              # the model loads while Festival reads the text
     x = resampled(samples, rate, RATE)
     words = list(pending.result().words)
-    phones, spans = align_english_words(x, words, name, progress=progress, dec=dec)
+    phones, spans = align_english_words(x, words, name, progress=progress, dec=dec, check=check)
     return assemble(phones, spans, SILENCE, len(x) / RATE)
 
 
 def align_english_words(x: np.ndarray, words: list[Word], name: str, *,
-                        progress: Callable[[float], None] | None = None, dec=None, **options: object
+                        progress: Callable[[float], None] | None = None, dec=None,
+                        check: bool = True, **options: object
                         ) -> tuple[list[tuple[str, float, float]], list[tuple[float, float, str]]]:
     """Phones `(label, start, end)` and words `(start, end, name)` of the 16 kHz `x` aligned to
-    `words`; TimingError when the words are not in the audio."""
+    `words`; TimingError when the words are not in the audio (not `check`: only when no
+    alignment is found at all)."""
     if dec is None:
         dec = decoder(**options)
+    x = dithered(x)     # runs of exact zeros in synthesised speech (audio.py)
     aligned = align_windows(x, words, name, dec, progress)
-    bad = [(words[i].name, start) for start, end, i, score in aligned.words
+    if check:       # each word against a free phone loop over its frames (confidence.py)
+        from animatronic.align.confidence import check_words
+        check_words(dec, x, aligned.words, [w.name for w in words], name)
+    bad = [] if not check else [(words[i].name, start) for start, end, i, score in aligned.words
            if score < WORD_SCORE_FLOOR and (end - start) * 100 >= MIN_SCORED_FRAMES]
     if bad:
         listed = ", ".join(f"{w!r} (at {t:.2f} s)" for w, t in bad[:5])
         raise TimingError(f"{name}: the text does not match the audio: {listed} "
                           f"{'is' if len(bad) == 1 else 'are'} not in it")
-    if aligned.score_per_frame < MEAN_SCORE_FLOOR:
+    if check and aligned.score_per_frame < MEAN_SCORE_FLOOR:
         raise TimingError(f"{name}: the text does not match the audio (its words score "
                           f"{aligned.score_per_frame:.0f} per frame; words that are there score above "
                           f"{MEAN_SCORE_FLOOR:.0f})")
-    unsaid = [(s, e) for s, e, score in aligned.silences
+    unsaid = [] if not check else [(s, e) for s, e, score in aligned.silences
               if e - s >= MIN_SCORED_PAUSE and score < PAUSE_SCORE_FLOOR]
     if unsaid:
         s, e = unsaid[0]

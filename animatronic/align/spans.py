@@ -38,7 +38,7 @@ def stretches(words: list[tuple[float, float, str]], per_word: list[Phones]) -> 
 
 def align_in_spans(samples: np.ndarray, rate: int, words: list[tuple[float, float, str]],
                    per_word: list[Phones], lang: str, name: str, *,
-                   progress: Callable[[float], None] | None = None) -> Alignment:
+                   progress: Callable[[float], None] | None = None, check: bool = True) -> Alignment:
     duration = len(samples) / rate
     groups = stretches(words, per_word)
     phones: list[tuple[str, float, float]] = []
@@ -53,7 +53,8 @@ def align_in_spans(samples: np.ndarray, rate: int, words: list[tuple[float, floa
             continue
         piece = samples[int(lo * rate):int(np.ceil(hi * rate))]
         where = f"{name} ({lo:.2f}-{hi:.2f} s)"
-        ph, sp = _align_piece(piece, rate, [words[i] for i in group], [per_word[i] for i in group], lang, where)
+        ph, sp = _align_piece(piece, rate, [words[i] for i in group], [per_word[i] for i in group], lang,
+                              where, check)
         phones += [(label, s + lo, e + lo) for label, s, e in ph if label != SILENCE[lang]]
         spans += [(s + lo, e + lo, w) for s, e, w in sp]
         if progress is not None:
@@ -62,16 +63,16 @@ def align_in_spans(samples: np.ndarray, rate: int, words: list[tuple[float, floa
 
 
 def _align_piece(piece: np.ndarray, rate: int, words: list[tuple[float, float, str]],
-                 per_word: list[Phones], lang: str, where: str):
+                 per_word: list[Phones], lang: str, where: str, check: bool = True):
     if lang == "en":
         from animatronic.align.audio import resampled
         from animatronic.align.english import align_english_words
         from animatronic.align.sphinx import RATE
         fe_words = [Word(k, w, tuple(p)) for k, ((_, _, w), p) in enumerate(zip(words, per_word))]
-        ph, sp = align_english_words(resampled(piece, rate, RATE), fe_words, where)
+        ph, sp = align_english_words(resampled(piece, rate, RATE), fe_words, where, check=check)
         # the span's words by the file's spelling ("23", not "twenty")
         return ph, [(s, e, words[k][2]) for k, (s, e, _) in enumerate(sp)] if len(sp) == len(words) else sp
     from animatronic.align.core import by_synthesis
     text = " ".join(w for _, _, w in words)
-    result = by_synthesis(piece, rate, text, lang, where, None)
+    result = by_synthesis(piece, rate, text, lang, where, None, check)
     return [(s.label, s.start, s.end) for s in result.phones], result.words

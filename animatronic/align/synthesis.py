@@ -66,10 +66,11 @@ Progress = Callable[[float], None]
 
 
 def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
-                       progress: Progress | None = None
+                       progress: Progress | None = None, check: bool = True
                        ) -> tuple[list[Segment], list[tuple[float, float, str]]]:
     """Phone segments (labels: the `lang` parameter set's phones) and word intervals
-    (start, end, word) of the recording `samples` (mono) at `rate` Hz that says `text`."""
+    (start, end, word) of the recording `samples` (mono) at `rate` Hz that says `text`. Not
+    `check`: the match scores are not looked at (only a text no path can fit is refused)."""
     report = progress or (lambda _fraction: None)
     samples = np.asarray(samples, dtype=np.float64).reshape(-1)
     duration = len(samples) / rate
@@ -119,7 +120,7 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
         if abs(new_hop / template_hop - 1) < RATE_TOLERANCE:
             break
         template_hop = new_hop
-    if fine.gain < MIN_GAIN:
+    if check and fine.gain < MIN_GAIN:
         raise TimingError(f"the audio does not say the text: the text fits it hardly better than "
                           f"the same sounds backwards ({fine.gain:.3f} nearer, a match is at least "
                           f"{MIN_GAIN:.2f}); if the speaker pauses where the text has no punctuation, "
@@ -130,7 +131,8 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
     edges = synth_refine.refine(edges, labels, F.model_features(target_power), target_hop,
                                 F.model_features(template_power), template_edges, template_hop,
                                 duration, silence)
-    _check_pauses(edges, labels, silence, target_power, target_hop)
+    if check:
+        _check_pauses(edges, labels, silence, target_power, target_hop)
     report(1.0)
     phones = [Segment(label, float(edges[i]), float(edges[i + 1])) for i, label in enumerate(labels)]
     words = [(float(edges[first]), float(edges[last + 1]), word) for word, first, last in template.words]

@@ -23,6 +23,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     from animatronic.languages import DEFAULT_LANGUAGE, LANGUAGES
     p.add_argument("--lang", default=DEFAULT_LANGUAGE, choices=LANGUAGES,
                    help=f"language: the front end's voice, the aligner, the labels (default {DEFAULT_LANGUAGE})")
+    p.add_argument("--no-check", dest="check", action="store_false",
+                   help="take the text even where the scores say the audio does not say it "
+                        "(a recording the models misjudge); an alignment that cannot be made is "
+                        "still an error")
     p.add_argument("-o", "--output", metavar="OUT", default="-",
                    help="OUT.TextGrid, OUT.lab or OUT.csv (default: CSV on stdout)")
 
@@ -36,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
         check_writable(args.output, "-o")
     output_format(args.output)              # refused before any work, not after it
     result = resolve(args.input, audio=args.audio, text=read_text_option(args.text, args.text_file),
-                     lang=args.lang, progress=stderr_progress(args.input))
+                     lang=args.lang, progress=stderr_progress(args.input), check=args.check)
     write(result, args.output, SILENCE[args.lang])
     return 0
 
@@ -48,7 +52,8 @@ def read_text_option(text: str | None, text_file: str | None) -> str | None:
     return read_text_file(text_file, "--text-file")
 
 
-def resolve(path: str, *, audio: str | None, text: str | None, lang: str, progress=None):
+def resolve(path: str, *, audio: str | None, text: str | None, lang: str, progress=None,
+            check: bool = True):
     """What INPUT is, and its alignment: a word timing file (with optional audio), or audio."""
     from animatronic.align import align_audio, align_word_file, recognize_audio
     from animatronic.align.wordfiles import file_kind
@@ -67,13 +72,13 @@ def resolve(path: str, *, audio: str | None, text: str | None, lang: str, progre
             from animatronic.align.core import embedded_recording
             with tempfile.TemporaryDirectory(prefix="animatronic-align-") as tmp:
                 embedded = embedded_recording(path, tmp)
-                return align_word_file(path, lang, audio=embedded, progress=progress)
-        return align_word_file(path, lang, audio=audio, progress=progress)
+                return align_word_file(path, lang, audio=embedded, progress=progress, check=check)
+        return align_word_file(path, lang, audio=audio, progress=progress, check=check)
     if audio is not None:
         raise ConfigError(f"--audio {audio}: only with a word timing file ({path} is audio)")
     if text is None:
         return recognize_audio(path, lang, progress=progress)
-    return align_audio(path, text, lang, progress=progress)
+    return align_audio(path, text, lang, progress=progress, check=check)
 
 
 def stderr_progress(name: str):

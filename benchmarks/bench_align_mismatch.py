@@ -1,0 +1,321 @@
+"""Mismatch benchmark: does `align` refuse a text the recording does not say, word by word?
+
+    python3 benchmarks/bench_align_mismatch.py [--lang en,it] [--quick] [--verbose]
+    python3 benchmarks/bench_align.py --parts mismatch        (the same, English and Italian)
+
+English (animatronic/align/confidence.py): every word's log-likelihood ratio per frame, forced
+alignment against a free phone loop over the word's frames, on
+
+- right texts (false alarms): the three real recordings beside the repository (read as
+  bench_align.py reads them, skipped when absent), each also with white noise at 20 dB SNR and
+  slowed or sped up (sox `tempo` 0.8 and 1.25); and ten Harvard sentences spoken by Festival
+  (kal_diphone, and the same pitch-shifted up 400 cents by resampling) and by espeak-ng (en-us,
+  en-gb-x-rp, en-gb-scotland, en-us+f3), each clean, with noise at 15 dB SNR, and at a tempo of
+  0.8 (odd sentences) or 1.25 (even ones);
+- wrong texts (detection): for each recording, single words replaced by an unrelated word
+  (several places), by a near-homophone ("planks" -> "plank", reported apart: a word that sounds
+  the same cannot be told from the audio), a word deleted and a word inserted.
+
+The first five sentences are the tuning set the bound (confidence.MIN_LLR) was chosen on; the
+other five and the real recordings are held out. A wrong text is detected when any refusal
+fires: the new word check, the older whole-text floors (english.py), or no alignment at all.
+
+Italian (alignment by synthesis): the same measure of each word of the synthesis path
+(synthesis.py), on the Italian benchmark's cases (bench_align_italian.py: Festival's other
+voice, pitch-shifted, time-warped, with noise), right texts and single-word substitutions.
+
+Markdown tables on stdout, progress on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import random
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+import bench_align  # noqa: E402
+
+#: Harvard sentences (IEEE 1969, list 1), each with a near-homophone substitution (index, word).
+SENTENCES = [
+    ("The birch canoe slid on the smooth planks.", (7, "plank")),
+    ("Glue the sheet to the dark blue background.", (6, "blew")),
+    ("It's easy to tell the depth of a well.", (3, "tel")),
+    ("These days a chicken leg is a rare dish.", (0, "this")),
+    ("Rice is often served in round bowls.", (6, "bowl")),
+    ("The juice of lemons makes fine punch.", (4, "make")),
+    ("The box was thrown beside the parked truck.", (3, "throne")),
+    ("The hogs were fed chopped corn and garbage.", (1, "hog")),
+    ("Four hours of steady work faced us.", (0, "for")),
+    ("A large size in stockings is hard to sell.", (9, "cell")),
+]
+TUNING = 5          # the first five sentences: the bound was chosen on them
+#: Unrelated replacement words (and inserted ones), drawn at random for each substitution.
+POOL = ("yellow garden minute trouble window silver market engine pocket river candle number "
+        "morning kitchen doctor letter simple orange basket famous monkey paper rough tiger "
+        "button winter quickly table jungle finger").split()
+SUBSTITUTIONS = 3   # unrelated-word substitutions per recording, at different places
+ESPEAK_VOICES = ("en-us", "en-gb-x-rp", "en-gb-scotland", "en-us+f3")
+
+
+def progress(text: str) -> None:
+    sys.stderr.write(text + "\n")
+    sys.stderr.flush()
+
+
+@dataclass
+class Case:
+    """One recording and the texts to align it to: its own and the wrong ones."""
+
+    name: str
+    group: str                    # "tuning", "held out", "real"
+    samples: np.ndarray           # 16 kHz
+    text: str
+    wrong: list[tuple[str, str, str]] = field(default_factory=list)   # (kind, text, changed word)
+
+
+# ---- the recordings ------------------------------------------------------------------------------
+def _read16k(path: Path) -> np.ndarray:
+    from animatronic.align.audio import load_audio, resampled
+    x, rate = load_audio(path)
+    return np.asarray(resampled(x, rate, 16000), dtype=np.float64)
+
+
+def with_noise(x: np.ndarray, snr_db: float, seed: int) -> np.ndarray:
+    """White noise at `snr_db` below the speech's power (its loud half of frames)."""
+    frames = x[: len(x) // 160 * 160].reshape(-1, 160)
+    power = (frames ** 2).mean(axis=1)
+    speech = power[power >= np.median(power)].mean()
+    noise = np.random.default_rng(seed).normal(0.0, np.sqrt(speech / 10 ** (snr_db / 10)), len(x))
+    return np.clip(x + noise, -1.0, 1.0)
+
+
+def sox(x: np.ndarray, tmp: Path, *effect: str) -> np.ndarray:
+    import soundfile
+    a, b = tmp / "sox-in.wav", tmp / "sox-out.wav"
+    soundfile.write(a, x, 16000, subtype="FLOAT")
+    subprocess.run(["sox", str(a), str(b), *effect], check=True)
+    y, _ = soundfile.read(b, dtype="float64")
+    return y
+
+
+def espeak(text: str, voice: str, tmp: Path) -> np.ndarray:
+    wav = tmp / "espeak.wav"
+    subprocess.run(["espeak-ng", "-v", voice, "-w", str(wav), text], check=True)
+    return _read16k(wav)
+
+
+def festival(text: str, tmp: Path) -> np.ndarray:
+    from animatronic.tts.festival import synthesize
+    wav = tmp / "festival.wav"
+    synthesize(text, lang="en", wav_path=wav)
+    return _read16k(wav)
+
+
+def wrong_texts(text: str, near: tuple[int, str] | None, rng: random.Random) -> list[tuple[str, str, str]]:
+    """Single-word substitutions (unrelated words at SUBSTITUTIONS places; the near-homophone),
+    a deletion and an insertion, each as (kind, text, the word changed)."""
+    words = text.rstrip(".").split()
+    end = text[len(text.rstrip(".")):]
+    out = []
+    places = [i for i, w in enumerate(words) if len(w) >= 3]
+    for i in rng.sample(places, min(SUBSTITUTIONS, len(places))):
+        new = rng.choice([p for p in POOL if p != words[i].lower()])
+        out.append(("substitution", " ".join(words[:i] + [new] + words[i + 1:]) + end, new))
+    if near is not None:
+        i, new = near
+        out.append(("near-homophone", " ".join(words[:i] + [new] + words[i + 1:]) + end, new))
+    if len(words) > 2:
+        i = rng.choice(places)
+        out.append(("deletion", " ".join(words[:i] + words[i + 1:]) + end, words[i]))
+    i = rng.randrange(1, len(words))
+    new = rng.choice(POOL)
+    out.append(("insertion", " ".join(words[:i] + [new] + words[i:]) + end, new))
+    return out
+
+
+def english_cases(quick: bool) -> list[Case]:
+    tmp = Path(tempfile.mkdtemp(prefix="bench-mismatch-"))
+    rng = random.Random(1)
+    cases: list[Case] = []
+    real = {"mocha fsew0": [("substitution", "This was easy for them.", "them"),
+                            ("substitution", "This was hard for us.", "hard"),
+                            ("near-homophone", "This is easy for us.", "is"),
+                            ("deletion", "This easy for us.", "was"),
+                            ("insertion", "This was very easy for us.", "very")],
+            "xrmb jw11": [("substitution", None, "ma"), ("deletion", None, "sa"),
+                          ("insertion", None, "sa")]}
+    for ref in bench_align.references():
+        x = _read16k(ref.audio)
+        if ref.name in real:
+            wrong = []
+            for kind, text, word in real[ref.name]:
+                if text is None:            # the /sa/ series: one syllable changed, dropped, added
+                    n = ref.text.split()
+                    text = " ".join(n[:4] + ["ma"] + n[5:] if kind == "substitution" else
+                                    n[1:] if kind == "deletion" else n + ["sa"])
+                wrong.append((kind, text, word))
+        else:
+            near = next((n for t, n in SENTENCES if t.lower() == ref.text.lower()), None)
+            wrong = wrong_texts(ref.text, near, rng)
+        conditions = [("", x), (", 20 dB SNR", with_noise(x, 20, 1))]
+        if shutil.which("sox") and not quick:
+            conditions += [(", tempo 0.8", sox(x, tmp, "tempo", "-s", "0.8")),
+                           (", tempo 1.25", sox(x, tmp, "tempo", "-s", "1.25"))]
+        for suffix, y in conditions:
+            cases.append(Case(ref.name + suffix, "real", y, ref.text, wrong))
+    sentences = SENTENCES[:2] + SENTENCES[TUNING:TUNING + 2] if quick else SENTENCES
+    voices = ["festival"] + ([] if quick else ["festival +400 cents"]) + \
+        (list(ESPEAK_VOICES[:2] if quick else ESPEAK_VOICES) if shutil.which("espeak-ng") else [])
+    for k, (text, near) in enumerate(sentences):
+        group = "tuning" if SENTENCES.index((text, near)) < TUNING else "held out"
+        wrong = wrong_texts(text, near, rng)
+        for voice in voices:
+            if voice.startswith("festival"):
+                x = festival(text, tmp)
+                if voice.endswith("cents"):     # resampled: pitch and formants up, faster
+                    x = sox(x, tmp, "speed", "400c")
+            else:
+                x = espeak(text, voice, tmp)
+            conditions = [("", x), (", 15 dB SNR", with_noise(x, 15, k))]
+            if shutil.which("sox") and not quick:
+                t = "0.8" if k % 2 == 0 else "1.25"
+                conditions.append((f", tempo {t}", sox(x, tmp, "tempo", "-s", t)))
+            for suffix, y in conditions:
+                cases.append(Case(f"{voice}: {text[:24]}...{suffix}", group, y, text, wrong))
+    return cases
+
+
+# ---- the measures ---------------------------------------------------------------------------------
+@dataclass
+class Result:
+    refused: str | None            # which refusal fired: "words", "floors", "no path"; None: taken
+    llrs: list[tuple[str, int, float, float]]   # (word, frames, ratio, forced score) per frame, every word placed
+    named: list[str]               # the words the word check names
+
+
+_PRONOUNCED: dict[str, list] = {}
+
+
+def measure_english(x: np.ndarray, text: str, min_llr: float | None = None) -> Result:
+    """Align `x` to `text` as `align` does, and every word's ratio (not only those screened)."""
+    from animatronic.align import confidence, english, sphinx
+    from animatronic.align.audio import dithered
+    from animatronic.align.frontend import pronounce
+    from animatronic.errors import TimingError
+    min_llr = confidence.MIN_LLR if min_llr is None else min_llr
+    if text not in _PRONOUNCED:
+        _PRONOUNCED[text] = list(pronounce(text, "en").words)
+    words = _PRONOUNCED[text]
+    dec = sphinx.decoder()
+    x = dithered(x)
+    try:
+        aligned = english.align_windows(x, words, "case", dec)
+    except TimingError:
+        return Result("no path", [], [])
+    scores = confidence.word_llr(dec, x, aligned.words)
+    llrs = []
+    named = []
+    for w, s in zip(aligned.words, scores):
+        f0, f1 = confidence.frames_of(w)
+        llrs.append((words[w[2]].name, f1 - f0, s, w[3]))
+        if f1 - f0 >= confidence.MIN_FRAMES and s < min_llr:
+            named.append(words[w[2]].name)
+    floors = (any(score < english.WORD_SCORE_FLOOR and (e - s) * 100 >= english.MIN_SCORED_FRAMES
+                  for s, e, _, score in aligned.words)
+              or aligned.score_per_frame < english.MEAN_SCORE_FLOOR
+              or any(e - s >= english.MIN_SCORED_PAUSE and score < english.PAUSE_SCORE_FLOOR
+                     for s, e, score in aligned.silences))
+    return Result("words" if named else "floors" if floors else None, llrs, named)
+
+
+def judged_min(r: Result) -> float:
+    from animatronic.align.confidence import MIN_FRAMES
+    vals = [s for _, n, s, _ in r.llrs if n >= MIN_FRAMES]
+    return min(vals) if vals else float("inf")
+
+
+def part_english(quick: bool, verbose: bool) -> list[str]:
+    from animatronic.align.confidence import MIN_LLR
+    cases = english_cases(quick)
+    right: dict[str, list[Result]] = {}
+    wrong: dict[tuple[str, str], list[tuple[Result, str]]] = {}
+    for c in cases:
+        progress(f"{c.name}")
+        r = measure_english(c.samples, c.text)
+        right.setdefault(c.group, []).append(r)
+        if verbose:
+            progress(f"    right: min {judged_min(r):6.1f} " + " ".join(f"{w}:{s:.0f}" for w, n, s, _ in r.llrs))
+        for kind, text, word in c.wrong:
+            rw = measure_english(c.samples, text)
+            wrong.setdefault((c.group, kind), []).append((rw, word))
+            if verbose:
+                progress(f"    {kind:14s} {text!r}: {rw.refused or 'TAKEN'} min {judged_min(rw):6.1f} "
+                         f"named {rw.named}")
+    rows = [f"Right texts (the bound: {MIN_LLR:g} per frame, words of {_min_frames()} frames or more):", "",
+            "| recordings | cases | words judged | lowest word ratio | 1st percentile | refused by the word check | refused by any check |",
+            "|---|---|---|---|---|---|---|"]
+    for group in ("tuning", "held out", "real"):
+        rs = right.get(group, [])
+        if not rs:
+            continue
+        judged = [s for r in rs for _, n, s, _ in r.llrs if n >= _min_frames()]
+        rows.append(f"| {_group_name(group)} | {len(rs)} | {len(judged)} | "
+                    f"{min(judged):.1f} | {np.percentile(judged, 1):.1f} | "
+                    f"{sum(r.refused == 'words' for r in rs)} | {sum(r.refused is not None for r in rs)} |")
+    rows += ["", "Wrong texts:", "",
+             "| recordings | change | cases | refused by the word check | ... naming the changed word | refused by any check | lowest word ratio, median |",
+             "|---|---|---|---|---|---|---|"]
+    for group in ("tuning", "held out", "real"):
+        for kind in ("substitution", "near-homophone", "deletion", "insertion"):
+            rs = wrong.get((group, kind), [])
+            if not rs:
+                continue
+            by_words = sum(r.refused == "words" for r, _ in rs)
+            naming = sum(r.refused == "words" and any(n.lower() == w.lower() for n in r.named) for r, w in rs)
+            anyc = sum(r.refused is not None for r, _ in rs)
+            mins = [judged_min(r) for r, _ in rs if r.llrs]
+            rows.append(f"| {_group_name(group)} | {kind} | {len(rs)} | {by_words} ({by_words / len(rs):.0%}) | "
+                        f"{naming} | {anyc} ({anyc / len(rs):.0%}) | "
+                        f"{statistics.median(mins) if mins else float('nan'):.1f} |")
+    return rows
+
+
+def _min_frames() -> int:
+    from animatronic.align.confidence import MIN_FRAMES
+    return MIN_FRAMES
+
+
+def _group_name(group: str) -> str:
+    return {"tuning": "synthesised, tuning set (5 sentences)", "held out": "synthesised, held out (5 sentences)",
+            "real": "real recordings"}[group]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--lang", default="en,it")
+    ap.add_argument("--quick", action="store_true", help="a few voices and sentences (development)")
+    ap.add_argument("--verbose", action="store_true")
+    args = ap.parse_args()
+    langs = args.lang.split(",")
+    if "en" in langs:
+        print("\n".join(part_english(args.quick, args.verbose)) + "\n")
+    if "it" in langs:
+        import bench_align_mismatch_it
+        print("\n".join(bench_align_mismatch_it.part_italian(args.quick, args.verbose)) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
