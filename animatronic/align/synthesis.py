@@ -133,6 +133,8 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
                                 duration, silence)
     if check:
         _check_pauses(edges, labels, silence, target_power, target_hop)
+        _check_words(F.path_features(template_power), template_hop, F.path_features(target_power),
+                     target_hop, fine.mapped, template_edges, edges, template.words)
     report(1.0)
     phones = [Segment(label, float(edges[i]), float(edges[i + 1])) for i, label in enumerate(labels)]
     words = [(float(edges[first]), float(edges[last + 1]), word) for word, first, last in template.words]
@@ -145,6 +147,20 @@ def _recording_time(template_times: np.ndarray, template_hop: float, mapped: np.
     from animatronic.align.synth_features import WINDOW, frame_time
     frames = (template_times - WINDOW / 2) / template_hop
     return frame_time(np.interp(frames, np.arange(len(mapped)), mapped), target_hop)
+
+
+def _check_words(template_feats: np.ndarray, template_hop: float, target_feats: np.ndarray,
+                 target_hop: float, mapped: np.ndarray, template_edges: np.ndarray, edges: np.ndarray,
+                 words: list[tuple[str, int, int]]) -> None:
+    """TimingError naming the words of the text the recording does not seem to say: their
+    frames far nearer other sounds of the template than the path's (synth_confidence.py)."""
+    from animatronic.align import synth_confidence as C
+    scores = C.word_scores(template_feats, template_hop, target_feats, target_hop, mapped,
+                           template_edges, edges, words)
+    bad = C.unsaid(scores)
+    if bad:
+        listed = ", ".join(f'"{words[k][0]}" (word {k + 1} of {len(words)})' for k in bad[:5])
+        raise TimingError(f"the audio does not seem to say {listed}: the text does not match the audio")
 
 
 def _check_pauses(edges: np.ndarray, labels: list[str], silence: str, power: np.ndarray,

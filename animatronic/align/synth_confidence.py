@@ -1,0 +1,149 @@
+"""Is each word of the text in the recording? Word confidence for alignment by synthesis.
+
+    scores = word_scores(template_feats, template_hop, target_feats, target_hop, mapped,
+                         template_edges, edges, template.words)
+
+The same idea as English's confidence.py, with the template in place of the acoustic model: over
+each word's frames in the recording, how far the warping path's template frames are from them
+(forced: the path must pair them with this word's template frames), against how far the nearest
+frame of the whole template is (free: any sound the voice makes anywhere in the text). A word
+the recording says is paired with its own sounds, about as near as the nearest; a word it does
+not say leaves its recording frames paired with other sounds, while the sounds it does say are
+somewhere in the template (another word's vowel, consonant, pause) far nearer. The score is the
+word's mean forced distance over its mean free distance: about 1 for a word that is there.
+
+Both distances are on the path's features (normalised log-mel spectra with deltas), so what the
+noise or the voice adds to every frame is in both.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from animatronic.align.synth_features import WINDOW, distances
+
+#: Forced over free distance above which a word is not in the recording, and the shortest word
+#: judged (s): chosen on the tuning texts' right alignments (docs/performance.md, "A text the
+#: recording does not say"): right words of 0.2 s or more scored up to 1.51 there (shorter ones,
+#: "e", "in", "fa", up to 1.77: not judged); a word replaced, 1.5-2.3 in 30 dB noise, but
+#: noise brings both distances together (1.2-1.5 at 10 dB), and there it is not told apart.
+MAX_RATIO = 1.55
+MIN_WORD = 0.2
+#: The free path works on pieces of PIECE seconds of the recording, each against the template
+#: within REACH seconds of the stretch the warping path pairs with it.
+PIECE = 6.0
+REACH = 2.0
+BLOCK = 512      # recording frames per distance block (memory: BLOCK x template frames)
+
+
+def word_scores(template_feats: np.ndarray, template_hop: float, target_feats: np.ndarray,
+                target_hop: float, mapped: np.ndarray, template_edges: np.ndarray,
+                edges: np.ndarray, words: list[tuple[str, int, int]]) -> list[float | None]:
+    """Each word's forced/free distance ratio (None: shorter than MIN_WORD). `mapped`: each
+    template frame's recording frame (the fine path); `template_edges`, `edges`: the phone
+    edges (s) in the template and in the recording; `words`: (text, first phone, last phone)."""
+    n = len(target_feats)
+    frames = np.arange(n)
+    # the template frame the path pairs with each recording frame (the path is monotone)
+    order = np.maximum.accumulate(mapped)
+    paired = np.clip(np.rint(np.interp(frames, order, np.arange(len(mapped)))).astype(int),
+                     0, len(template_feats) - 1)
+    forced = np.sqrt(((target_feats - template_feats[paired]) ** 2).sum(axis=1))
+    starts = np.clip(np.rint((template_edges[:-1] - WINDOW / 2) / template_hop).astype(int),
+                     0, len(template_feats) - 1)
+    free = np.empty(n)
+    # The free path runs on frames pooled in pairs (10 ms: a quarter of the work; its Python
+    # loop is per frame), in pieces of PIECE s of the recording, each against the template
+    # within REACH s of the stretch the warping path pairs with it (memory and time grow with
+    # the product of the two lengths). Its distances are then taken at the full rate: each
+    # recording frame against the nearer of the two template frames of its pair.
+    a2 = _pairs(template_feats).astype(np.float32)       # float32: the distances twice as fast
+    b2 = _pairs(target_feats).astype(np.float32)
+    penalty = JUMP * float(np.median(forced))
+    step = max(1, int(round(PIECE / (2 * target_hop))))
+    reach = int(round(REACH / (2 * template_hop)))
+    starts2 = np.unique(starts // 2)
+    for j0 in range(0, len(b2), step):
+        j1 = min(len(b2), j0 + step)
+        i0 = max(0, paired[min(2 * j0, n - 1)] // 2 - reach)
+        i1 = min(len(a2), paired[min(2 * j1 - 1, n - 1)] // 2 + reach + 1)
+        local_starts = np.unique(np.concatenate([[0], starts2[(starts2 >= i0) & (starts2 < i1)] - i0]))
+        path = i0 + free_path(b2[j0:j1], a2[i0:i1], local_starts, penalty)
+        for half in (0, 1):
+            rows = np.arange(2 * j0 + half, min(2 * j1, n), 2)
+            cols = path[:len(rows)]
+            d = [np.sqrt(((target_feats[rows] - template_feats[np.minimum(2 * cols + k, len(template_feats) - 1)]) ** 2)
+                         .sum(axis=1)) for k in (0, 1)]
+            free[rows] = np.minimum(d[0], d[1])
+    out: list[float | None] = []
+    for _word, first, last in words:
+        t0, t1 = edges[first], edges[last + 1]
+        if t1 - t0 < MIN_WORD:
+            out.append(None)
+            continue
+        f0 = max(int(np.ceil((t0 - WINDOW / 2) / target_hop)), 0)
+        f1 = min(int(np.floor((t1 - WINDOW / 2) / target_hop)) + 1, n)
+        if f1 <= f0:
+            out.append(None)
+            continue
+        out.append(float(forced[f0:f1].mean() / max(free[f0:f1].mean(), 1e-9)))
+    return out
+
+
+def _pairs(feats: np.ndarray) -> np.ndarray:
+    """Frames pooled in pairs (the mean of each two; an odd last frame alone)."""
+    n = len(feats)
+    out = feats[: n // 2 * 2].reshape(-1, 2, feats.shape[1]).mean(axis=1)
+    return np.vstack([out, feats[n // 2 * 2:]]) if n % 2 else out
+
+
+#: The cost of the free path's jump to another template phone, in multiples of the median
+#: local distance of the forced path (a phone loop's insertion penalty).
+JUMP = 3.0
+
+
+def free_path(target_feats: np.ndarray, template_feats: np.ndarray, starts: np.ndarray,
+              penalty: float) -> np.ndarray:
+    """The template frame, for each recording frame, of the best path through the template's
+    phones in any order (`starts`: the phones' first frames): within a phone it stays,
+    advances one frame or two; from any frame it may jump to the start of any phone at the
+    cost `penalty`. The template's phone loop: the recording's frames matched to whatever
+    sounds of the voice fit them best, a phone at a time."""
+    n, m = len(target_feats), len(template_feats)
+    is_start = np.zeros(m, dtype=bool)
+    is_start[starts] = True
+    local = np.empty((n, m), dtype=np.float32)
+    for b0 in range(0, n, BLOCK):
+        local[b0:b0 + BLOCK] = distances(target_feats[b0:b0 + BLOCK], template_feats)
+    choice = np.zeros((n, m), dtype=np.int8)     # 0 stay, 1 advance, 2 skip one, 3 jump
+    jump_from = np.zeros(n, dtype=np.int64)
+    cost = local[0].astype(np.float64) + np.where(is_start, 0.0, penalty)
+    adv1, adv2 = np.full(m, np.inf), np.full(m, np.inf)
+    for j in range(1, n):
+        adv1[1:], adv2[2:] = cost[:-1], cost[:-2]
+        best = int(np.argmin(cost))
+        jump_from[j] = best
+        c = choice[j]
+        new = cost.copy()
+        for k, candidate in ((1, adv1), (2, adv2)):
+            better = candidate < new
+            new[better] = candidate[better]
+            c[better] = k
+        better = is_start & (cost[best] + penalty < new)
+        new[better] = cost[best] + penalty
+        c[better] = 3
+        cost = new + local[j]
+    path = np.empty(n, dtype=np.int64)
+    i = int(np.argmin(cost))
+    for j in range(n - 1, -1, -1):
+        path[j] = i
+        if j:
+            c = choice[j, i]
+            i = int(jump_from[j]) if c == 3 else i - int(c)
+    return path
+
+
+def unsaid(scores: list[float | None], max_ratio: float | None = None) -> list[int]:
+    """The positions of the words whose ratio is above `max_ratio` (default MAX_RATIO)."""
+    max_ratio = MAX_RATIO if max_ratio is None else max_ratio
+    return [k for k, s in enumerate(scores) if s is not None and s > max_ratio]

@@ -1,0 +1,144 @@
+"""The Italian half of bench_align_mismatch.py: alignment by synthesis, word by word.
+
+Cases as bench_align_italian.py builds them (Festival's lp_diphone voice, the template being
+pc_diphone; pitch-shifted 200-400 cents, time-warped per stretch, white noise), at 30, 20 and
+10 dB SNR, for the tuned-on texts and the held-out ones. Each recording is aligned to its own
+text (false alarms) and to texts with one word replaced (several places and words), one word
+deleted and one inserted. Every word's score (synth_confidence.py: forced over free distance)
+is recorded with the bound lifted, so the distribution is seen whole.
+"""
+
+from __future__ import annotations
+
+import random
+import statistics
+import sys
+from pathlib import Path
+from unittest import mock
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+import bench_align_italian as I  # noqa: E402
+
+POOL = ("cioccolato finestra montagna telefono giardino bicicletta ospedale cucina lavagna "
+        "formaggio tartaruga quaderno orologio ombrello autunno").split()
+SUBSTITUTIONS = 3
+NEAR = {  # a near-homophone per text: one sound changed
+    "mela": "mele", "pane": "cane", "museo": "musei", "sole": "suole", "parco": "porco",
+    "mare": "mari", "acqua": "acque", "sera": "seta", "porta": "porte", "zuppa": "zappa",
+    "treno": "freno", "storie": "storia",
+}
+
+
+def progress(text: str) -> None:
+    sys.stderr.write(text + "\n")
+    sys.stderr.flush()
+
+
+def wrong_texts(text: str, rng: random.Random) -> list[tuple[str, str, str]]:
+    words = text.split()
+    places = [i for i, w in enumerate(words) if len(w.strip(",.?!'")) >= 4]
+    out = []
+    for i in rng.sample(places, min(SUBSTITUTIONS, len(places))):
+        new = rng.choice(POOL)
+        tail = words[i][len(words[i].rstrip(",.?!")):]
+        out.append(("substitution", " ".join(words[:i] + [new + tail] + words[i + 1:]), new))
+    for i, w in enumerate(words):
+        bare = w.strip(",.?!")
+        if bare.lower() in NEAR:
+            tail = w[len(w.rstrip(",.?!")):]
+            out.append(("near-homophone", " ".join(words[:i] + [NEAR[bare.lower()] + tail] + words[i + 1:]),
+                        NEAR[bare.lower()]))
+            break
+    i = rng.choice(places)
+    out.append(("deletion", " ".join(words[:i] + words[i + 1:]), words[i]))
+    i = rng.randrange(1, len(words))
+    new = rng.choice(POOL)
+    out.append(("insertion", " ".join(words[:i] + [new] + words[i:]), new))
+    return out
+
+
+def measure(case, text: str) -> tuple[str | None, list[float | None], list[str]]:
+    """(which refusal fired or None, every word's score, the words the word check names)."""
+    from animatronic.align import synth_confidence, synthesis
+    from animatronic.errors import TimingError
+    seen: list[list[float | None]] = []
+    real = synth_confidence.word_scores
+
+    def recording(*args):
+        scores = real(*args)
+        seen.append(scores)
+        return scores
+
+    words: list[str] = []
+    with mock.patch.object(synth_confidence, "word_scores", recording), \
+            mock.patch.object(synth_confidence, "MAX_RATIO", np.inf):
+        try:
+            _phones, spans = synthesis.align_by_synthesis(case.samples, case.rate, text, "it")
+            words = [w for _, _, w in spans]
+        except TimingError:
+            return ("other checks", seen[-1] if seen else [], [])
+    scores = seen[-1]
+    named = [words[k] for k in synth_confidence.unsaid(scores)] if len(words) == len(scores) else []
+    return ("words" if named else None, scores, named)
+
+
+def part_italian(quick: bool, verbose: bool) -> list[str]:
+    from animatronic.align.synth_confidence import MAX_RATIO
+    rng = random.Random(2)
+    sets = [("tuning", I.TUNE_TEXTS[:3] if quick else I.TUNE_TEXTS, 100),
+            ("held out", I.HELD_OUT_TEXTS[:2] if quick else I.HELD_OUT_TEXTS, 200)]
+    snrs = (20.0,) if quick else (30.0, 20.0, 10.0)
+    right: dict[str, list] = {}
+    wrong: dict[tuple[str, str], list] = {}
+    for group, texts, seed0 in sets:
+        for i, text in enumerate(texts):
+            bad = wrong_texts(text, rng)
+            for k, snr in enumerate(snrs):
+                seed = seed0 + 10 * i + k
+                cents = (1 if k % 2 == 0 else -1) * float(np.random.default_rng(seed).uniform(200, 400))
+                case = I.make_case(text, seed, pitch_cents=cents, snr_db=snr)
+                progress(f"{group}: {text[:30]}... {snr:g} dB")
+                r = measure(case, text)
+                right.setdefault(group, []).append(r)
+                if verbose:
+                    progress("    right: " + " ".join(f"{s:.2f}" if s else "-" for s in r[1]))
+                for kind, t, w in bad:
+                    rw = measure(case, t)
+                    wrong.setdefault((group, kind), []).append((rw, w))
+                    if verbose:
+                        progress(f"    {kind:14s} {t!r}: {rw[0] or 'TAKEN'} max "
+                                 f"{max([s for s in rw[1] if s] or [0]):.2f} named {rw[2]}")
+    rows = [f"Right texts (the bound: forced over free distance {MAX_RATIO:g}):", "",
+            "| texts | cases | words judged | highest word ratio | 99th percentile | refused by the word check | refused by any check |",
+            "|---|---|---|---|---|---|---|"]
+    for group in ("tuning", "held out"):
+        rs = right.get(group, [])
+        judged = [s for r in rs for s in r[1] if s is not None]
+        if not judged:
+            continue
+        rows.append(f"| {group} | {len(rs)} | {len(judged)} | {max(judged):.2f} | "
+                    f"{np.percentile(judged, 99):.2f} | {sum(r[0] == 'words' for r in rs)} | "
+                    f"{sum(r[0] is not None for r in rs)} |")
+    rows += ["", "| texts | change | cases | refused by the word check | ... naming the changed word | refused by any check | highest word ratio, median |",
+             "|---|---|---|---|---|---|---|"]
+    for group in ("tuning", "held out"):
+        for kind in ("substitution", "near-homophone", "deletion", "insertion"):
+            rs = wrong.get((group, kind), [])
+            if not rs:
+                continue
+            by_words = sum(r[0] == "words" for r, _ in rs)
+            naming = sum(r[0] == "words" and any(w.lower() in n.lower() for n in r[2]) for r, w in rs)
+            anyc = sum(r[0] is not None for r, _ in rs)
+            tops = [max([s for s in r[1] if s is not None] or [np.nan]) for r, _ in rs if r[1]]
+            rows.append(f"| {group} | {kind} | {len(rs)} | {by_words} ({by_words / len(rs):.0%}) | {naming} | "
+                        f"{anyc} ({anyc / len(rs):.0%}) | {statistics.median(tops) if tops else float('nan'):.2f} |")
+    return rows
+
+
+if __name__ == "__main__":
+    print("\n".join(part_italian("--quick" in sys.argv, "--verbose" in sys.argv)))

@@ -1,0 +1,159 @@
+"""A text that does not match its recording by one word: refused, naming the word (English:
+confidence.py's forced-against-free-phone-loop ratio; Italian: synth_confidence.py's forced
+against free template path), never timings made up; `--no-check` takes it anyway. Audio is made
+here with Festival and espeak-ng, or read from the real recordings beside the repository
+(skipped when absent). docs/performance.md ("A text the recording does not say") has the
+measured rates these cases are instances of."""
+
+from __future__ import annotations
+
+import importlib.util
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from animatronic.cli import main
+from animatronic.errors import TimingError
+
+import articulatory
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+import bench_align  # noqa: E402
+
+pytest.importorskip("pocketsphinx")
+soundfile = pytest.importorskip("soundfile")
+needs_festival = pytest.mark.skipif(shutil.which("festival") is None, reason="festival not installed")
+needs_espeak = pytest.mark.skipif(shutil.which("espeak-ng") is None, reason="espeak-ng not installed")
+needs_sox = pytest.mark.skipif(shutil.which("sox") is None, reason="sox not installed (./dev installs it)")
+
+BIRCH = "The birch canoe slid on the smooth planks."
+ROUGH = "The birch canoe slid on the rough planks."
+
+
+def run_cli(capsys, *argv: str) -> tuple[int, str, str]:
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.fixture(scope="module")
+def birch(tmp_path_factory):
+    if shutil.which("festival") is None:
+        pytest.skip("festival not installed")
+    from animatronic.tts.festival import synthesize
+    wav = tmp_path_factory.mktemp("mismatch") / "birch.wav"
+    synthesize(BIRCH, lang="en", wav_path=wav)
+    return wav
+
+
+# ---- English -------------------------------------------------------------------------------------
+@needs_festival
+def test_one_word_replaced_is_one_error_naming_it(birch, tmp_path, capsys):
+    out = tmp_path / "out.csv"
+    code, _, err = run_cli(capsys, "align", str(birch), "--text", BIRCH, "--lang", "en", "-o", str(out))
+    assert code == 0 and err == "" and out.is_file()
+    out.unlink()
+    code, stdout, err = run_cli(capsys, "align", str(birch), "--text", ROUGH, "--lang", "en", "-o", str(out))
+    assert code == 2 and stdout == "" and not out.exists()
+    assert err.count("\n") == 1 and err.startswith(f"error: {birch}: the audio does not seem to say ")
+    assert '"rough" (word 7 of 8)' in err and err.rstrip().endswith("the text does not match the audio")
+
+
+@needs_festival
+def test_no_check_takes_the_text_anyway(birch, tmp_path, capsys):
+    out = tmp_path / "out.csv"
+    code, _, err = run_cli(capsys, "align", str(birch), "--text", ROUGH, "--lang", "en", "--no-check",
+                           "-o", str(out))
+    assert code == 0 and err == ""
+    rows = out.read_text().splitlines()[1:]
+    assert len(rows) > 20 and float(rows[-1].split(",")[1]) == pytest.approx(soundfile.info(birch).duration, abs=0.011)
+    # an alignment that cannot be made at all is still refused: far more words than the audio holds
+    code, _, err = run_cli(capsys, "align", str(birch), "--text", " ".join([BIRCH] * 12), "--lang", "en",
+                           "--no-check", "-o", str(out))
+    assert code == 2 and err.startswith(f"error: {birch}: ")
+
+
+@needs_festival
+def test_word_ratios_separate_right_words_from_the_replaced_one(birch):
+    """The measure itself: every right word's forced-minus-free score per frame is above the
+    bound; the replaced word's below it, and below every right word's."""
+    from animatronic.align import confidence, sphinx
+    from animatronic.align.audio import dithered, load_audio
+    from animatronic.align.english import align_windows
+    from animatronic.align.frontend import pronounce
+    x, _ = load_audio(birch)
+    x = dithered(x)
+    ratios = {}
+    for text in (BIRCH, ROUGH):
+        words = list(pronounce(text, "en").words)
+        dec = sphinx.decoder()
+        aligned = align_windows(x, words, "birch", dec)
+        ratios[text] = dict(zip((words[w[2]].name for w in aligned.words),
+                                confidence.word_llr(dec, x, aligned.words)))
+    right = ratios[BIRCH]
+    assert min(right.values()) > confidence.MIN_LLR, right
+    assert ratios[ROUGH]["rough"] < confidence.MIN_LLR < min(right.values())
+
+
+@needs_espeak
+def test_espeak_voice_right_text_taken_a_word_replaced_refused(tmp_path, capsys):
+    """espeak-ng's clean audio has runs of exact zeros (digital silence): the aligner hears them
+    with -80 dBFS noise in them (before, the right text of some found no alignment at all)."""
+    text = "Four hours of steady work faced us."
+    wav = tmp_path / "espeak.wav"
+    subprocess.run(["espeak-ng", "-v", "en-us", "-w", str(wav), text], check=True)
+    x, _ = soundfile.read(wav)
+    assert np.mean(x == 0) > 0.05           # the digital silence this is about
+    code, _, err = run_cli(capsys, "align", str(wav), "--text", text, "--lang", "en", "-o", str(tmp_path / "o.csv"))
+    assert code == 0, err
+    code, _, err = run_cli(capsys, "align", str(wav), "--text", "Four hours of steady work faced yellow.",
+                           "--lang", "en", "-o", str(tmp_path / "o.csv"))
+    assert code == 2 and '"yellow" (word 7 of 7)' in err and err.count("\n") == 1
+
+
+@articulatory.needs("haskins/F01_B01_S01_R01_N.mat")
+def test_a_real_speaker_one_word_replaced():
+    """The Haskins speaker says the birch sentence: right text taken, "rough" for "smooth" refused."""
+    from animatronic.align import align_audio
+    ref = next(r for r in bench_align.references(articulatory.root()) if r.name.startswith("haskins"))
+    assert ref.text == BIRCH
+    align_audio(ref.audio, ref.text, "en")
+    with pytest.raises(TimingError, match=r'does not seem to say .*"rough" \(word 7 of 8\)'):
+        align_audio(ref.audio, ROUGH, "en")
+    assert align_audio(ref.audio, ROUGH, "en", check=False).phones
+
+
+def test_dither_fills_digital_silence_only():
+    from animatronic.align.audio import DIGITAL_RUN, dithered
+    rng = np.random.default_rng(1)
+    speech = (0.1 * rng.standard_normal(8000)).astype(np.float32)
+    x = np.concatenate([np.zeros(4000, np.float32), speech, np.zeros(DIGITAL_RUN - 1, np.float32), speech])
+    y = dithered(x)
+    assert np.all(y[:4000] != 0) and 5e-5 < np.std(y[:4000]) < 2e-4
+    # speech, and a run of zeros too short to be digital silence (a zero crossing), untouched
+    assert np.array_equal(y[4000:], x[4000:])
+    assert dithered(speech) is not None and np.array_equal(dithered(speech), speech)
+
+
+# ---- Italian (alignment by synthesis) -------------------------------------------------------------
+@needs_festival
+@needs_sox
+def test_italian_one_word_replaced_is_refused_naming_it():
+    spec = importlib.util.spec_from_file_location("bench_align_italian", ROOT / "benchmarks" / "bench_align_italian.py")
+    bench = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = bench
+    spec.loader.exec_module(bench)
+    from animatronic.align.core import align_samples
+    text = "Il sindaco ha promesso di ampliare il parco comunale entro il prossimo marzo."
+    case = bench.make_case(text, 140, pitch_cents=300, snr_db=30)
+    assert align_samples(case.samples, case.rate, text, "it", "rec.wav").phones
+    wrong = text.replace("comunale", "telefono")
+    with pytest.raises(TimingError, match=r'^rec\.wav: the audio does not seem to say "telefono" '
+                                          r'\(word 9 of 13\): the text does not match the audio$'):
+        align_samples(case.samples, case.rate, wrong, "it", "rec.wav")
+    assert align_samples(case.samples, case.rate, wrong, "it", "rec.wav", check=False).phones
