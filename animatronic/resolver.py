@@ -11,7 +11,7 @@ Interface
 the input kinds the caller accepts (the first of them, in `KINDS` order, whose `claims(source)`
 holds is used); every other field is an option, named as on the command line without `--`
 (`lang`, `params`, `model`, `format`, `phoneset`, `fallback`, `tts`, `voice`, `speed`, `wav`,
-`fapu`, `fap_lower_lip`), plus `robot` (a robot file to load against the channels the input
+`no_check`, `fapu`, `fap_lower_lip`), plus `robot` (a robot file to load against the channels the input
 drives; None: no robot) and `named` ("option": messages name `--speed`; "field": they name
 `speed`, the protocol's field, as `serve` and `Head` need). `Request.from_args(args, source,
 kinds, **overrides)` reads the options from argparse.
@@ -99,10 +99,13 @@ class Option:
     choices: tuple[str, ...] | Callable[[], tuple[str, ...]] | None = None
     type: Callable[[str], Any] | None = None
     default: Any = None
+    action: str | None = None          # "store_true": a flag
 
     def add_to(self, parser: "argparse.ArgumentParser") -> None:
         extra: dict[str, Any] = {"default": self.default, "dest": self.dest,
                                  "help": self.help() if callable(self.help) else self.help}
+        if self.action is not None:
+            extra["action"] = self.action
         for key in ("metavar", "choices", "type"):
             value = getattr(self, key)
             if value is not None:
@@ -146,6 +149,9 @@ OPTIONS: dict[str, Option] = {o.dest: o for o in (
     Option("transcript_file", "--text-file", "what AUDIO says, from a UTF-8 file", metavar="FILE"),
     Option("audio", "--audio", "the recording of a word timing file: aligned inside its words' "
            "spans and played in step", metavar="AUDIO"),
+    Option("no_check", "--no-check", "take AUDIO's text (or WORDS' words with their recording) even "
+           "where the scores say the recording does not say it (docs/align.md)", action="store_true",
+           default=False),
     Option("fapu", "--fapu", "the face's FAP units in mm (default: the robot file's, the "
            "parameter file's, else adult averages MNS0=22.3,MW0=52.3)", metavar="MNS0=MM,MW0=MM"),
     Option("fap_lower_lip", "--fap-lower-lip", "lower-lip FAPs from the neutral face (absolute, "
@@ -180,6 +186,7 @@ class Request:
     transcript: str | None = None   # --text: the words of an audio source
     transcript_file: str | None = None
     audio: str | None = None        # --audio: the recording of a word timing file
+    no_check: bool = False          # --no-check: an aligned text's scores not looked at
     robot: str | None = None        # a robot file to load against the input's channels (None: none)
     named: str = "option"           # messages name "option"s (--speed) or protocol "field"s (speed)
 
@@ -474,7 +481,8 @@ def _read_audio(request: Request, ctx: Context) -> Resolved:
         result = recognize_samples(samples, rate, request.lang, request.source, progress=progress,
                                    hint=f"give the words with {request.name('transcript')}")
     else:
-        result = align_samples(samples, rate, text, request.lang, request.source, progress=progress)
+        result = align_samples(samples, rate, text, request.lang, request.source, progress=progress,
+                               check=not request.no_check)
     return _aligned(request, ctx, "audio", result, samples, rate, request.source)
 
 
@@ -499,7 +507,7 @@ def _read_words(request: Request, ctx: Context) -> Resolved:
     from animatronic.align.core import align_words_samples
     samples, rate = load_audio(recording)
     result = align_words_samples(request.source, request.lang, samples, rate, recording,
-                                 progress=_progress(recording, ctx.note))
+                                 progress=_progress(recording, ctx.note), check=not request.no_check)
     return _aligned(request, ctx, "words", result, samples, rate, recording)
 
 
@@ -515,9 +523,10 @@ KINDS: tuple[InputKind, ...] = (
     InputKind("fap", "FILE.fap", ("lang", "params", "fapu", "fap_lower_lip", "wav"), _claims_fap,
               _read_fap),
     InputKind("trajectory", "TRAJ.csv", ("wav",), is_trajectory_csv, _read_trajectory),
-    InputKind("audio", "AUDIO", ("lang", "params", "fallback", "transcript", "transcript_file"),
+    InputKind("audio", "AUDIO", ("lang", "params", "fallback", "transcript", "transcript_file", "no_check"),
               _claims_audio, _read_audio),
-    InputKind("words", "WORDS", ("lang", "params", "fallback", "audio", "wav"), _claims_words, _read_words),
+    InputKind("words", "WORDS", ("lang", "params", "fallback", "audio", "wav", "no_check"), _claims_words,
+              _read_words),
     InputKind("timings", "TIMINGS", ("lang", "params", "format", "phoneset", "fallback", "wav"),
               _is_file, _read_timings),
     InputKind("text", "TEXT", ("lang", "params", "fallback", "tts", "voice", "speed"),

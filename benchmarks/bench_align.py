@@ -1,6 +1,6 @@
 """Alignment benchmark: phone boundaries of `animatronic align` against reference labels, and its speed.
 
-    python3 benchmarks/bench_align.py [--parts real,words,speed] [--verbose]
+    python3 benchmarks/bench_align.py [--parts real,words,robot,speed,mismatch] [--verbose]
 
 Parts:
 
@@ -24,6 +24,9 @@ Parts:
 - `speed`: `animatronic align REC.wav --text ...` from the command line (a new process: imports
   and model load included) on about 10 s of speech (the MOCHA recording repeated), seconds of
   audio per second of wall clock; beside it, the baseline `python -c "import numpy"` start-up.
+
+- `mismatch`: texts that are not what the recording says, by one word (benchmarks/
+  bench_align_mismatch.py, English and Italian; not in the default run: it takes minutes).
 
 Markdown tables on stdout (for docs/performance.md), progress on stderr.
 """
@@ -492,6 +495,11 @@ def main() -> int:
         print("\n".join(part_robot(args.heads.split(","), args.verbose)) + "\n")
     if "speed" in parts:
         print("\n".join(part_speed()) + "\n")
+    if "mismatch" in parts:
+        import bench_align_mismatch
+        import bench_align_mismatch_it
+        print("\n".join(bench_align_mismatch.part_english(False, args.verbose)) + "\n")
+        print("\n".join(bench_align_mismatch_it.part_italian(False, args.verbose)) + "\n")
     return 0
 
 
