@@ -1,6 +1,6 @@
 """Italian alignment by synthesis, measured on audio with known phone timings it did not make.
 
-    python benchmarks/bench_align_italian.py [--quick] [--cases tune|held-out|all] [--no-baseline]
+    python benchmarks/bench_align_italian.py [--quick] [--cases tune|held-out|all|bilabial] [--no-baseline] [--snr DB]
     python benchmarks/bench_align_italian.py --steps | --robustness | --mismatch
 
 No labelled Italian recordings are public, so each case is built here: Festival's `lp_diphone`
@@ -14,7 +14,9 @@ and the known phone times are carried through the same resampling and piecewise-
 The aligner gets the audio and the text, never the truth.
 
 Printed per case set: phone boundaries within 20 ms of the truth (and 40 ms), the median error,
-bilabials found (the reference /p b m/ midpoint inside a produced /p b m/), and the speed as a
+bilabials found (the reference /p b m/ midpoint inside a produced /p b m/) with the closest call
+(the smallest distance of a reference midpoint inside its produced bilabial from that one's
+nearer edge; negative: a miss), and the speed as a
 multiple of real time (audio seconds / seconds aligning, template synthesis included), beside the
 same numbers for the plain MFCC DTW baseline (13 MFCCs, mean-normalised, 10 ms frames,
 symmetric DTW, no refinement). The texts are split into those the method was tuned on and those held out; each
@@ -54,6 +56,15 @@ HELD_OUT_TEXTS = [
     "Per cena abbiamo preparato una zuppa di pomodoro e basilico.",
     "Il treno per Milano parte dal binario nove alle sette precise.",
     "Mia nonna mi racconta sempre storie bellissime sul passato.",
+]
+#: Texts rich in bilabials (initial, intervocalic, after consonants, the clusters mb mp mbr mpr,
+#: the geminates pp bb mm), written after the bilabial floor was fixed and measured once.
+BILABIAL_TEXTS = [
+    "Il babbo ha comprato un ombrello blu per la bimba, perché a febbraio piove sempre.",
+    "Pippo e Beppe hanno appena preso un cappello bianco e un impermeabile marrone.",
+    "Mamma mia, il tempo cambia in fretta: stamattina sembrava estate, adesso piove a dirotto.",
+    "Abbiamo mangiato un panino col prosciutto e bevuto una birra ambrata sul prato.",
+    "Il mio compagno di banco ama i numeri primi e risolve problemi complicati senza sbagliare.",
 ]
 TEST_VOICE = "lp_diphone"
 BILABIALS = frozenset({"p", "b", "m"})
@@ -158,11 +169,14 @@ def score(truth: list[Segment], found: list[Segment]) -> dict[str, float]:
     matched = _match(truth, found)
     err = np.abs(np.array([t.end - f.end for t, f in zip(truth[:-1], matched[:-1])]))
     bilabial = [s for s in truth if s.label in BILABIALS]
-    found_b = 0
+    produced = [f for f in found if f.label in BILABIALS]
+    found_b, margins = 0, []
     for s in bilabial:
         mid = 0.5 * (s.start + s.end)
-        found_b += any(f.label in BILABIALS and f.start <= mid < f.end for f in found)
-    return {"errors": err, "bilabials": len(bilabial), "found": found_b}
+        found_b += any(f.start <= mid < f.end for f in produced)
+        # how far inside a produced bilabial the midpoint is (negative: outside every one)
+        margins.append(max((min(mid - f.start, f.end - mid) for f in produced), default=-np.inf))
+    return {"errors": err, "bilabials": len(bilabial), "found": found_b, "margins": np.array(margins)}
 
 
 def _match(truth: list[Segment], found: list[Segment]) -> list[Segment]:
@@ -203,7 +217,7 @@ def plain_mfcc_dtw(samples: np.ndarray, rate: int, text: str, lang: str = "it"
 
 
 def run(cases: list[Case], aligner) -> dict[str, float]:
-    errors, bil, found, audio, spent = [], 0, 0, 0.0, 0.0
+    errors, margins, bil, found, audio, spent = [], [], 0, 0, 0.0, 0.0
     for c in cases:
         t0 = time.perf_counter()
         segs, _words = aligner(c.samples, c.rate, c.text, "it")
@@ -211,12 +225,14 @@ def run(cases: list[Case], aligner) -> dict[str, float]:
         audio += len(c.samples) / c.rate
         s = score(c.truth, segs)
         errors.append(s["errors"])
+        margins.append(s["margins"])
         bil += s["bilabials"]
         found += s["found"]
     e = np.concatenate(errors)
     return {"within20": float((e <= 0.020).mean()), "within40": float((e <= 0.040).mean()),
             "median_ms": float(np.median(e) * 1000), "bilabials": bil, "found": found,
-            "speed": audio / spent, "boundaries": len(e)}
+            "speed": audio / spent, "boundaries": len(e),
+            "closest_ms": float(np.concatenate(margins).min() * 1000)}
 
 
 def build(texts: list[str], first_seed: int, per_text: int = 2, snr_db: float = 20.0) -> list[Case]:
@@ -232,8 +248,8 @@ def build(texts: list[str], first_seed: int, per_text: int = 2, snr_db: float = 
 
 def _line(name: str, r: dict[str, float]) -> str:
     return (f"  {name:22s} {100 * r['within20']:5.1f} % within 20 ms ({100 * r['within40']:5.1f} % "
-            f"within 40 ms), median {r['median_ms']:4.1f} ms, bilabials {r['found']}/{r['bilabials']}, "
-            f"{r['speed']:5.1f}x real time  [{r['boundaries']} boundaries]")
+            f"within 40 ms), median {r['median_ms']:4.1f} ms, bilabials {r['found']}/{r['bilabials']} "
+            f"(closest {r['closest_ms']:5.1f} ms), {r['speed']:5.1f}x real time  [{r['boundaries']} boundaries]")
 
 
 def speed_10s(runs: int = 3) -> dict[str, float]:
@@ -282,6 +298,9 @@ def steps(cases: list[Case]) -> None:
          [(synth_refine, "closures_after_pauses", lambda edges, *a, **k: edges)]),
         ("refinement without the geminate split",
          [(synth_refine, "split_geminates", lambda edges, *a, **k: edges)]),
+        ("refinement without the bilabial floor",
+         [(synth_refine, "bilabial_floors",
+           lambda labels, *a, **k: np.full(len(labels), synth_refine.MIN_FRAMES))]),
         ("no slope constraint (symmetric2 steps)", [(synth_path, "symmetricP2", dtw.symmetric2)]),
         ("slope constraint P=1 (local rate 1/2-2)", [(synth_path, "symmetricP2", dtw.symmetricP1)]),
     ]
@@ -411,7 +430,9 @@ def mismatch(cases: list[Case]) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--cases", choices=["tune", "held-out", "all"], default="all")
+    p.add_argument("--cases", choices=["tune", "held-out", "all", "bilabial"], default="all",
+                   help="all: the tuned-on and held-out texts; bilabial: the bilabial-rich held-out texts")
+    p.add_argument("--snr", type=float, default=20.0, help="the noise's SNR in dB (default 20)")
     p.add_argument("--quick", action="store_true", help="one text per set")
     p.add_argument("--no-baseline", action="store_true")
     p.add_argument("--steps", action="store_true",
@@ -428,7 +449,7 @@ def main(argv: list[str] | None = None) -> int:
                 mismatch(build(texts, seed, per_text=1, snr_db=snr))
         return 0
     if args.steps:
-        steps(build(TUNE_TEXTS, 100))
+        steps(build(TUNE_TEXTS, 100, snr_db=args.snr))
         return 0
     if args.robustness:
         robustness(build(TUNE_TEXTS, 100, per_text=1))
@@ -440,9 +461,11 @@ def main(argv: list[str] | None = None) -> int:
         sets.append(("tuned-on texts", TUNE_TEXTS, 100))
     if args.cases in ("held-out", "all"):
         sets.append(("held-out texts", HELD_OUT_TEXTS, 200))
+    if args.cases == "bilabial":
+        sets.append(("bilabial-rich held-out texts", BILABIAL_TEXTS, 400))
     for name, texts, seed in sets:
-        cases = build(texts[:1] if args.quick else texts, seed)
-        print(f"{name} ({len(cases)} cases, voice {TEST_VOICE}, pitch-shifted, warped, 20 dB SNR):")
+        cases = build(texts[:1] if args.quick else texts, seed, snr_db=args.snr)
+        print(f"{name} ({len(cases)} cases, voice {TEST_VOICE}, pitch-shifted, warped, {args.snr:g} dB SNR):")
         print(_line("align_by_synthesis", run(cases, align_by_synthesis)))
         if not args.no_baseline:
             print(_line("plain MFCC DTW", run(cases, plain_mfcc_dtw)))

@@ -31,6 +31,11 @@ BAND = 0.020         # s a phone may move beyond where the path put it
 TEMPLATE_WEIGHT = 1.0
 VAR_FLOOR = 0.05     # of the unit variance the features are normalised to
 VOICELESS_CLOSURES = frozenset({"p", "t", "k", "ts", "tS", "ch"})   # Italian and English sets
+BILABIALS = frozenset({"p", "b", "m", "em"})                       # Italian and English sets
+#: A bilabial lasts at least this share of its template duration at the global rate: the fine
+#: path's slope constraint allows no stretch faster than 3/2 of the global rate, so a bilabial
+#: the refinement makes shorter than 2/3 of the template's comes from the models, not the rate.
+BILABIAL_SHARE = 2.0 / 3.0
 OUTSIDE = 1e6        # cost of a state outside its band (finite: the library sums costs)
 
 # Steps (frame, state): stay in the state, or advance one state; weight 1 each.
@@ -76,12 +81,15 @@ def neg_log_likelihood(feats: np.ndarray, mean: np.ndarray, var: np.ndarray) -> 
 
 
 def viterbi_edges(feats: np.ndarray, hop: float, edges: np.ndarray, phone_types: np.ndarray,
-                  mean: np.ndarray, var: np.ndarray, duration: float) -> np.ndarray:
-    """The phone edges (s) of the best left-to-right path through the phone sequence."""
+                  mean: np.ndarray, var: np.ndarray, duration: float,
+                  min_frames: np.ndarray | None = None) -> np.ndarray:
+    """The phone edges (s) of the best left-to-right path through the phone sequence; phone k's
+    states last at least `min_frames[k]` frames each (MIN_FRAMES by default)."""
     n = len(phone_types)
-    per_phone = STATES * MIN_FRAMES
-    phone_of = np.repeat(np.arange(n), per_phone)
-    half = np.tile(np.repeat(np.arange(STATES), MIN_FRAMES), n)
+    repeats = np.full(n, MIN_FRAMES) if min_frames is None else np.maximum(min_frames, MIN_FRAMES)
+    # each state is a chain of `repeats` sub-states that must each be visited: its minimum length
+    phone_of = np.repeat(np.arange(n), STATES * repeats)
+    half = np.concatenate([np.repeat(np.arange(STATES), r) for r in repeats])
     cost = neg_log_likelihood(feats, mean, var)[phone_types[phone_of] * STATES + half].T
     t = frame_time(np.arange(len(feats)), hop)
     inside = (t[:, None] >= edges[phone_of][None, :] - BAND) & (t[:, None] <= edges[phone_of + 1][None, :] + BAND)
@@ -129,6 +137,18 @@ def closures_after_pauses(edges: np.ndarray, labels: list[str], template_edges: 
     return edges
 
 
+def bilabial_floors(labels: list[str], template_edges: np.ndarray, rate: float,
+                    hop: float) -> np.ndarray:
+    """Frames per state of each phone: MIN_FRAMES, and for a bilabial enough that the phone lasts
+    BILABIAL_SHARE of its template duration at `rate` recording seconds per template second."""
+    floors = np.full(len(labels), MIN_FRAMES)
+    for k, label in enumerate(labels):
+        if label in BILABIALS:
+            seconds = BILABIAL_SHARE * (template_edges[k + 1] - template_edges[k]) * rate
+            floors[k] = max(MIN_FRAMES, int(np.ceil(seconds / (STATES * hop))))
+    return floors
+
+
 def refine(edges: np.ndarray, labels: list[str], target: np.ndarray, target_hop: float,
            template: np.ndarray, template_edges: np.ndarray, template_hop: float,
            duration: float, silence: str) -> np.ndarray:
@@ -143,6 +163,9 @@ def refine(edges: np.ndarray, labels: list[str], target: np.ndarray, target_hop:
     if len(target) < len(labels) * STATES * MIN_FRAMES:
         return split_geminates(edges, labels, template_edges)   # too fast for the models' minimum
     mean, var, _seen = fit_models(pools, n_models)
-    new = viterbi_edges(target, target_hop, edges, phone_types, mean, var, duration)
+    floors = bilabial_floors(labels, template_edges, target_hop / template_hop, target_hop)
+    if (STATES * floors).sum() > len(target):
+        floors = None
+    new = viterbi_edges(target, target_hop, edges, phone_types, mean, var, duration, floors)
     new = closures_after_pauses(new, labels, template_edges, target_hop / template_hop, silence)
     return split_geminates(new, labels, template_edges)
