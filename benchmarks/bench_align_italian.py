@@ -217,10 +217,16 @@ def plain_mfcc_dtw(samples: np.ndarray, rate: int, text: str, lang: str = "it"
 
 
 def run(cases: list[Case], aligner) -> dict[str, float]:
-    errors, margins, bil, found, audio, spent = [], [], 0, 0, 0.0, 0.0
+    from animatronic.errors import TimingError
+
+    errors, margins, bil, found, audio, spent, refused = [], [], 0, 0, 0.0, 0.0, []
     for c in cases:
         t0 = time.perf_counter()
-        segs, _words = aligner(c.samples, c.rate, c.text, "it")
+        try:
+            segs, _words = aligner(c.samples, c.rate, c.text, "it")
+        except TimingError as e:      # a right text refused (in heavy noise): counted, said why
+            refused.append(f"{c.text[:40]}...: {e}")
+            continue
         spent += time.perf_counter() - t0
         audio += len(c.samples) / c.rate
         s = score(c.truth, segs)
@@ -228,11 +234,13 @@ def run(cases: list[Case], aligner) -> dict[str, float]:
         margins.append(s["margins"])
         bil += s["bilabials"]
         found += s["found"]
+    if not errors:
+        raise TimingError(refused[0])     # every case refused: the variant is, as a whole
     e = np.concatenate(errors)
     return {"within20": float((e <= 0.020).mean()), "within40": float((e <= 0.040).mean()),
             "median_ms": float(np.median(e) * 1000), "bilabials": bil, "found": found,
             "speed": audio / spent, "boundaries": len(e),
-            "closest_ms": float(np.concatenate(margins).min() * 1000)}
+            "closest_ms": float(np.concatenate(margins).min() * 1000), "refused": refused}
 
 
 def build(texts: list[str], first_seed: int, per_text: int = 2, snr_db: float = 20.0) -> list[Case]:
@@ -249,7 +257,8 @@ def build(texts: list[str], first_seed: int, per_text: int = 2, snr_db: float = 
 def _line(name: str, r: dict[str, float]) -> str:
     return (f"  {name:22s} {100 * r['within20']:5.1f} % within 20 ms ({100 * r['within40']:5.1f} % "
             f"within 40 ms), median {r['median_ms']:4.1f} ms, bilabials {r['found']}/{r['bilabials']} "
-            f"(closest {r['closest_ms']:5.1f} ms), {r['speed']:5.1f}x real time  [{r['boundaries']} boundaries]")
+            f"(closest {r['closest_ms']:5.1f} ms), {r['speed']:5.1f}x real time  [{r['boundaries']} boundaries]"
+            + "".join(f"\n    refused: {why}" for why in r.get("refused", [])))
 
 
 def speed_10s(runs: int = 3) -> dict[str, float]:

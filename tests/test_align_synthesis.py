@@ -169,3 +169,47 @@ def test_a_long_recording_is_aligned_in_chunks_cut_at_pauses(bench) -> None:
     errors = bench.score(long_case.truth, phones)["errors"]
     assert (errors <= 0.020).mean() >= 0.80          # measured 89 %
     assert errors.max() <= 0.080                     # measured 71 ms
+
+
+# ---- the bilabial floor (synth_refine.bilabial_floors): a /p b m/ is never refined too short ------
+def test_bilabial_floors_are_two_thirds_of_the_template_duration_at_the_rate() -> None:
+    from animatronic.align import synth_refine as R
+    labels = ["#", "a", "m", "a", "p", "p", "a", "#"]
+    template_edges = np.array([0.0, 0.2, 0.3, 0.36, 0.45, 0.48, 0.53, 0.6, 0.8])
+    floors = R.bilabial_floors(labels, template_edges, rate=1.2, hop=0.005)
+    # m: 2/3 * 60 ms * 1.2 = 48 ms, two states of 4.8 -> 5 frames; p: 24 ms -> 3; p: 40 ms -> 4
+    assert floors.tolist() == [R.MIN_FRAMES, R.MIN_FRAMES, 5, R.MIN_FRAMES, 3, 4, R.MIN_FRAMES, R.MIN_FRAMES]
+
+
+def test_the_viterbi_pass_keeps_a_phone_as_long_as_its_floor() -> None:
+    """Frames that look like /m/ for 20 ms only: without a floor the refined /m/ is those 20 ms;
+    with a floor of 5 frames per state it lasts 50 ms, taken from the neighbours the models
+    find least unlike it."""
+    from animatronic.align import synth_refine as R
+    hop = 0.005
+    feats = np.zeros((60, 1))
+    feats[28:32] = 3.0                                     # the /m/-like frames
+    duration = 60 * hop + 0.02
+    t28 = 28 * hop + 0.0125 - hop / 2                      # where frame 28 starts
+    edges = np.array([0.0, t28, t28 + 4 * hop, duration])   # the path's placement
+    types = np.array([0, 1, 0])                             # a m a
+    mean = np.array([[0.0], [0.0], [3.0], [3.0]])           # a: both halves 0; m: both 3
+    var = np.full((4, 1), 0.5)
+    plain = R.viterbi_edges(feats, hop, edges, types, mean, var, duration)
+    assert plain[2] - plain[1] == pytest.approx(4 * hop)
+    floored = R.viterbi_edges(feats, hop, edges, types, mean, var, duration, np.array([2, 5, 2]))
+    assert floored[2] - floored[1] == pytest.approx(10 * hop)
+    assert floored[1] <= plain[1] and floored[2] >= plain[2]  # it grew over the /m/-like frames
+
+
+def test_the_m_of_pomeriggi_is_found(bench) -> None:
+    """The benchmark's tuned-on case whose /m/ of "pomeriggi" (50 ms) the refinement made 35 ms,
+    placed 29 ms late: its midpoint fell outside. With the floor every bilabial of the case is
+    found (docs/performance.md, "Alignment, Italian")."""
+    from animatronic.align.synthesis import align_by_synthesis
+    case = bench.build([bench.TUNE_TEXTS[3]], 130)[1]      # the second case of that text, pitch down
+    phones, _words = align_by_synthesis(case.samples, case.rate, case.text, "it")
+    result = bench.score(case.truth, phones)
+    assert result["bilabials"] == 8                  # p m, p, p m, p m, p
+    assert result["found"] == result["bilabials"]
+    assert (result["errors"] <= 0.020).mean() >= 0.80

@@ -145,7 +145,8 @@ def bilabial_floors(labels: list[str], template_edges: np.ndarray, rate: float,
     for k, label in enumerate(labels):
         if label in BILABIALS:
             seconds = BILABIAL_SHARE * (template_edges[k + 1] - template_edges[k]) * rate
-            floors[k] = max(MIN_FRAMES, int(np.ceil(seconds / (STATES * hop))))
+            # whole frames, rounded up (less a hair: 4.0000000001 frames is 4)
+            floors[k] = max(MIN_FRAMES, int(np.ceil(seconds / (STATES * hop) - 1e-6)))
     return floors
 
 
