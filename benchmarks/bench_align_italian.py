@@ -307,6 +307,8 @@ def steps(cases: list[Case]) -> None:
          [(synth_refine, "closures_after_pauses", lambda edges, *a, **k: edges)]),
         ("refinement without the geminate split",
          [(synth_refine, "split_geminates", lambda edges, *a, **k: edges)]),
+        ("refinement without the release at the speech onset",
+         [(synth_refine.Envelope, "speech_onset", lambda self, near, *a: near)]),
         ("refinement without the bilabial floor",
          [(synth_refine, "bilabial_floors",
            lambda labels, *a, **k: np.full(len(labels), synth_refine.MIN_FRAMES))]),

@@ -15,6 +15,7 @@ import numpy as np
 from python_speech_features import fbank
 from scipy.fft import dct
 from scipy.ndimage import correlate1d
+from scipy.signal import butter, oaconvolve, sosfiltfilt
 
 HOP = 0.005          # s between frames: 20 ms accuracy needs a grid finer than 10 ms
 WINDOW = 0.025       # s per analysis window
@@ -22,6 +23,12 @@ BANDS = 26
 CEPSTRA = 13
 DELTA_SPAN = 2       # frames either side in the delta regression
 FLOOR = 1e-10        # power floor before the log (digital silence)
+#: The level envelope (where a stop's release after a pause is, synth_refine): above the voice
+#: bar and low-frequency rumble, a window short enough for a few ms, long enough to span a
+#: voice period of 125 Hz, a value every millisecond.
+ENVELOPE_LOW_HZ = 300.0
+ENVELOPE_WINDOW = 0.008
+ENVELOPE_STEP = 0.001
 
 
 def frame_time(i: np.ndarray | int, hop: float = HOP) -> np.ndarray | float:
@@ -44,6 +51,18 @@ def mel_power(samples: np.ndarray, rate: int, top_hz: float, hop: float = HOP) -
     power, _energy = fbank(samples, rate, winlen=WINDOW, winstep=step, nfilt=BANDS, nfft=nfft,
                            lowfreq=0, highfreq=top_hz)
     return np.maximum(power, FLOOR)
+
+
+def envelope(samples: np.ndarray, rate: int) -> np.ndarray:
+    """The level (dB) of `samples` above ENVELOPE_LOW_HZ, one value every ENVELOPE_STEP seconds
+    (value k: the Hann window centred at k * ENVELOPE_STEP); zero-phase filtering, so no delay."""
+    high = sosfiltfilt(butter(2, ENVELOPE_LOW_HZ, btype="highpass", fs=rate, output="sos"),
+                       np.asarray(samples, dtype=np.float64))
+    window = np.hanning(max(3, int(round(ENVELOPE_WINDOW * rate))))
+    power = oaconvolve(high ** 2, window / window.sum(), mode="same")
+    step = ENVELOPE_STEP * rate
+    picks = np.minimum(np.round(np.arange(int(len(power) / step)) * step).astype(int), len(power) - 1)
+    return 10 * np.log10(np.maximum(power[picks], FLOOR))
 
 
 def with_noise_of(template: np.ndarray, target: np.ndarray) -> np.ndarray:

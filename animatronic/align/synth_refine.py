@@ -124,17 +124,47 @@ def split_geminates(edges: np.ndarray, labels: list[str], template_edges: np.nda
 
 
 def closures_after_pauses(edges: np.ndarray, labels: list[str], template_edges: np.ndarray,
-                          rate: float, silence: str) -> np.ndarray:
+                          rate: float, silence: str, envelope: "Envelope | None" = None) -> np.ndarray:
     """A voiceless stop after a pause starts its template length (at `rate` recording seconds per
     template second) before its release: silence and closure look the same, so the models put
     the boundary anywhere in the silence (measured late by 30 ms on average), and the release
-    is what the recording shows."""
+    is what the recording shows. With the recording's `envelope`, the release itself is put
+    where the speech after the pause starts (speech_onset): the spectra cannot place it when the
+    path is further off than the refinement's band, since closure and pause are one silence."""
     edges = edges.copy()
     for i in range(1, len(labels)):
         if labels[i - 1] == silence and labels[i] in VOICELESS_CLOSURES:
+            if envelope is not None and i + 2 < len(edges):
+                edges[i + 1] = envelope.speech_onset(edges[i + 1], edges[i - 1],
+                                                     edges[i + 2] - STATES * MIN_FRAMES * HOP)
             closure = (template_edges[i + 1] - template_edges[i]) * rate
             edges[i] = max(edges[i + 1] - closure, edges[i - 1] + STATES * MIN_FRAMES * HOP)
     return edges
+
+
+class Envelope:
+    """The recording's level in dB every `step` seconds (a short window: the time of a release
+    to a few ms), and what counts as speech in it: over half-way in dB from the noise floor
+    (5th percentile) to the loud frames (95th), as synthesis._check_pauses counts it."""
+
+    def __init__(self, level: np.ndarray, step: float) -> None:
+        self.level, self.step = level, step
+        floor, loud = np.percentile(level, [5, 95])
+        self.speech = level > 0.5 * (floor + loud)
+
+    def speech_onset(self, near: float, earliest: float, latest: float) -> float:
+        """Where the stretch of speech that holds `near` starts (no earlier than `earliest`), or
+        if `near` is in silence, where the next speech starts (no later than `latest`); `near`
+        itself when there is none."""
+        k = int(np.clip(round(near / self.step), 0, len(self.speech) - 1))
+        lo = max(int(np.ceil(earliest / self.step)), 0)
+        hi = min(int(latest / self.step), len(self.speech) - 1)
+        if self.speech[k]:
+            while k > lo and self.speech[k - 1]:
+                k -= 1
+            return k * self.step if k > lo else near
+        ahead = np.nonzero(self.speech[k:hi + 1])[0]
+        return (k + ahead[0]) * self.step if len(ahead) else near
 
 
 def bilabial_floors(labels: list[str], template_edges: np.ndarray, rate: float,
@@ -152,7 +182,7 @@ def bilabial_floors(labels: list[str], template_edges: np.ndarray, rate: float,
 
 def refine(edges: np.ndarray, labels: list[str], target: np.ndarray, target_hop: float,
            template: np.ndarray, template_edges: np.ndarray, template_hop: float,
-           duration: float, silence: str) -> np.ndarray:
+           duration: float, silence: str, envelope: Envelope | None = None) -> np.ndarray:
     """The refined phone edges (s) of the recording whose model features are `target` (frames
     every `target_hop` s), from the path's `edges`, with the template's features and exact edges."""
     types = {label: k for k, label in enumerate(dict.fromkeys(labels))}
@@ -168,5 +198,6 @@ def refine(edges: np.ndarray, labels: list[str], target: np.ndarray, target_hop:
     if (STATES * floors).sum() > len(target):
         floors = None
     new = viterbi_edges(target, target_hop, edges, phone_types, mean, var, duration, floors)
-    new = closures_after_pauses(new, labels, template_edges, target_hop / template_hop, silence)
+    new = closures_after_pauses(new, labels, template_edges, target_hop / template_hop, silence,
+                                envelope)
     return split_geminates(new, labels, template_edges)

@@ -127,9 +127,10 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
     report(0.7)
     inner = _recording_time(template_edges[1:-1], template_hop, fine.mapped, target_hop)
     edges = np.concatenate([[0.0], np.clip(inner, 0.0, duration), [duration]])
+    envelope = synth_refine.Envelope(F.envelope(samples, rate), F.ENVELOPE_STEP)
     edges = synth_refine.refine(edges, labels, F.model_features(target_power), target_hop,
                                 F.model_features(template_power), template_edges, template_hop,
-                                duration, silence)
+                                duration, silence, envelope)
     _check_pauses(edges, labels, silence, target_power, target_hop)
     report(1.0)
     phones = [Segment(label, float(edges[i]), float(edges[i + 1])) for i, label in enumerate(labels)]
