@@ -1,6 +1,6 @@
 """Italian alignment by synthesis, measured on audio with known phone timings it did not make.
 
-    python benchmarks/bench_align_italian.py [--quick] [--cases tune|held-out|all|bilabial] [--no-baseline] [--snr DB]
+    python benchmarks/bench_align_italian.py [--quick] [--cases tune|held-out|all|bilabial|bilabial-2] [--no-baseline] [--snr DB]
     python benchmarks/bench_align_italian.py --steps | --robustness | --mismatch
 
 No labelled Italian recordings are public, so each case is built here: Festival's `lp_diphone`
@@ -58,13 +58,24 @@ HELD_OUT_TEXTS = [
     "Mia nonna mi racconta sempre storie bellissime sul passato.",
 ]
 #: Texts rich in bilabials (initial, intervocalic, after consonants, the clusters mb mp mbr mpr,
-#: the geminates pp bb mm), written after the bilabial floor was fixed and measured once.
+#: the geminates pp bb mm), written after the bilabial floor was fixed. Measured once with it,
+#: they showed the /p/ after a pause as the weak point (the release step came after), so they
+#: are held out for the floor only; BILABIAL_TEXTS_2 were written after both steps.
 BILABIAL_TEXTS = [
     "Il babbo ha comprato un ombrello blu per la bimba, perché a febbraio piove sempre.",
     "Pippo e Beppe hanno appena preso un cappello bianco e un impermeabile marrone.",
     "Mamma mia, il tempo cambia in fretta: stamattina sembrava estate, adesso piove a dirotto.",
     "Abbiamo mangiato un panino col prosciutto e bevuto una birra ambrata sul prato.",
     "Il mio compagno di banco ama i numeri primi e risolve problemi complicati senza sbagliare.",
+]
+#: Bilabial-rich again, with /p b/ after pauses (initial, after commas): written after the method
+#: was fixed, measured once.
+BILABIAL_TEXTS_2 = [
+    "Papà, passami il burro e la marmellata, per piacere.",
+    "Bruno ha imparato a ballare il mambo in un bel locale sopra il porto.",
+    "Prima di partire, Bianca compra sempre pomodori, pesche e un pezzo di pecorino.",
+    "Il campanile del paese batte le ore, mentre i bambini giocano a palla nel prato.",
+    "Ogni mattina Paolo porta il cane a spasso lungo il fiume, poi beve un cappuccino.",
 ]
 TEST_VOICE = "lp_diphone"
 BILABIALS = frozenset({"p", "b", "m"})
@@ -441,8 +452,9 @@ def mismatch(cases: list[Case]) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--cases", choices=["tune", "held-out", "all", "bilabial"], default="all",
-                   help="all: the tuned-on and held-out texts; bilabial: the bilabial-rich held-out texts")
+    p.add_argument("--cases", choices=["tune", "held-out", "all", "bilabial", "bilabial-2"],
+                   default="all", help="all: the tuned-on and held-out texts; bilabial, bilabial-2: "
+                   "the bilabial-rich held-out sets")
     p.add_argument("--snr", type=float, default=20.0, help="the noise's SNR in dB (default 20)")
     p.add_argument("--quick", action="store_true", help="one text per set")
     p.add_argument("--no-baseline", action="store_true")
@@ -474,6 +486,8 @@ def main(argv: list[str] | None = None) -> int:
         sets.append(("held-out texts", HELD_OUT_TEXTS, 200))
     if args.cases == "bilabial":
         sets.append(("bilabial-rich held-out texts", BILABIAL_TEXTS, 400))
+    if args.cases == "bilabial-2":
+        sets.append(("bilabial-rich held-out texts, second set", BILABIAL_TEXTS_2, 600))
     for name, texts, seed in sets:
         cases = build(texts[:1] if args.quick else texts, seed, snr_db=args.snr)
         print(f"{name} ({len(cases)} cases, voice {TEST_VOICE}, pitch-shifted, warped, {args.snr:g} dB SNR):")

@@ -213,3 +213,52 @@ def test_the_m_of_pomeriggi_is_found(bench) -> None:
     assert result["bilabials"] == 8                  # p m, p, p m, p m, p
     assert result["found"] == result["bilabials"]
     assert (result["errors"] <= 0.020).mean() >= 0.80
+
+
+# ---- a voiceless stop after a pause: released where the speech starts ---------------------------
+def envelope_with_speech_from(start: float, end: float, step: float = 0.001):
+    from animatronic.align import synth_refine as R
+    level = np.full(int(1.0 / step), -60.0)                # noise floor
+    level[int(start / step):int(end / step)] = -20.0       # speech
+    return R.Envelope(level, step)
+
+
+def test_the_speech_onset_is_found_forward_from_silence_and_back_within_speech() -> None:
+    env = envelope_with_speech_from(0.365, 0.8)
+    assert env.speech_onset(0.290, 0.0, 0.5) == pytest.approx(0.365)   # in the silence: ahead
+    assert env.speech_onset(0.420, 0.2, 0.5) == pytest.approx(0.365)   # in the speech: back
+    assert env.speech_onset(0.290, 0.0, 0.35) == 0.290                 # none before `latest`
+    assert env.speech_onset(0.420, 0.4, 0.5) == 0.420                  # speech from `earliest` on
+
+
+def test_a_p_after_a_pause_is_released_at_the_speech_onset() -> None:
+    """The path left the release of an utterance-initial /p/ 75 ms early, in the silence (the
+    models cannot tell pause from closure): it goes to where the speech starts, and the closure
+    starts its template length before, at the recording's rate."""
+    from animatronic.align import synth_refine as R
+    labels = ["#", "p", "i1", "p", "o", "#"]
+    edges = np.array([0.0, 0.20, 0.29, 0.43, 0.48, 0.57, 1.0])
+    template_edges = np.array([0.0, 0.25, 0.33, 0.40, 0.46, 0.55, 0.9])
+    env = envelope_with_speech_from(0.365, 0.8)
+    moved = R.closures_after_pauses(edges, labels, template_edges, 1.25, "#", env)
+    assert moved[2] == pytest.approx(0.365)
+    assert moved[1] == pytest.approx(0.365 - 0.08 * 1.25)
+    assert np.array_equal(moved[3:], edges[3:])           # the /p/ inside the word is left alone
+    kept = R.closures_after_pauses(edges, labels, template_edges, 1.25, "#")
+    assert kept[2] == 0.29                                 # no envelope: the release as it was
+
+
+def test_the_level_envelope_places_an_onset_to_a_few_ms() -> None:
+    """A 1 kHz tone from 0.300 s after faint noise: the envelope (zero-phase, 8 ms window, every
+    1 ms) crosses into speech within 5 ms of the onset; a 100 Hz hum (below its 300 Hz) is not
+    speech."""
+    from animatronic.align import synth_features as F
+    from animatronic.align import synth_refine as R
+    rate = 16000
+    t = np.arange(int(0.6 * rate)) / rate
+    x = 1e-3 * np.random.default_rng(0).standard_normal(len(t)) + 0.3 * np.sin(2 * np.pi * 100 * t)
+    x[int(0.3 * rate):] += 0.3 * np.sin(2 * np.pi * 1000 * t[int(0.3 * rate):])
+    level = F.envelope(x, rate)
+    assert len(level) == 600
+    onset = R.Envelope(level, F.ENVELOPE_STEP).speech_onset(0.1, 0.0, 0.5)
+    assert abs(onset - 0.300) <= 0.005
