@@ -262,3 +262,20 @@ def test_the_level_envelope_places_an_onset_to_a_few_ms() -> None:
     assert len(level) == 600
     onset = R.Envelope(level, F.ENVELOPE_STEP).speech_onset(0.1, 0.0, 0.5)
     assert abs(onset - 0.300) <= 0.005
+
+
+def test_a_release_moved_back_leaves_the_pause_and_the_closure_their_minimum() -> None:
+    """The path's release lies inside speech that starts just after the pause's start: the
+    release goes back to that onset only if the pause and the closure keep their shortest
+    length before it (else it stays), so the closure never ends before it starts."""
+    from animatronic.align import synth_refine as R
+    labels = ["#", "p", "a", "#"]
+    edges = np.array([0.0, 0.30, 0.36, 0.50, 1.0])
+    template_edges = np.array([0.0, 0.25, 0.33, 0.45, 0.9])
+    shortest = R.STATES * R.MIN_FRAMES * R.HOP
+    for onset, release in ((0.005, 0.36), (0.05, 0.05)):
+        moved = R.closures_after_pauses(edges, labels, template_edges, 1.0, "#",
+                                        envelope_with_speech_from(onset, 0.6))
+        assert moved[2] == pytest.approx(release)
+        assert moved[1] == pytest.approx(max(release - 0.08, shortest))
+        assert np.all(np.diff(moved) > 0)

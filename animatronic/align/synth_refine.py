@@ -137,13 +137,15 @@ def closures_after_pauses(edges: np.ndarray, labels: list[str], template_edges: 
     where the speech after the pause starts (speech_onset): the spectra cannot place it when the
     path is further off than the refinement's band, since closure and pause are one silence."""
     edges = edges.copy()
+    shortest = STATES * MIN_FRAMES * HOP
     for i in range(1, len(labels)):
         if labels[i - 1] == silence and labels[i] in VOICELESS_CLOSURES:
             if envelope is not None and i + 2 < len(edges):
-                edges[i + 1] = envelope.speech_onset(edges[i + 1], edges[i - 1],
-                                                     edges[i + 2] - STATES * MIN_FRAMES * HOP)
+                # the pause and the closure before the release, the phone after it, keep their minimum
+                edges[i + 1] = envelope.speech_onset(edges[i + 1], edges[i - 1] + 2 * shortest,
+                                                     edges[i + 2] - shortest)
             closure = (template_edges[i + 1] - template_edges[i]) * rate
-            edges[i] = max(edges[i + 1] - closure, edges[i - 1] + STATES * MIN_FRAMES * HOP)
+            edges[i] = max(edges[i + 1] - closure, edges[i - 1] + shortest)
     return edges
 
 
