@@ -203,6 +203,7 @@ class Result:
     refused: str | None            # which refusal fired: "words", "floors", "no path"; None: taken
     llrs: list[tuple[str, int, float, float]]   # (word, frames, ratio, forced score) per frame, every word placed
     named: list[str]               # the words the word check names
+    older: bool = False            # refused by the older checks alone (no path, or english.py's floors)
 
 
 _PRONOUNCED: dict[str, list] = {}
@@ -223,21 +224,21 @@ def measure_english(x: np.ndarray, text: str, min_llr: float | None = None) -> R
     try:
         aligned = english.align_windows(x, words, "case", dec)
     except TimingError:
-        return Result("no path", [], [])
+        return Result("no path", [], [], True)
     scores = confidence.word_llr(dec, x, aligned.words)
     llrs = []
-    named = []
     for w, s in zip(aligned.words, scores):
         f0, f1 = confidence.frames_of(w)
         llrs.append((words[w[2]].name, f1 - f0, s, w[3]))
-        if f1 - f0 >= confidence.MIN_FRAMES and s < min_llr:
-            named.append(words[w[2]].name)
+    # the check as align makes it (only the words forced below their bound decoded again)
+    named = [words[aligned.words[k][2]].name
+             for k, _ in confidence.unsaid_words(dec, x, aligned.words, min_llr=min_llr)]
     floors = (any(score < english.WORD_SCORE_FLOOR and (e - s) * 100 >= english.MIN_SCORED_FRAMES
                   for s, e, _, score in aligned.words)
               or aligned.score_per_frame < english.MEAN_SCORE_FLOOR
               or any(e - s >= english.MIN_SCORED_PAUSE and score < english.PAUSE_SCORE_FLOOR
                      for s, e, score in aligned.silences))
-    return Result("words" if named else "floors" if floors else None, llrs, named)
+    return Result("words" if named else "floors" if floors else None, llrs, named, floors)
 
 
 def judged_min(r: Result) -> float:
@@ -264,30 +265,31 @@ def part_english(quick: bool, verbose: bool) -> list[str]:
                 progress(f"    {kind:14s} {text!r}: {rw.refused or 'TAKEN'} min {judged_min(rw):6.1f} "
                          f"named {rw.named}")
     rows = [f"Right texts (the bound: {MIN_LLR:g} per frame, words of {_min_frames()} frames or more):", "",
-            "| recordings | cases | words judged | lowest word ratio | 1st percentile | refused by the word check | refused by any check |",
-            "|---|---|---|---|---|---|---|"]
+            "| recordings | cases | words judged | lowest word ratio | 1st percentile | refused by the older checks | by the word check | by any |",
+            "|---|---|---|---|---|---|---|---|"]
     for group in ("tuning", "held out", "real"):
         rs = right.get(group, [])
         if not rs:
             continue
         judged = [s for r in rs for _, n, s, _ in r.llrs if n >= _min_frames()]
         rows.append(f"| {_group_name(group)} | {len(rs)} | {len(judged)} | "
-                    f"{min(judged):.1f} | {np.percentile(judged, 1):.1f} | "
-                    f"{sum(r.refused == 'words' for r in rs)} | {sum(r.refused is not None for r in rs)} |")
+                    f"{min(judged):.1f} | {np.percentile(judged, 1):.1f} | {sum(r.older for r in rs)} | "
+                    f"{sum(bool(r.named) for r in rs)} | {sum(r.refused is not None for r in rs)} |")
     rows += ["", "Wrong texts:", "",
-             "| recordings | change | cases | refused by the word check | ... naming the changed word | refused by any check | lowest word ratio, median |",
-             "|---|---|---|---|---|---|---|"]
+             "| recordings | change | cases | refused by the older checks | by the word check | ... naming the changed word | by any | lowest word ratio, median |",
+             "|---|---|---|---|---|---|---|---|"]
     for group in ("tuning", "held out", "real"):
         for kind in ("substitution", "near-homophone", "deletion", "insertion"):
             rs = wrong.get((group, kind), [])
             if not rs:
                 continue
-            by_words = sum(r.refused == "words" for r, _ in rs)
-            naming = sum(r.refused == "words" and any(n.lower() == w.lower() for n in r.named) for r, w in rs)
+            older = sum(r.older for r, _ in rs)
+            by_words = sum(bool(r.named) for r, _ in rs)
+            naming = sum(any(n.lower() == w.lower() for n in r.named) for r, w in rs)
             anyc = sum(r.refused is not None for r, _ in rs)
             mins = [judged_min(r) for r, _ in rs if r.llrs]
-            rows.append(f"| {_group_name(group)} | {kind} | {len(rs)} | {by_words} ({by_words / len(rs):.0%}) | "
-                        f"{naming} | {anyc} ({anyc / len(rs):.0%}) | "
+            rows.append(f"| {_group_name(group)} | {kind} | {len(rs)} | {older} ({older / len(rs):.0%}) | "
+                        f"{by_words} ({by_words / len(rs):.0%}) | {naming} | {anyc} ({anyc / len(rs):.0%}) | "
                         f"{statistics.median(mins) if mins else float('nan'):.1f} |")
     return rows
 

@@ -62,29 +62,51 @@ def wrong_texts(text: str, rng: random.Random) -> list[tuple[str, str, str]]:
     return out
 
 
-def measure(case, text: str) -> tuple[str | None, list[float | None], list[str]]:
-    """(which refusal fired or None, every word's score, the words the word check names)."""
-    from animatronic.align import synth_confidence, synthesis
+def measure(case, text: str) -> tuple[str | None, list[float | None], list[str], bool]:
+    """(which refusal fired or None, every word's score, the words the word check names, whether
+    the older checks alone refuse). The older checks are recorded, not let to stop the run, so
+    every alignment's word scores are seen."""
+    from animatronic.align import synth_confidence, synth_path, synthesis
     from animatronic.errors import TimingError
     seen: list[list[float | None]] = []
-    real = synth_confidence.word_scores
+    gains: list[float] = []
+    paused: list[bool] = []
+    real_scores, real_fine, real_pauses = synth_confidence.word_scores, synth_path.fine_path, synthesis._check_pauses
 
-    def recording(*args):
-        scores = real(*args)
-        seen.append(scores)
-        return scores
+    def scores(*args):
+        seen.append(real_scores(*args))
+        return seen[-1]
 
+    def fine(*args):
+        f = real_fine(*args)
+        gains.append(f.gain)
+        return f
+
+    def pauses(*args):
+        try:
+            real_pauses(*args)
+        except TimingError:
+            paused.append(True)
+
+    min_gain = synthesis.MIN_GAIN
     words: list[str] = []
-    with mock.patch.object(synth_confidence, "word_scores", recording), \
-            mock.patch.object(synth_confidence, "MAX_RATIO", np.inf):
+    older = False
+    with mock.patch.object(synth_confidence, "word_scores", scores), \
+            mock.patch.object(synth_confidence, "MAX_RATIO", np.inf), \
+            mock.patch.object(synth_path, "fine_path", fine), \
+            mock.patch.object(synthesis, "_check_pauses", pauses), \
+            mock.patch.object(synthesis, "MIN_GAIN", -np.inf):
         try:
             _phones, spans = synthesis.align_by_synthesis(case.samples, case.rate, text, "it")
             words = [w for _, _, w in spans]
         except TimingError:
-            return ("other checks", seen[-1] if seen else [], [])
-    scores = seen[-1]
-    named = [words[k] for k in synth_confidence.unsaid(scores)] if len(words) == len(scores) else []
-    return ("words" if named else None, scores, named)
+            older = True          # the rate limits, or no path at all
+    older = older or bool(paused) or (bool(gains) and gains[-1] < min_gain)
+    if not seen:
+        return ("other checks", [], [], older)
+    named = [words[k] for k in synth_confidence.unsaid(seen[-1])] if len(words) == len(seen[-1]) else []
+    refused = "words" if named else "other checks" if older else None
+    return (refused, seen[-1], named, older)
 
 
 def part_italian(quick: bool, verbose: bool) -> list[str]:
@@ -114,18 +136,18 @@ def part_italian(quick: bool, verbose: bool) -> list[str]:
                         progress(f"    {kind:14s} {t!r}: {rw[0] or 'TAKEN'} max "
                                  f"{max([s for s in rw[1] if s] or [0]):.2f} named {rw[2]}")
     rows = [f"Right texts (the bound: forced over free distance {MAX_RATIO:g}):", "",
-            "| texts | cases | words judged | highest word ratio | 99th percentile | refused by the word check | refused by any check |",
-            "|---|---|---|---|---|---|---|"]
+            "| texts | cases | words judged | highest word ratio | 99th percentile | refused by the older checks | by the word check | by any |",
+            "|---|---|---|---|---|---|---|---|"]
     for group in ("tuning", "held out"):
         rs = right.get(group, [])
         judged = [s for r in rs for s in r[1] if s is not None]
         if not judged:
             continue
         rows.append(f"| {group} | {len(rs)} | {len(judged)} | {max(judged):.2f} | "
-                    f"{np.percentile(judged, 99):.2f} | {sum(r[0] == 'words' for r in rs)} | "
+                    f"{np.percentile(judged, 99):.2f} | {sum(r[3] for r in rs)} | {sum(r[0] == 'words' for r in rs)} | "
                     f"{sum(r[0] is not None for r in rs)} |")
-    rows += ["", "| texts | change | cases | refused by the word check | ... naming the changed word | refused by any check | highest word ratio, median |",
-             "|---|---|---|---|---|---|---|"]
+    rows += ["", "| texts | change | cases | refused by the older checks | by the word check | ... naming the changed word | by any | highest word ratio, median |",
+             "|---|---|---|---|---|---|---|---|"]
     for group in ("tuning", "held out"):
         for kind in ("substitution", "near-homophone", "deletion", "insertion"):
             rs = wrong.get((group, kind), [])
@@ -135,7 +157,9 @@ def part_italian(quick: bool, verbose: bool) -> list[str]:
             naming = sum(r[0] == "words" and any(w.lower() in n.lower() for n in r[2]) for r, w in rs)
             anyc = sum(r[0] is not None for r, _ in rs)
             tops = [max([s for s in r[1] if s is not None] or [np.nan]) for r, _ in rs if r[1]]
-            rows.append(f"| {group} | {kind} | {len(rs)} | {by_words} ({by_words / len(rs):.0%}) | {naming} | "
+            older = sum(r[3] for r, _ in rs)
+            rows.append(f"| {group} | {kind} | {len(rs)} | {older} ({older / len(rs):.0%}) | "
+                        f"{by_words} ({by_words / len(rs):.0%}) | {naming} | "
                         f"{anyc} ({anyc / len(rs):.0%}) | {statistics.median(tops) if tops else float('nan'):.2f} |")
     return rows
 
