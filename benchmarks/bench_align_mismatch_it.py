@@ -114,7 +114,7 @@ def part_italian(quick: bool, verbose: bool) -> list[str]:
     rng = random.Random(2)
     sets = [("tuning", I.TUNE_TEXTS[:3] if quick else I.TUNE_TEXTS, 100),
             ("held out", I.HELD_OUT_TEXTS[:2] if quick else I.HELD_OUT_TEXTS, 200)]
-    snrs = (20.0,) if quick else (30.0, 20.0, 10.0)
+    snrs = (20.0,) if quick else (100.0, 30.0, 20.0, 10.0)
     right: dict[str, list] = {}
     wrong: dict[tuple[str, str], list] = {}
     for group, texts, seed0 in sets:
@@ -126,31 +126,31 @@ def part_italian(quick: bool, verbose: bool) -> list[str]:
                 case = I.make_case(text, seed, pitch_cents=cents, snr_db=snr)
                 progress(f"{group}: {text[:30]}... {snr:g} dB")
                 r = measure(case, text)
-                right.setdefault(group, []).append(r)
+                right.setdefault((group, snr), []).append(r)
                 if verbose:
                     progress("    right: " + " ".join(f"{s:.2f}" if s else "-" for s in r[1]))
                 for kind, t, w in bad:
                     rw = measure(case, t)
-                    wrong.setdefault((group, kind), []).append((rw, w))
+                    wrong.setdefault((group, snr, kind), []).append((rw, w))
                     if verbose:
                         progress(f"    {kind:14s} {t!r}: {rw[0] or 'TAKEN'} max "
                                  f"{max([s for s in rw[1] if s] or [0]):.2f} named {rw[2]}")
     rows = [f"Right texts (the bound: forced over free distance {MAX_RATIO:g}):", "",
-            "| texts | cases | words judged | highest word ratio | 99th percentile | refused by the older checks | by the word check | by any |",
-            "|---|---|---|---|---|---|---|---|"]
-    for group in ("tuning", "held out"):
-        rs = right.get(group, [])
+            "| texts | SNR | cases | words judged | highest word ratio | 99th percentile | refused by the older checks | by the word check | by any |",
+            "|---|---|---|---|---|---|---|---|---|"]
+    for group, snr in sorted(right, key=lambda k: (k[0] != "tuning", -k[1])):
+        rs = right[(group, snr)]
         judged = [s for r in rs for s in r[1] if s is not None]
         if not judged:
             continue
-        rows.append(f"| {group} | {len(rs)} | {len(judged)} | {max(judged):.2f} | "
+        rows.append(f"| {group} | {snr:g} dB | {len(rs)} | {len(judged)} | {max(judged):.2f} | "
                     f"{np.percentile(judged, 99):.2f} | {sum(r[3] for r in rs)} | {sum(r[0] == 'words' for r in rs)} | "
                     f"{sum(r[0] is not None for r in rs)} |")
-    rows += ["", "| texts | change | cases | refused by the older checks | by the word check | ... naming the changed word | by any | highest word ratio, median |",
-             "|---|---|---|---|---|---|---|---|"]
-    for group in ("tuning", "held out"):
+    rows += ["", "| texts | SNR | change | cases | refused by the older checks | by the word check | ... naming the changed word | by any | highest word ratio, median |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for group, snr in sorted(right, key=lambda k: (k[0] != "tuning", -k[1])):
         for kind in ("substitution", "near-homophone", "deletion", "insertion"):
-            rs = wrong.get((group, kind), [])
+            rs = wrong.get((group, snr, kind), [])
             if not rs:
                 continue
             by_words = sum(r[0] == "words" for r, _ in rs)
@@ -158,7 +158,7 @@ def part_italian(quick: bool, verbose: bool) -> list[str]:
             anyc = sum(r[0] is not None for r, _ in rs)
             tops = [max([s for s in r[1] if s is not None] or [np.nan]) for r, _ in rs if r[1]]
             older = sum(r[3] for r, _ in rs)
-            rows.append(f"| {group} | {kind} | {len(rs)} | {older} ({older / len(rs):.0%}) | "
+            rows.append(f"| {group} | {snr:g} dB | {kind} | {len(rs)} | {older} ({older / len(rs):.0%}) | "
                         f"{by_words} ({by_words / len(rs):.0%}) | {naming} | "
                         f"{anyc} ({anyc / len(rs):.0%}) | {statistics.median(tops) if tops else float('nan'):.2f} |")
     return rows

@@ -18,8 +18,8 @@ each frame's scores by the frame's best), so the ratio is never below the forced
 a word whose forced score per frame is at or above the bound cannot fall below it, and only the
 words forced below it are decoded again, by the loop on the same decoder (its acoustic model and
 its cepstral mean, saved and put back), over each such word's stretch of audio. On speech that
-matches its text that is a word or two, if any: the check costs a few per cent of the
-alignment, not a second decode of the recording (docs/performance.md, "A text the recording
+matches its text that is a word or two, if any (3 of 25 on the speed benchmark's 11 s: 0.07-0.16 s
+beside the alignment's 0.5-0.7 s, under load), not a second decode of the recording (docs/performance.md, "A text the recording
 does not say", which also has the distributions the bounds were chosen from).
 """
 

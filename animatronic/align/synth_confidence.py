@@ -25,14 +25,16 @@ from animatronic.align.synth_features import WINDOW, distances
 #: Forced over free distance above which a word is not in the recording, and the shortest word
 #: judged (s): chosen on the tuning texts' right alignments (docs/performance.md, "A text the
 #: recording does not say"): right words of 0.2 s or more scored up to 1.51 there (shorter ones,
-#: "e", "in", "fa", up to 1.77: not judged); a word replaced, 1.5-2.3 in 30 dB noise, but
-#: noise brings both distances together (1.2-1.5 at 10 dB), and there it is not told apart.
+#: "e", "in", "fa", up to 1.77: not judged); a word replaced, up to 2.3 in 30 dB noise (46 %
+#: of them over the bound), but noise brings both distances together (1.2-1.5 at 10 dB), and
+#: there it is seldom told apart.
 MAX_RATIO = 1.55
 MIN_WORD = 0.2
 #: The free path works on pieces of PIECE seconds of the recording, each against the template
 #: within REACH seconds of the stretch the warping path pairs with it.
 PIECE = 6.0
 REACH = 2.0
+PAUSE_TRIM = 0.05
 BLOCK = 512      # recording frames per distance block (memory: BLOCK x template frames)
 
 
@@ -75,9 +77,22 @@ def word_scores(template_feats: np.ndarray, template_hop: float, target_feats: n
             d = [np.sqrt(((target_feats[rows] - template_feats[np.minimum(2 * cols + k, len(template_feats) - 1)]) ** 2)
                          .sum(axis=1)) for k in (0, 1)]
             free[rows] = np.minimum(d[0], d[1])
+    in_words = {k for _w, first, last in words for k in range(first, last + 1)}
     out: list[float | None] = []
-    for _word, first, last in words:
+    for k, (_word, first, last) in enumerate(words):
         t0, t1 = edges[first], edges[last + 1]
+        if k == len(words) - 1:
+            # the text's last word is not judged: its end meets the final pause, and the right
+            # one scored 1.6-1.7 in clean audio ("Bologna?"), above a replaced one there
+            out.append(None)
+            continue
+        # a side that meets a pause (a phone of no word) is judged from PAUSE_TRIM inside it: the
+        # template's pause and the recording's meet there unevenly, and right words next to
+        # pauses (the first, the last, one after a comma) scored 1.6-1.7 on their edge frames
+        if first - 1 not in in_words:
+            t0 += PAUSE_TRIM
+        if last + 1 not in in_words:
+            t1 -= PAUSE_TRIM
         if t1 - t0 < MIN_WORD:
             out.append(None)
             continue
