@@ -22,7 +22,8 @@ fires: the new word check, the older whole-text floors (english.py), or no align
 
 Italian (alignment by synthesis): the same measure of each word of the synthesis path
 (synthesis.py), on the Italian benchmark's cases (bench_align_italian.py: Festival's other
-voice, pitch-shifted, time-warped, with noise), right texts and single-word substitutions.
+voice, pitch-shifted, time-warped, with noise at 100, 30, 20 and 10 dB SNR), right texts and
+texts one word off as for English (benchmarks/bench_align_mismatch_it.py).
 
 Markdown tables on stdout, progress on stderr.
 """

@@ -1,8 +1,8 @@
 """The Italian half of bench_align_mismatch.py: alignment by synthesis, word by word.
 
 Cases as bench_align_italian.py builds them (Festival's lp_diphone voice, the template being
-pc_diphone; pitch-shifted 200-400 cents, time-warped per stretch, white noise), at 30, 20 and
-10 dB SNR, for the tuned-on texts and the held-out ones. Each recording is aligned to its own
+pc_diphone; pitch-shifted 200-400 cents, time-warped per stretch, white noise), at 100 (clean), 30, 20
+and 10 dB SNR, for the tuned-on texts and the held-out ones. Each recording is aligned to its own
 text (false alarms) and to texts with one word replaced (several places and words), one word
 deleted and one inserted. Every word's score (synth_confidence.py: forced over free distance)
 is recorded with the bound lifted, so the distribution is seen whole.
@@ -161,7 +161,21 @@ def part_italian(quick: bool, verbose: bool) -> list[str]:
             rows.append(f"| {group} | {snr:g} dB | {kind} | {len(rs)} | {older} ({older / len(rs):.0%}) | "
                         f"{by_words} ({by_words / len(rs):.0%}) | {naming} | "
                         f"{anyc} ({anyc / len(rs):.0%}) | {statistics.median(tops) if tops else float('nan'):.2f} |")
+    # the bound swept: right texts refused and texts one word off refused, by the word check alone
+    from animatronic.align.synth_confidence import unsaid
+    rows += ["", "| bound | right texts refused by the word check | substitutions | deletions | insertions |",
+             "|---|---|---|---|---|"]
+    for bound in SWEEP:
+        cells = [f"{sum(bool(unsaid(r[1], bound)) for rs in right.values() for r in rs)} of "
+                 f"{sum(len(rs) for rs in right.values())}"]
+        for kind in ("substitution", "deletion", "insertion"):
+            rs = [r for key, v in wrong.items() if key[2] == kind for r, _ in v]
+            cells.append(f"{sum(bool(unsaid(r[1], bound)) for r in rs)} of {len(rs)}")
+        rows.append(f"| {bound:g} | " + " | ".join(cells) + " |")
     return rows
+
+
+SWEEP = (1.55, 1.7, 1.9, 2.0, 2.2, 2.3, 2.5)
 
 
 if __name__ == "__main__":

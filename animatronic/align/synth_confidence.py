@@ -23,12 +23,13 @@ import numpy as np
 from animatronic.align.synth_features import WINDOW, distances
 
 #: Forced over free distance above which a word is not in the recording, and the shortest word
-#: judged (s): chosen on the tuning texts' right alignments (docs/performance.md, "A text the
-#: recording does not say"): right words of 0.2 s or more scored up to 1.51 there (shorter ones,
-#: "e", "in", "fa", up to 1.77: not judged); a word replaced, up to 2.3 in 30 dB noise (46 %
-#: of them over the bound), but noise brings both distances together (1.2-1.5 at 10 dB), and
-#: there it is seldom told apart.
-MAX_RATIO = 1.55
+#: judged (s), from the distributions on right texts (docs/performance.md, "A text the recording
+#: does not say"): right words of 0.2 s or more scored up to 1.6 in noise but up to 1.97 in
+#: clean audio (shorter ones, "e", "in", "fa", up to 1.77: not judged); a word replaced scored
+#: up to 2.9 clean, less in noise (1.2-1.5 at 10 dB). Bounds from 1.55 (7 of 48 right texts
+#: refused) to 2.5 were measured; 2.3 is above every right word seen, so the check is a safety
+#: net for gross replacements in clean audio, not a detector of one wrong word.
+MAX_RATIO = 2.3
 MIN_WORD = 0.2
 #: The free path works on pieces of PIECE seconds of the recording, each against the template
 #: within REACH seconds of the stretch the warping path pairs with it.
