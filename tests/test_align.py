@@ -174,6 +174,56 @@ def test_a_text_the_audio_does_not_say_is_an_error(spoken, capsys):
         assert err.startswith(f"error: {wav}: ") and "does not match the audio" in err and err.count("\n") == 1
 
 
+@pytest.mark.skipif(shutil.which("espeak-ng") is None, reason="espeak-ng not installed")
+def test_espeak_ng_audio_is_aligned_not_refused(tmp_path, capsys):
+    """The README's example on espeak-ng's own audio (its command line's default voice, British
+    English): refused before as "'may' is not in it" (the acoustic model fits the formant voice
+    badly, so spoken words score as low as words that are not there) or "no path survives"
+    (its pauses are exact zeros). Aligned now, every bilabial of the text in order; another
+    sentence on the same audio is still refused."""
+    text = "Bob may bring the map."
+    wav = tmp_path / "espeak.wav"
+    subprocess.run(["espeak-ng", "-w", str(wav), text], check=True)
+    code, out, err = run_cli("align", str(wav), "--text", text, "--lang", "en", capsys=capsys)
+    assert code == 0, err
+    labels = [line.split(",")[2] for line in out.splitlines()[1:]]
+    assert [x for x in labels if x in BILABIALS] == ["b", "b", "m", "b", "m", "p"], labels
+    code, out, err = run_cli("align", str(wav), "--text", "Good morning everybody, how are you today?",
+                             "--lang", "en", capsys=capsys)
+    assert code == 2 and "does not match the audio" in err
+
+
+def test_espeak_ng_phone_timings_against_its_own(tmp_path):
+    """espeak-ng (the project's second TTS, American voice) knows where its phones are: the
+    aligner, which never saw them, finds the bilabials and most boundaries."""
+    from animatronic.align import align_audio
+    from animatronic.tts import espeak
+    try:
+        truth = espeak.synthesize(TEXT, lang="en", wav_path=tmp_path / "e.wav")
+    except Exception as e:        # noqa: BLE001  (no libespeak-ng here)
+        pytest.skip(f"espeak-ng library unavailable: {e}")
+    r = bench_align.score(truth, align_audio(tmp_path / "e.wav", TEXT, "en").phones)
+    assert r["within40"] >= 0.7 and r["median"] <= 0.015, r
+    assert r["bilabials"] >= 14 and r["bilabials_found"] >= r["bilabials"] - 2, r
+
+
+def test_digital_silence_gets_a_noise_floor_and_recordings_do_not():
+    """Runs of exact zeros (synthesised pauses) get noise 60 dB below the speech, deterministic;
+    single zero samples (a recording's zero crossings) and everything else stay as they were."""
+    from animatronic.align.sphinx import ZERO_RUN, fill_digital_silence
+    rng = np.random.default_rng(1)
+    speech = np.round(rng.normal(0, 3000, 8000)).astype(np.int16)
+    speech[speech == 0] = 1
+    speech[100] = 0                                       # a zero crossing
+    pcm = np.concatenate([np.zeros(4000, np.int16), speech, np.zeros(ZERO_RUN - 1, np.int16), speech])
+    out = fill_digital_silence(pcm)
+    assert np.array_equal(out[4000:], pcm[4000:])          # the short run and the speech untouched
+    floor = out[:4000].astype(float)
+    assert np.count_nonzero(floor) > 3000
+    assert 20 * np.log10(np.sqrt(np.mean(floor ** 2)) / 3000) == pytest.approx(-60, abs=1.5)
+    assert np.array_equal(out, fill_digital_silence(pcm))  # the same audio aligns the same way
+
+
 @needs_festival
 def test_numbers_and_words_outside_the_dictionary(tmp_path):
     """'23' and 'Dr.' are expanded as the TTS front end expands them; 'Zorblax' is not in the

@@ -11,7 +11,10 @@ A text that does not match the audio is an error, and no timing is made up: pock
 path through its words; or it places them with acoustic scores (per 10 ms frame, pocketsphinx's
 units) that words really spoken do not get (the floors below, measured on the real recordings and
 on Festival speech, MP3 and 20 dB noise included); speech the text leaves out, absorbed into a
-pause, scores far below any pause.
+pause, scores far below any pause. A voice the model fits badly (espeak-ng's) scores every word
+low: low scores that do not stand out from the recording's own words get a second opinion from
+the synthesis path's test, which compares the recording with Festival saying the text against
+the same sounds backwards (docs/align.md).
 """
 
 from __future__ import annotations
@@ -29,12 +32,23 @@ from animatronic.errors import TimingError
 
 SILENCE = "pau"
 FRAME_CENTRE = 0.0078
-#: Per-frame acoustic scores (pocketsphinx units) below which the text is not what was said: a
-#: placed word's (spoken words scored down to -37; substituted ones -62 to -79, though one on the
-#: /sa/ series scored -43 and is not told apart), the words' mean (spoken: down to -19; other
-#: words: -45 to -50), a pause of MIN_SCORED_PAUSE or more (pauses: -1 to -7).
+#: Per-frame acoustic scores (pocketsphinx units) below which the text may not be what was said:
+#: a placed word's (spoken words scored down to -37 on real speech and Festival's; substituted
+#: ones -58 to -92, though one on the /sa/ series scored -43 and is not told apart), a pause of
+#: MIN_SCORED_PAUSE or more (pauses: -1 to -7; speech the text leaves out: -50 and below), the
+#: words' mean (spoken: down to -19 on real speech).
+#: How well the model fits the voice moves every score: espeak-ng's formant voice scores the words
+#: it says around -25 to -42 (median per sentence) and single ones down to -83 ("may" after "Bob"),
+#: real speech around -8 to -17. So a low score is taken as the text's fault outright only when it
+#: stands out from the same recording: a word WORD_BELOW_TYPICAL below the recording's median
+#: word (spoken words came at most 53 below, on espeak-ng; substituted ones 51-80), speech in a
+#: pause, or a mean MEAN_BELOW_TYPICAL below the median word (words stretched over speech that is
+#: not theirs). Low scores that do not stand out may be the voice's: the synthesis path's match
+#: test then decides (matches_by_synthesis). Measured in docs/performance.md.
 WORD_SCORE_FLOOR = -50.0
+WORD_BELOW_TYPICAL = 60.0
 MEAN_SCORE_FLOOR = -30.0
+MEAN_BELOW_TYPICAL = 10.0
 PAUSE_SCORE_FLOOR = -25.0
 MIN_SCORED_FRAMES = 8
 MIN_SCORED_PAUSE = 0.3     # seconds: a short pause may hold a breath or a click
@@ -66,27 +80,61 @@ def align_english_words(x: np.ndarray, words: list[Word], name: str, *,
     if dec is None:
         dec = decoder(**options)
     aligned = align_windows(x, words, name, dec, progress)
-    bad = [(words[i].name, start) for start, end, i, score in aligned.words
-           if score < WORD_SCORE_FLOOR and (end - start) * 100 >= MIN_SCORED_FRAMES]
-    if bad:
-        listed = ", ".join(f"{w!r} (at {t:.2f} s)" for w, t in bad[:5])
-        raise TimingError(f"{name}: the text does not match the audio: {listed} "
-                          f"{'is' if len(bad) == 1 else 'are'} not in it")
-    if aligned.score_per_frame < MEAN_SCORE_FLOOR:
-        raise TimingError(f"{name}: the text does not match the audio (its words score "
-                          f"{aligned.score_per_frame:.0f} per frame; words that are there score above "
-                          f"{MEAN_SCORE_FLOOR:.0f})")
-    unsaid = [(s, e) for s, e, score in aligned.silences
-              if e - s >= MIN_SCORED_PAUSE and score < PAUSE_SCORE_FLOOR]
-    if unsaid:
-        s, e = unsaid[0]
-        raise TimingError(f"{name}: the text does not match the audio: it has speech the text does "
-                          f"not say ({s:.2f}-{e:.2f} s)")
+    refusal, singled_out = score_check(aligned, words, name)
+    if refusal is not None and (singled_out or not matches_by_synthesis(x, words)):
+        raise TimingError(refusal)
     duration = len(x) / RATE
     phones = [(label, _shift(start), _shift(end, duration)) for label, start, end in aligned.phones]
     phones = refine_sibilants(closures_from_pauses(phones), x, RATE)
     spans = [(_shift(s), _shift(e, duration), words[i].name) for s, e, i, _ in aligned.words]
     return phones, spans
+
+
+def score_check(aligned: Aligned, words: list[Word], name: str) -> tuple[str | None, bool]:
+    """Why the scores say the text is not what was said (None: they do not), and whether the
+    evidence is the text's own rather than possibly the voice's (every word of a voice the model
+    fits badly scores low): a word far below the recording's other words, speech in a pause, or
+    a mean below the typical word (words stretched over speech that is not theirs)."""
+    scored = [(start, end, i, score) for start, end, i, score in aligned.words
+              if (end - start) * 100 >= MIN_SCORED_FRAMES]
+    typical = float(np.median([score for *_, score in scored])) if scored else 0.0
+    reasons: list[str] = []
+    own = False
+    low = [(words[i].name, start, score) for start, end, i, score in scored if score < WORD_SCORE_FLOOR]
+    if low:
+        listed = ", ".join(f"{w!r} (at {t:.2f} s)" for w, t, _ in low[:5])
+        reasons.append(f"{name}: the text does not match the audio: {listed} "
+                       f"{'is' if len(low) == 1 else 'are'} not in it")
+        own |= any(score < typical - WORD_BELOW_TYPICAL for *_, score in low)
+    unsaid = [(s, e) for s, e, score in aligned.silences
+              if e - s >= MIN_SCORED_PAUSE and score < PAUSE_SCORE_FLOOR]
+    if unsaid:
+        s, e = unsaid[0]
+        reasons.append(f"{name}: the text does not match the audio: it has speech the text does "
+                       f"not say ({s:.2f}-{e:.2f} s)")
+        own = True
+    if aligned.score_per_frame < MEAN_SCORE_FLOOR:
+        reasons.append(f"{name}: the text does not match the audio (its words score "
+                       f"{aligned.score_per_frame:.0f} per frame; words that are there score above "
+                       f"{MEAN_SCORE_FLOOR:.0f})")
+        own |= aligned.score_per_frame < typical - MEAN_BELOW_TYPICAL
+    return (reasons[0] if reasons else None), own
+
+
+def matches_by_synthesis(x: np.ndarray, words: list[Word]) -> bool:
+    """The second opinion when the scores could be the voice's: does the recording follow
+    Festival's synthesis of the words better than the same sounds backwards (the test the
+    Italian path applies, docs/align.md: it compares the recording with itself, so a voice the
+    acoustic model fits badly does not count against the text)."""
+    try:
+        from animatronic.align.synthesis import align_by_synthesis
+    except ImportError:
+        return False
+    try:
+        align_by_synthesis(x, RATE, " ".join(w.name for w in words), "en")
+    except TimingError:
+        return False
+    return True
 
 
 def align_windows(x: np.ndarray, words: list[Word], name: str, dec,

@@ -51,8 +51,42 @@ def decoder(**options: object):
     return Decoder(**{"lm": None, "loglevel": "FATAL", "bestpath": False, **options})
 
 
+#: Digital silence: a run of at least this many exact zeros (1 ms at 16 kHz; a real recording's
+#: zero crossings are single samples, its pauses hold the microphone's noise).
+ZERO_RUN = 16
+#: ... is given a noise floor this far below the speech's RMS level (a quiet studio recording's).
+NOISE_FLOOR_DB = -60.0
+
+
 def to_pcm16(samples: np.ndarray) -> bytes:
-    return (np.clip(samples, -1.0, 1.0) * 32767.0).astype("<i2").tobytes()
+    """16-bit PCM for pocketsphinx, digital silence given a noise floor (`fill_digital_silence`)."""
+    return fill_digital_silence((np.clip(samples, -1.0, 1.0) * 32767.0).astype("<i2")).tobytes()
+
+
+def fill_digital_silence(pcm: np.ndarray) -> np.ndarray:
+    """`pcm` (int16) with every run of ZERO_RUN or more exact zeros replaced by Gaussian noise
+    NOISE_FLOOR_DB below the speech's RMS (a fixed seed: the same audio aligns the same way).
+
+    Synthesised speech (espeak-ng, Festival, most TTS) pauses in exact zeros, which no microphone
+    records: the filterbank's log energy of a zero frame is the floor of the arithmetic, the
+    model's silence was trained on room noise, and the utterance's cepstral mean (the model
+    normalises by the whole utterance's) and the noise estimate are dragged by those frames.
+    Measured (docs/performance.md): espeak-ng sentences that found no path through their words
+    did; real recordings hold no such runs and are unchanged."""
+    zero = np.concatenate([[False], pcm == 0, [False]])
+    edges = np.flatnonzero(zero[1:] != zero[:-1])
+    starts, ends = edges[0::2], edges[1::2]
+    long = (ends - starts) >= ZERO_RUN
+    if not long.any():
+        return pcm
+    voiced = pcm[pcm != 0].astype(np.float64)
+    rms = float(np.sqrt(np.mean(voiced ** 2))) if voiced.size else 0.0
+    sigma = max(rms * 10.0 ** (NOISE_FLOOR_DB / 20.0), 1.0)
+    out = pcm.copy()
+    rng = np.random.default_rng(0)
+    for a, b in zip(starts[long], ends[long]):
+        out[a:b] = np.clip(np.round(rng.normal(0.0, sigma, b - a)), -32768, 32767).astype(np.int16)
+    return out
 
 
 def arpabet(phones: tuple[tuple[str, float], ...]) -> list[str]:
