@@ -1,6 +1,6 @@
 """Alignment benchmark: phone boundaries of `animatronic align` against reference labels, and its speed.
 
-    python3 benchmarks/bench_align.py [--parts real,words,speed] [--verbose]
+    python3 benchmarks/bench_align.py [--parts real,tts,words,robot,speed] [--verbose]
 
 Parts:
 
@@ -16,6 +16,8 @@ Parts:
   signed error, and the reference /p b m/ whose midpoint lies inside a produced bilabial.
   The same for pocketsphinx as it comes (one pass of `set_align_text`, its boundaries as they come),
   the baseline.
+- `tts`: twelve sentences said by Festival and espeak-ng (two voices) and the real recordings:
+  right texts accepted, boundaries against the voices' own phone times, wrong texts refused.
 - `words`: word-level inputs with no audio, made from a Festival utterance (whose phone timings are
   known): its words as an ElevenLabs REST JSON (characters), a WebSocket message stream, a Whisper
   JSON and a CSV, each read by `align` (the phones spread over each word by the synthesiser's
@@ -372,6 +374,79 @@ def part_words(verbose: bool) -> list[str]:
     return rows
 
 
+# ---- TTS voices: accepted, accurate, and wrong texts still refused --------------------------------
+TTS_SENTENCES = [
+    "The birch canoe slid on the smooth planks.", "Glue the sheet to the dark blue background.",
+    "It's easy to tell the depth of a well.", "These days a chicken leg is a rare dish.",
+    "Rice is often served in round bowls.", "The juice of lemons makes fine punch.",
+    "The box was thrown beside the parked truck.", "Four hours of steady work faced us.",
+    "A large size in stockings is hard to sell.", "The boy was there when the sun rose.",
+    "Maybe Bob may bump my blue map, but the puppy sleeps.", "Help the woman get back to her feet.",
+]
+
+
+def part_tts(verbose: bool) -> list[str]:
+    """Twelve Harvard-style sentences said by Festival (kal_diphone) and espeak-ng (en-us through
+    its library, whose phone events give the truth; and its command line's default voice, British
+    English, as a user runs `espeak-ng -w`), plus the three real recordings: how many right texts
+    `align` accepts, its boundaries against the voices' own, and how many wrong texts it refuses
+    (the middle word replaced by "elephant", another sentence, the first half of the words)."""
+    from animatronic.align import align_audio
+    from animatronic.tts import espeak, festival
+    tmp = Path(tempfile.mkdtemp(prefix="bench-align-tts-"))
+    cases = []
+    for i, text in enumerate(TTS_SENTENCES):
+        cases.append(("Festival kal_diphone", tmp / f"f{i}.wav", text,
+                      festival.synthesize(text, lang="en", wav_path=tmp / f"f{i}.wav")))
+        cases.append(("espeak-ng en-us", tmp / f"e{i}.wav", text,
+                      espeak.synthesize(text, lang="en", wav_path=tmp / f"e{i}.wav")))
+        subprocess.run(["espeak-ng", "-w", str(tmp / f"g{i}.wav"), text], check=True)
+        cases.append(("espeak-ng command line (en-gb)", tmp / f"g{i}.wav", text, None))
+    cases += [("real recordings", r.audio, r.text, r.phones) for r in references()]
+
+    def attempt(audio, text):
+        try:
+            return align_audio(audio, text, "en").phones
+        except Exception as e:          # noqa: BLE001  (a refusal is a TimingError; count any failure)
+            if verbose:
+                progress(f"    refused {Path(audio).name} {text!r}: {e}")
+            return None
+
+    rows = ["| voice | right texts accepted | within 20 ms | median | /p b m/ found | wrong word refused | "
+            "other sentence refused | half the text refused |", "|---|---|---|---|---|---|---|---|"]
+    texts = [t for _, _, t, _ in cases]
+    for voice in dict.fromkeys(v for v, *_ in cases):
+        mine = [(j, c) for j, c in enumerate(cases) if c[0] == voice]
+        progress(voice)
+        accepted, errors, bil, found = 0, [], 0, 0
+        refused = [0, 0, 0]
+        for j, (_, audio, text, truth) in mine:
+            got = attempt(audio, text)
+            accepted += got is not None
+            if got is not None and truth is not None:
+                r = score(truth, got)
+                errors += r["errors"]
+                bil += r["bilabials"]
+                found += r["bilabials_found"]
+            words = text.split()
+            words[len(words) // 2] = "elephant"
+            other = next(t for t in texts[j + 1:] + texts[:j] if t != text)
+            half = " ".join(text.split()[:max(2, len(text.split()) // 2)])
+            for k, wrong in enumerate((" ".join(words), other, half)):
+                refused[k] += attempt(audio, wrong) is None
+        n = len(mine)
+        if errors:
+            absolute = sorted(abs(g - t) if g is not None else float("inf") for _, t, g in errors)
+            within = f"{sum(a <= TOLERANCE + 1e-9 for a in absolute) / len(absolute):.0%} of {len(absolute)}"
+            median = f"{statistics.median(absolute) * 1000:.0f} ms"
+            bilabials = f"{found} of {bil}"
+        else:
+            within = median = bilabials = "–"
+        rows.append(f"| {voice} | {accepted} of {n} | {within} | {median} | {bilabials} | "
+                    + " | ".join(f"{k} of {n}" for k in refused) + " |")
+    return rows
+
+
 # ---- on the robot --------------------------------------------------------------------------------
 def part_robot(heads: list[str], verbose: bool) -> list[str]:
     """`animatronic stream REC --text ... --robot HEAD --port sim --trace T` from the command line;
@@ -488,6 +563,8 @@ def main() -> int:
             print("\n".join(part_real(args.verbose)) + "\n")
     if "words" in parts:
         print("\n".join(part_words(args.verbose)) + "\n")
+    if "tts" in parts:
+        print("\n".join(part_tts(args.verbose)) + "\n")
     if "robot" in parts:
         print("\n".join(part_robot(args.heads.split(","), args.verbose)) + "\n")
     if "speed" in parts:
