@@ -169,3 +169,113 @@ def test_a_long_recording_is_aligned_in_chunks_cut_at_pauses(bench) -> None:
     errors = bench.score(long_case.truth, phones)["errors"]
     assert (errors <= 0.020).mean() >= 0.80          # measured 89 %
     assert errors.max() <= 0.080                     # measured 71 ms
+
+
+# ---- the bilabial floor (synth_refine.bilabial_floors): a /p b m/ is never refined too short ------
+def test_bilabial_floors_are_two_thirds_of_the_template_duration_at_the_rate() -> None:
+    from animatronic.align import synth_refine as R
+    labels = ["#", "a", "m", "a", "p", "p", "a", "#"]
+    template_edges = np.array([0.0, 0.2, 0.3, 0.36, 0.45, 0.48, 0.53, 0.6, 0.8])
+    floors = R.bilabial_floors(labels, template_edges, rate=1.2, hop=0.005)
+    # m: 2/3 * 60 ms * 1.2 = 48 ms, two states of 4.8 -> 5 frames; p: 24 ms -> 3; p: 40 ms -> 4
+    assert floors.tolist() == [R.MIN_FRAMES, R.MIN_FRAMES, 5, R.MIN_FRAMES, 3, 4, R.MIN_FRAMES, R.MIN_FRAMES]
+
+
+def test_the_viterbi_pass_keeps_a_phone_as_long_as_its_floor() -> None:
+    """Frames that look like /m/ for 20 ms only: without a floor the refined /m/ is those 20 ms;
+    with a floor of 5 frames per state it lasts 50 ms, taken from the neighbours the models
+    find least unlike it."""
+    from animatronic.align import synth_refine as R
+    hop = 0.005
+    feats = np.zeros((60, 1))
+    feats[28:32] = 3.0                                     # the /m/-like frames
+    duration = 60 * hop + 0.02
+    t28 = 28 * hop + 0.0125 - hop / 2                      # where frame 28 starts
+    edges = np.array([0.0, t28, t28 + 4 * hop, duration])   # the path's placement
+    types = np.array([0, 1, 0])                             # a m a
+    mean = np.array([[0.0], [0.0], [3.0], [3.0]])           # a: both halves 0; m: both 3
+    var = np.full((4, 1), 0.5)
+    plain = R.viterbi_edges(feats, hop, edges, types, mean, var, duration)
+    assert plain[2] - plain[1] == pytest.approx(4 * hop)
+    floored = R.viterbi_edges(feats, hop, edges, types, mean, var, duration, np.array([2, 5, 2]))
+    assert floored[2] - floored[1] == pytest.approx(10 * hop)
+    assert floored[1] <= plain[1] and floored[2] >= plain[2]  # it grew over the /m/-like frames
+
+
+def test_the_m_of_pomeriggi_is_found(bench) -> None:
+    """The benchmark's tuned-on case whose /m/ of "pomeriggi" (50 ms) the refinement made 35 ms,
+    placed 29 ms late: its midpoint fell outside. With the floor every bilabial of the case is
+    found (docs/performance.md, "Alignment, Italian")."""
+    from animatronic.align.synthesis import align_by_synthesis
+    case = bench.build([bench.TUNE_TEXTS[3]], 130)[1]      # the second case of that text, pitch down
+    phones, _words = align_by_synthesis(case.samples, case.rate, case.text, "it")
+    result = bench.score(case.truth, phones)
+    assert result["bilabials"] == 8                  # p m, p, p m, p m, p
+    assert result["found"] == result["bilabials"]
+    assert (result["errors"] <= 0.020).mean() >= 0.80
+
+
+# ---- a voiceless stop after a pause: released where the speech starts ---------------------------
+def envelope_with_speech_from(start: float, end: float, step: float = 0.001):
+    from animatronic.align import synth_refine as R
+    level = np.full(int(1.0 / step), -60.0)                # noise floor
+    level[int(start / step):int(end / step)] = -20.0       # speech
+    return R.Envelope(level, step)
+
+
+def test_the_speech_onset_is_found_forward_from_silence_and_back_within_speech() -> None:
+    env = envelope_with_speech_from(0.365, 0.8)
+    assert env.speech_onset(0.290, 0.0, 0.5) == pytest.approx(0.365)   # in the silence: ahead
+    assert env.speech_onset(0.420, 0.2, 0.5) == pytest.approx(0.365)   # in the speech: back
+    assert env.speech_onset(0.290, 0.0, 0.35) == 0.290                 # none before `latest`
+    assert env.speech_onset(0.420, 0.4, 0.5) == 0.420                  # speech from `earliest` on
+
+
+def test_a_p_after_a_pause_is_released_at_the_speech_onset() -> None:
+    """The path left the release of an utterance-initial /p/ 75 ms early, in the silence (the
+    models cannot tell pause from closure): it goes to where the speech starts, and the closure
+    starts its template length before, at the recording's rate."""
+    from animatronic.align import synth_refine as R
+    labels = ["#", "p", "i1", "p", "o", "#"]
+    edges = np.array([0.0, 0.20, 0.29, 0.43, 0.48, 0.57, 1.0])
+    template_edges = np.array([0.0, 0.25, 0.33, 0.40, 0.46, 0.55, 0.9])
+    env = envelope_with_speech_from(0.365, 0.8)
+    moved = R.closures_after_pauses(edges, labels, template_edges, 1.25, "#", env)
+    assert moved[2] == pytest.approx(0.365)
+    assert moved[1] == pytest.approx(0.365 - 0.08 * 1.25)
+    assert np.array_equal(moved[3:], edges[3:])           # the /p/ inside the word is left alone
+    kept = R.closures_after_pauses(edges, labels, template_edges, 1.25, "#")
+    assert kept[2] == 0.29                                 # no envelope: the release as it was
+
+
+def test_the_level_envelope_places_an_onset_to_a_few_ms() -> None:
+    """A 1 kHz tone from 0.300 s after faint noise: the envelope (zero-phase, 8 ms window, every
+    1 ms) crosses into speech within 5 ms of the onset; a 100 Hz hum (below its 300 Hz) is not
+    speech."""
+    from animatronic.align import synth_features as F
+    from animatronic.align import synth_refine as R
+    rate = 16000
+    t = np.arange(int(0.6 * rate)) / rate
+    x = 1e-3 * np.random.default_rng(0).standard_normal(len(t)) + 0.3 * np.sin(2 * np.pi * 100 * t)
+    x[int(0.3 * rate):] += 0.3 * np.sin(2 * np.pi * 1000 * t[int(0.3 * rate):])
+    level = F.envelope(x, rate)
+    assert len(level) == 600
+    onset = R.Envelope(level, F.ENVELOPE_STEP).speech_onset(0.1, 0.0, 0.5)
+    assert abs(onset - 0.300) <= 0.005
+
+
+def test_a_release_moved_back_leaves_the_pause_and_the_closure_their_minimum() -> None:
+    """The path's release lies inside speech that starts just after the pause's start: the
+    release goes back to that onset only if the pause and the closure keep their shortest
+    length before it (else it stays), so the closure never ends before it starts."""
+    from animatronic.align import synth_refine as R
+    labels = ["#", "p", "a", "#"]
+    edges = np.array([0.0, 0.30, 0.36, 0.50, 1.0])
+    template_edges = np.array([0.0, 0.25, 0.33, 0.45, 0.9])
+    shortest = R.STATES * R.MIN_FRAMES * R.HOP
+    for onset, release in ((0.005, 0.36), (0.05, 0.05)):
+        moved = R.closures_after_pauses(edges, labels, template_edges, 1.0, "#",
+                                        envelope_with_speech_from(onset, 0.6))
+        assert moved[2] == pytest.approx(release)
+        assert moved[1] == pytest.approx(max(release - 0.08, shortest))
+        assert np.all(np.diff(moved) > 0)

@@ -14,7 +14,9 @@ the text and knows exactly where each of its phones is. So (docs/align.md says w
    faster or slower than the global rate, so it cannot slide across a stretch of similar
    syllables) carries each template boundary to the recording.
 5. The boundaries are refined on the recording's own spectra (synth_refine): phone models
-   learnt from the recording as the path cut it, plus the template, and a Viterbi pass.
+   learnt from the recording as the path cut it, plus the template, and a Viterbi pass in
+   which no bilabial is shorter than 2/3 of its template length at the global rate; a
+   voiceless stop after a pause is released where the recording's level says speech starts.
 
 A text the recording does not say has no good path: the path's mean frame distance, relative to
 the mean distance between any two frames of the pair, is then far above what a match gives, and
@@ -127,9 +129,10 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
     report(0.7)
     inner = _recording_time(template_edges[1:-1], template_hop, fine.mapped, target_hop)
     edges = np.concatenate([[0.0], np.clip(inner, 0.0, duration), [duration]])
+    envelope = synth_refine.Envelope(F.envelope(samples, rate), F.ENVELOPE_STEP)
     edges = synth_refine.refine(edges, labels, F.model_features(target_power), target_hop,
                                 F.model_features(template_power), template_edges, template_hop,
-                                duration, silence)
+                                duration, silence, envelope)
     _check_pauses(edges, labels, silence, target_power, target_hop)
     report(1.0)
     phones = [Segment(label, float(edges[i]), float(edges[i + 1])) for i, label in enumerate(labels)]
