@@ -39,10 +39,10 @@ class FaultError(AnimatronicError):
 
 
 class Stopped(KeyboardInterrupt):
-    """SIGTERM or SIGHUP: "stop safely now", exactly as Ctrl-C's KeyboardInterrupt is.
+    """SIGINT (Ctrl-C), SIGTERM or SIGHUP: "stop safely now".
 
     A KeyboardInterrupt subclass, so every path that brings the servos to rest on Ctrl-C runs for
-    these too. Raised by the handlers `animatronic.signals.install` sets; exit status 128 + signal.
+    all three. Raised by the handlers `animatronic.signals.install` sets; exit status 128 + signal.
     """
 
     def __init__(self, signum: int) -> None:

@@ -1,9 +1,13 @@
 """Stop signals: SIGINT (Ctrl-C), SIGTERM (`kill`, `timeout`, systemd, Docker) and SIGHUP (the
 terminal closed) all mean "stop safely now".
 
-`install()` (called once by the CLI) makes SIGTERM and SIGHUP raise `errors.Stopped`, a
-KeyboardInterrupt subclass, so that every Ctrl-C path (neutral pose, torque as configured, trace
-written) runs for them too. `deferred()` holds all three while a shutdown or a bus transaction
+`install()` (called once by the CLI) makes all three raise `errors.Stopped`, a KeyboardInterrupt
+subclass, so that every Ctrl-C path (neutral pose, torque as configured, trace written) runs for
+SIGTERM and SIGHUP too. Ctrl-C raises it as well, not Python's plain KeyboardInterrupt: CPython
+(3.8 and later) notes a plain KeyboardInterrupt leaving any code run from a string (`exec`/`eval`:
+dataclasses and namedtuple build their methods so, at import) as "unhandled", even when the command
+catches it further up, and at exit then kills itself with SIGINT instead of returning the command's
+status; it checks the exact type, so a subclass is never noted. `deferred()` holds all three while a shutdown or a bus transaction
 must not be cut short, and raises the first one afterwards. `exit_status` is 128 + signal.
 """
 
@@ -24,12 +28,12 @@ def _raise_stopped(signum: int, frame: FrameType | None) -> None:
 
 
 def install() -> dict[int, object]:
-    """SIGTERM and SIGHUP raise `Stopped` in the main thread (SIGINT already raises
-    KeyboardInterrupt). A signal the parent set to be ignored (`nohup`) stays ignored.
-    Returns the handlers replaced, for `restore`."""
+    """Every stop signal raises `Stopped` in the main thread. A signal the parent set to be ignored
+    (`nohup`; SIGINT for a job started with `&`) stays ignored. Returns the handlers replaced, for
+    `restore`."""
     previous: dict[int, object] = {}
     if threading.current_thread() is threading.main_thread():
-        for sig in (signal.SIGTERM, signal.SIGHUP):
+        for sig in STOP_SIGNALS:
             handler = signal.getsignal(sig)
             if handler is not signal.SIG_IGN and handler is not None:   # None: set outside Python
                 previous[sig] = signal.signal(sig, _raise_stopped)
@@ -42,8 +46,8 @@ def restore(previous: dict[int, object]) -> None:
 
 
 def interrupt_for(signum: int) -> KeyboardInterrupt:
-    """The exception a stop signal raises: KeyboardInterrupt for SIGINT, else `Stopped`."""
-    return KeyboardInterrupt() if signum == signal.SIGINT else Stopped(signum)
+    """The exception a stop signal raises: `Stopped`, as the handlers `install` sets do."""
+    return Stopped(signum)
 
 
 def interrupt_behind(error: BaseException) -> KeyboardInterrupt | None:

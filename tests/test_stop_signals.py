@@ -39,18 +39,20 @@ def installed():
     signals.restore(previous)
 
 
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP])
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
 def test_a_stop_signal_raises_a_keyboard_interrupt_carrying_it(installed, sig):
     with pytest.raises(KeyboardInterrupt) as caught:
         os.kill(os.getpid(), sig)
         time.sleep(1.0)                         # the handler runs at the next bytecode
     assert isinstance(caught.value, Stopped) and caught.value.signum == sig
     assert signals.exit_status(caught.value) == 128 + sig
-    assert signals.describe(caught.value) == f"interrupted by {signal.Signals(sig).name}"
+    name = signal.Signals(sig).name
+    assert signals.describe(caught.value) == ("interrupted" if sig == signal.SIGINT else f"interrupted by {name}")
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
 def test_deferred_holds_every_stop_signal_until_the_block_is_done(installed, sig):
+    handlers = {s: signal.getsignal(s) for s in signals.STOP_SIGNALS}
     done = []
     with pytest.raises(KeyboardInterrupt) as caught:
         with signals.deferred():
@@ -60,8 +62,8 @@ def test_deferred_holds_every_stop_signal_until_the_block_is_done(installed, sig
             done.append(True)
     assert done == [True]
     assert signals.exit_status(caught.value) == 128 + sig
-    assert (type(caught.value) is KeyboardInterrupt) == (sig == signal.SIGINT)
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler   # handlers restored
+    assert isinstance(caught.value, Stopped) and caught.value.signum == sig
+    assert {s: signal.getsignal(s) for s in signals.STOP_SIGNALS} == handlers   # handlers restored
 
 
 def test_an_ignored_signal_stays_ignored(installed):
@@ -75,6 +77,33 @@ def test_an_ignored_signal_stays_ignored(installed):
     finally:
         signal.signal(signal.SIGHUP, previous)
 
+
+# A command whose Ctrl-C arrives inside code run from a string, as while dataclasses build a class's
+# methods at import: the CLI catches it, and the process must end with the CLI's status.
+CTRL_C_IN_EXEC = """
+import sys
+import animatronic.commands.plan as plan
+from animatronic import cli
+
+def run(args):
+    exec("import os, signal, time\\nos.kill(os.getpid(), signal.SIGINT)\\ntime.sleep(5)")
+plan.run = run
+sys.argv = ["animatronic", "plan", sys.argv[1]]
+raise SystemExit(cli.run_module())
+"""
+
+
+def test_a_ctrl_c_inside_exec_ends_with_the_commands_status_not_by_sigint(tmp_path):
+    """CPython marks a plain KeyboardInterrupt that leaves exec'd code as unhandled and, when the
+    program ran as `python -m` (which returns its status rather than exiting), kills the process
+    with SIGINT at exit (status -2) although the CLI caught it: one in 20 of `say`'s Ctrl-Cs under
+    load did that. The CLI's Ctrl-C is a KeyboardInterrupt subclass, never marked."""
+    (tmp_path / "ctrl_c_in_exec.py").write_text(CTRL_C_IN_EXEC)
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(tmp_path), os.environ.get("PYTHONPATH")])))
+    proc = subprocess.run([sys.executable, "-m", "ctrl_c_in_exec", str(REPO / "docs" / "papa.segs")],
+                          capture_output=True, text=True, timeout=60, env=env)
+    assert proc.stderr == "error: interrupted\n"
+    assert proc.returncode == 128 + signal.SIGINT
 
 # ---- the commands, against a separate simulator process ----------------------------------------
 
