@@ -33,6 +33,8 @@ COMM_NAMES = {sdk.COMM_RX_TIMEOUT: "no reply", sdk.COMM_RX_CORRUPT: "corrupted r
 class DynamixelBus(SdkBus):
     """One Dynamixel bus. `names` maps id -> servo name for messages."""
 
+    sdk_success, sdk_rx_timeout = sdk.COMM_SUCCESS, sdk.COMM_RX_TIMEOUT
+
     def __init__(self, port: str, baud: int = 1_000_000, protocol: int = 2,
                  names: Mapping[int, str] | None = None, *, latency_ms: float | None = None,
                  telemetry_hz: float | None = None, watchdog_s: float = 0.1,
@@ -322,35 +324,21 @@ class DynamixelBus(SdkBus):
         self._pending = (list(ids), size, meta)
 
     def _receive(self) -> dict[int, tuple[int, int]]:
-        """The replies to the pending sync read: {id: (value, status error byte)}.
-
-        Reads every status packet that arrives before the read's timeout (counted from the request),
-        whatever its order: one silent servo must not hide the replies of the servos after it
-        (the SDK's GroupSyncRead stops at the first one missing).
-        """
+        """The replies to the pending sync read: {id: (value, status error byte)}, whatever their
+        order, until the read's timeout (`SdkBus.collect_status`)."""
         assert self._pending is not None
         ids, size, _ = self._pending
         self._pending = None
-        got: dict[int, tuple[int, int]] = {}
-        wanted = set(ids)
-        while wanted - got.keys():
-            packet, result = self._ph.rxPacket(self._port, False)
-            if result == sdk.COMM_RX_TIMEOUT:
-                break
-            if result != sdk.COMM_SUCCESS:
-                self.counters["corrupt_replies"] += 1
-                if self._port.isPacketTimeout():
-                    break
-                continue
-            sid = packet[4]
-            # Only a status packet with `size` parameters (LEN = size + 4) answers this read: a
-            # late reply to an earlier read of another item must not pass for it (a position
-            # of 2048 read as torque state 0 is a false "reset").
-            if sid in wanted and packet[5] | packet[6] << 8 == size + 4:
-                got[sid] = (int.from_bytes(bytes(packet[9:9 + size]), "little"), packet[8])
-        self._port.is_using = False
-        self.counters["missing_replies"] += len(wanted - got.keys())
-        return got
+
+        def reply(packet: list[int]) -> tuple[int, tuple[int, int]] | None:
+            # FF FF FD 00 ID LEN_L LEN_H 55 ERROR PARAMS CRC. Only a status packet with `size`
+            # parameters (LEN = size + 4) answers this read: a late reply to an earlier read of
+            # another item must not pass for it (a position of 2048 read as torque state 0 is a
+            # false "reset").
+            if packet[5] | packet[6] << 8 != size + 4:
+                return None
+            return packet[4], (int.from_bytes(bytes(packet[9:9 + size]), "little"), packet[8])
+        return self.collect_status(ids, lambda: self._ph.rxPacket(self._port, False), reply)
 
     def _finish_pending(self) -> None:
         """Before any other transaction: collect the replies of a telemetry read in flight

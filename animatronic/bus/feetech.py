@@ -57,6 +57,7 @@ class FeetechBus(SdkBus):
     Feetech reads: a SYNC_READ in flight between frames (STS), or servos read in turn (SCS)."""
 
     telemetry_size = 2
+    sdk_success, sdk_rx_timeout = sdk.COMM_SUCCESS, sdk.COMM_RX_TIMEOUT
 
     def __init__(self, port: str, baud: int = 1_000_000, protocol: str = "sts",
                  names: Mapping[int, str] | None = None, *, latency_ms: float | None = None,
@@ -313,30 +314,20 @@ class FeetechBus(SdkBus):
 
     def _receive(self) -> dict[int, tuple[list[int], int]]:
         """The replies to the pending SYNC_READ: {id: (bytes, error byte)}, whatever their order,
-        until the read's timeout (the SDK's GroupSyncRead stops at the first servo missing)."""
+        until the read's timeout (`SdkBus.collect_status`)."""
         assert self._pending is not None
         ids, _ = self._pending
         size = self._pending_size
         self._pending = None
-        got: dict[int, tuple[list[int], int]] = {}
-        wanted = set(ids)
-        while wanted - got.keys():
-            packet, result = self._ph.rxPacket(self._port)
-            if result == sdk.COMM_RX_TIMEOUT:
-                break
-            if result != sdk.COMM_SUCCESS:
-                self.counters["corrupt_replies"] += 1
-                if self._port.isPacketTimeout():
-                    break
-                continue
-            sid = packet[2]
-            # Only a status with `size` parameters (LEN = size + 2) answers this read: a late
-            # reply to an earlier read of another item must not pass for it.
-            if sid in wanted and packet[3] == size + 2:
-                got[sid] = (list(packet[5:5 + size]), packet[4])
-        self._port.is_using = False
-        self.counters["missing_replies"] += len(wanted - got.keys())
-        return got
+
+        def reply(packet: list[int]) -> tuple[int, tuple[list[int], int]] | None:
+            # FF FF ID LEN ERROR PARAMS CHECKSUM. Only a status with `size` parameters
+            # (LEN = size + 2) answers this read: a late reply to an earlier read of another
+            # item must not pass for it.
+            if packet[3] != size + 2:
+                return None
+            return packet[2], (list(packet[5:5 + size]), packet[4])
+        return self.collect_status(ids, lambda: self._ph.rxPacket(self._port), reply)
 
     def _finish_pending(self) -> None:
         """Before any other transaction: collect the replies of a telemetry read in flight."""

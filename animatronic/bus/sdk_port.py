@@ -5,20 +5,24 @@ receive timeout and poll their port in a tight loop. `SdkPort` is mixed in befor
 `PortHandler` (`dynamixel_port`, `feetech`): it uses the port's real latency (sysfs; 4 ms for a
 pseudo-terminal), yields while it waits, drops stale input before a request, and turns a port
 that stops working (adapter unplugged) into a `BusFault` naming the bus. `SdkBus` is what a
-driver over one of these ports does with it whatever the protocol: close it, and make it usable
-again after a transaction was cut short. Packets are each protocol's own; nothing here reads or
-builds one.
+driver over one of these ports does with it whatever the protocol: close it, collect the status
+packets answering a sync read, and make it usable again after a transaction was cut short.
+Packets are each protocol's own: the driver says how to receive one and what a status packet
+holds; nothing here builds one or knows where its fields are.
 """
 
 from __future__ import annotations
 
 import os
 import time
-from collections.abc import Iterable
-from typing import Any
+from collections.abc import Callable, Iterable
+from typing import Any, TypeVar
 
 from animatronic.bus.base import PORT_ERRORS, port_gone
 from animatronic.bus.packet_bus import RETRIES, PacketBus
+
+#: A status packet's reply, as a driver decodes it (a value, or bytes, with the error byte).
+Reply = TypeVar("Reply")
 
 #: Pause between polls of an empty receive buffer (about 1 byte time at 115200 baud).
 POLL_S = 0.0001
@@ -92,6 +96,10 @@ class SdkBus(PacketBus):
     _open: bool
     _pending: Any
     _collected: Any
+    #: The SDK's result codes for a good packet and for none before the timeout (each SDK has
+    #: its own numbers).
+    sdk_success: int
+    sdk_rx_timeout: int
 
     def close(self) -> None:
         try:
@@ -102,6 +110,34 @@ class SdkBus(PacketBus):
                     self.trace.close()
         finally:
             self.run_closers()   # e.g. stop the simulator, whatever happened above
+
+    def collect_status(self, ids: Iterable[int], receive: Callable[[], tuple[list[int], Any]],
+                       reply: Callable[[list[int]], tuple[int, Reply] | None]) -> dict[int, Reply]:
+        """The replies to the sync read just sent to `ids`: {id: reply}, whatever their order.
+
+        Reads every status packet that arrives before the read's timeout (counted from the
+        request): one silent servo must not hide the replies of the servos after it (both SDKs'
+        GroupSyncRead stop at the first one missing). `receive` is the SDK's rxPacket on this
+        port; `reply(packet)` is (id, the reply) for a status packet that answers this read, None
+        for one that does not (a late reply to an earlier read of another item, told by its
+        length). Bad packets count as corrupt, the servos that did not answer as missing."""
+        got: dict[int, Reply] = {}
+        wanted = set(ids)
+        while wanted - got.keys():
+            packet, result = receive()
+            if result == self.sdk_rx_timeout:
+                break
+            if result != self.sdk_success:
+                self.counters["corrupt_replies"] += 1
+                if self._port.isPacketTimeout():
+                    break
+                continue
+            answer = reply(packet)
+            if answer is not None and answer[0] in wanted:
+                got[answer[0]] = answer[1]
+        self._port.is_using = False
+        self.counters["missing_replies"] += len(wanted - got.keys())
+        return got
 
     def read_positions(self, ids: Iterable[int]) -> dict[int, int | None]:
         """Present positions; a servo whose reply is lost is asked again, `RETRIES` reads in all."""
