@@ -79,6 +79,9 @@ def test_cli_serves_the_real_sdk_and_exits_0_on_signal(tmp_path, sig):
 @pytest.mark.parametrize("args, words", [
     (["dynamixel", "--faults", "drop=7"], ["--faults", "drop=7"]),
     (["dynamixel", "--ids", "1,,x"], ["--ids"]),
+    # An empty list was taken for no --ids at all (the default id): said, as any other bad list.
+    (["feetech", "--ids", ""], ["--ids ''", "no ids given"]),
+    (["dynamixel", "--ids", " , "], ["--ids ' , '", "no ids given"]),
     (["dynamixel", "--model", "MX-64"], ["MX-64"]),
     (["maestro", "--ids", "40"], ["channel 40"]),
     (["ssc32", "--faults", "overheat=0@1"], ["overheat"]),

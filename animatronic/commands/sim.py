@@ -64,7 +64,7 @@ def _parse_ids(text: str) -> list[int]:
     except ValueError:
         raise ConfigError(f"--ids {text}: expected comma-separated integers, e.g. 1,2,3") from None
     if not ids:
-        raise ConfigError(f"--ids {text}: no ids given")
+        raise ConfigError(f"--ids {text!r}: no ids given, e.g. 1,2,3")
     return ids
 
 
@@ -110,7 +110,7 @@ def _specs(args: argparse.Namespace):
     if args.ids is not None or not specs:
         model = args.model or family.sim_model(protocol)
         specs = [SimServoSpec(id=i, model=model, position=args.position)
-                 for i in _parse_ids(args.ids or str(family.sim_id))]
+                 for i in (_parse_ids(args.ids) if args.ids is not None else [family.sim_id])]
     elif args.model or args.position is not None:
         specs = [SimServoSpec(id=s.id, model=args.model or s.model,
                               position=s.position if args.position is None else args.position,
