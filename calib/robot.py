@@ -161,17 +161,21 @@ def _check_keys(w: _Where, node: Any, allowed: set[str], servo: str | None, what
 
 
 def _load_bus(w: _Where, doc: Any) -> BusConfig:
+    # A key that is missing has no line of its own: the message names the line of the mapping
+    # that lacks it (`bus:`), or none for the file's top level (its first line is another key's).
     if "bus" not in doc:
-        raise w.error("missing key 'bus'", doc)
+        raise w.error("missing key 'bus'")
     bus = doc["bus"]
     if not isinstance(bus, dict):
         raise w.error("must be a mapping with kind, port, baud", doc, "bus", what="bus")
     _check_keys(w, bus, _BUS_KEYS, None, "bus")
-    kind = bus.get("kind")
+    kinds = ", ".join(families.names())
+    if "kind" not in bus:
+        raise w.error(f"missing key 'kind' (one of: {kinds})", doc, "bus", what="bus")
+    kind = bus["kind"]
     family = families.find(kind)
     if family is None:
-        raise w.error(f"unknown bus kind {kind!r} (expected one of: {', '.join(families.names())})",
-                      bus, "kind" if "kind" in bus else None, what="bus: kind")
+        raise w.error(f"unknown bus kind {kind!r} (expected one of: {kinds})", bus, "kind", what="bus: kind")
     port = bus.get("port", "sim")
     if not isinstance(port, str) or not port:
         raise w.error(f"must be a device path or 'sim', not {port!r}", bus, "port", what="bus: port")
@@ -391,7 +395,9 @@ def load_robot(path: str | os.PathLike[str], channels: Sequence[str] | None = No
 
     servos_node = doc.get("servos")
     if not isinstance(servos_node, dict) or not servos_node:
-        raise w.error("needs at least one servo", doc, "servos" if "servos" in doc else None, what="servos")
+        if "servos" not in doc:
+            raise w.error("missing key 'servos'")
+        raise w.error("needs at least one servo", doc, "servos", what="servos")
     servos: dict[str, Servo] = {}
     by_id: dict[int, str] = {}
     for sname in servos_node:

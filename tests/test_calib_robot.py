@@ -104,6 +104,12 @@ BAD = [
     ("    id: 3\n", "    id: 1\n", ["servo 'lower_lip'", "id", "ID 1 is already used by servo 'jaw'"]),
     ("    drive: {JO: 1.0}\n", "    drive: {JAW: 1.0}\n", ["servo 'jaw'", "drive", "channel 'JAW' is not in the parameter set"]),
     ("  kind: dynamixel\n", "  kind: canbus\n", ["robot.yaml:3:", "bus: kind", "unknown bus kind 'canbus'"]),
+    # A missing key is named on the line of the mapping that lacks it (it was the line of whichever
+    # key came first in that mapping, `port:`), or on none at the top level (line 1 is `name:`).
+    ("  kind: dynamixel\n", "", ["(one of: dynamixel", "robot.yaml:2: bus: missing key 'kind'"]),
+    ("bus:\n  kind: dynamixel\n  port: sim\n  baud: 1000000\n  protocol: 2\n", "",
+     ["robot.yaml: missing key 'bus'"]),
+    (BASE[BASE.index("servos:"):], "", ["robot.yaml: missing key 'servos'"]),
     ("rate_hz: 100\n", "rate_hz: 0\n", ["robot.yaml:7:", "rate_hz", "positive"]),
     ("rate_hz: 100\n", "rate_hz: -5\n", ["rate_hz", "positive"]),
     # A rate no bus can stream (1e9 Hz made `plan --robot` and `say` hang, planning 10^9 frames a second).
