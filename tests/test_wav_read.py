@@ -7,6 +7,7 @@ import re
 import struct
 import wave
 
+import numpy as np
 import pytest
 
 from animatronic.errors import ConfigError
@@ -85,3 +86,30 @@ def test_stream_and_preview_refuse_a_non_wav_with_the_same_error_line(not_wavs):
         assert lines[0] == lines[1], lines
         assert lines[0].startswith(f"error: --wav {wav}: "), lines
         assert not page.exists()
+
+
+def stream_wav_paragraph() -> str:
+    """docs/cli.md's sentences on what `stream --wav` plays."""
+    text = (PAPA.parent / "cli.md").read_text()
+    section = text[text.index("\n## stream\n"):text.index("\n## preview\n")]
+    return " ".join(section[section.index("`--wav` is played"):section.index("`--robot`\n")].split())
+
+
+def test_stream_wav_plays_flac_and_refuses_a_float_wav_as_its_doc_says(tmp_path):
+    """The doc said "float ... files are refused" and nothing of other audio, while a FLAC or OGG
+    --wav (float samples in it or not) is decoded and played, and only a float WAV is refused."""
+    import soundfile
+    tone = 0.3 * np.sin(2 * np.pi * 220 * np.arange(16000) / 16000)
+    soundfile.write(tmp_path / "speech.flac", tone, 16000)
+    soundfile.write(tmp_path / "speech.ogg", tone.astype(np.float32), 16000)
+    soundfile.write(tmp_path / "float.wav", tone.astype(np.float32), 16000, subtype="FLOAT")
+    for name in ("speech.flac", "speech.ogg"):
+        played = cli("stream", str(PAPA), "--robot", str(ROBOT), "--port", "sim", "--wav", str(tmp_path / name),
+                     "--no-audio", "--shaping", "off")
+        assert played.returncode == 0, played.stderr
+    refused = cli("stream", str(PAPA), "--robot", str(ROBOT), "--port", "sim", "--wav", str(tmp_path / "float.wav"),
+                  "--no-audio")
+    assert refused.returncode == 2 and "sample format 3" in error_line(refused)
+    doc = stream_wav_paragraph()
+    assert "FLAC, OGG or MP3 (whatever their sample format) decoded into a 16-bit WAV first" in doc, doc
+    assert "A float or WAVE_FORMAT_EXTENSIBLE WAV, or audio that cannot be read, is refused" in doc, doc
