@@ -102,7 +102,7 @@ def _main(argv: Sequence[str] | None) -> int:
     except Exception as e:
         # A stop signal can surface wrapped: arriving while a C extension imports (numpy's
         # PyCapsule_Import: an ImportError) or while a class body is built (dataclasses'
-        # __set_name__: a RuntimeError), its KeyboardInterrupt is the cause. Anything else is a bug.
+        # __set_name__: a RuntimeError), see signals.interrupt_behind. Anything else is a bug.
         interrupt = signals.interrupt_behind(e)
         if interrupt is None:
             raise

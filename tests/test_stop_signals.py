@@ -78,32 +78,77 @@ def test_an_ignored_signal_stays_ignored(installed):
         signal.signal(signal.SIGHUP, previous)
 
 
-# A command whose Ctrl-C arrives inside code run from a string, as while dataclasses build a class's
-# methods at import: the CLI catches it, and the process must end with the CLI's status.
-CTRL_C_IN_EXEC = """
-import sys
+# A command (`plan`'s run, replaced) that meets a Ctrl-C as `say` did now and then under load:
+# the CLI must end with its own status and one error line, whatever the signal's exception met.
+COMMAND = """
+import os, signal, sys, time
 import animatronic.commands.plan as plan
 from animatronic import cli
 
 def run(args):
-    exec("import os, signal, time\\nos.kill(os.getpid(), signal.SIGINT)\\ntime.sleep(5)")
+{body}
 plan.run = run
 sys.argv = ["animatronic", "plan", sys.argv[1]]
 raise SystemExit(cli.run_module())
 """
 
 
-def test_a_ctrl_c_inside_exec_ends_with_the_commands_status_not_by_sigint(tmp_path):
-    """CPython marks a plain KeyboardInterrupt that leaves exec'd code as unhandled and, when the
-    program ran as `python -m` (which returns its status rather than exiting), kills the process
-    with SIGINT at exit (status -2) although the CLI caught it: one in 20 of `say`'s Ctrl-Cs under
-    load did that. The CLI's Ctrl-C is a KeyboardInterrupt subclass, never marked."""
-    (tmp_path / "ctrl_c_in_exec.py").write_text(CTRL_C_IN_EXEC)
+def run_command(tmp_path, body: str) -> subprocess.CompletedProcess:
+    """`python -m` a module whose command runs `body` (it returns, unlike `python -c`, the status
+    CPython's interrupt handling looks at)."""
+    (tmp_path / "ctrl_c_command.py").write_text(COMMAND.format(body=body))
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(tmp_path), os.environ.get("PYTHONPATH")])))
-    proc = subprocess.run([sys.executable, "-m", "ctrl_c_in_exec", str(REPO / "docs" / "papa.segs")],
+    return subprocess.run([sys.executable, "-m", "ctrl_c_command", str(REPO / "docs" / "papa.segs")],
                           capture_output=True, text=True, timeout=60, env=env)
+
+
+def test_a_ctrl_c_inside_exec_ends_with_the_commands_status_not_by_sigint(tmp_path):
+    """CPython marks a plain KeyboardInterrupt that leaves exec'd code (dataclasses build their
+    methods so, at import) as unhandled and, under `python -m`, kills the process with SIGINT at
+    exit (status -2) although the CLI caught it: `say` + Ctrl-C under load did so 4-6 times in 100.
+    The CLI's Ctrl-C is a KeyboardInterrupt subclass, never marked."""
+    proc = run_command(tmp_path, '    exec("os.kill(os.getpid(), signal.SIGINT)\\ntime.sleep(5)")')
     assert proc.stderr == "error: interrupted\n"
     assert proc.returncode == 128 + signal.SIGINT
+
+
+def test_a_ctrl_c_inside_a_weakref_callback_still_stops_the_command(tmp_path):
+    """Raised inside a weakref callback (importlib's module locks have them), the interrupt was
+    "Exception ignored", a traceback, and the command went on to the end, exit 0."""
+    body = """    import weakref
+    class Thing: pass
+    def callback(ref):
+        os.kill(os.getpid(), signal.SIGINT)
+        for _ in range(10**7): pass            # the handler runs in here
+    thing = Thing()
+    ref = weakref.ref(thing, callback)
+    del thing                                  # the callback runs now
+    time.sleep(5)
+    return 0"""
+    proc = run_command(tmp_path, body)
+    assert proc.stderr == "error: interrupted\n"
+    assert proc.returncode == 128 + signal.SIGINT
+
+
+def test_a_ctrl_c_that_c_code_replaced_with_an_import_error_is_the_interrupt(tmp_path):
+    """numpy's PyCapsule_Import drops the interrupt and raises an ImportError of its own: it was a
+    traceback and exit 1."""
+    body = """    try:
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(5)
+    except KeyboardInterrupt:                  # dropped, as that C code does
+        pass
+    raise ImportError('PyCapsule_Import could not import module "datetime"')"""
+    proc = run_command(tmp_path, body)
+    assert proc.stderr == "error: interrupted\n"
+    assert proc.returncode == 128 + signal.SIGINT
+
+
+def test_an_import_error_with_no_signal_is_still_a_bug_with_its_traceback(tmp_path):
+    proc = run_command(tmp_path, "    raise ImportError('a real one')")
+    assert "Traceback" in proc.stderr and "ImportError: a real one" in proc.stderr
+    assert proc.returncode == 1
+
 
 # ---- the commands, against a separate simulator process ----------------------------------------
 
