@@ -2,6 +2,7 @@
 
     python benchmarks/bench_lips.py [--data FOLDER] [--recordings F.mat F.ema F.txy ...]
                                     [--held-back F.mat ...] [--priors 1e-3] [--leads 0.02]
+                                    [--jaw-alphas 0.1] [--no-classes]
 
 For each recording (default: the three shared ones, Haskins F01, MOCHA-TIMIT fsew0_001, X-ray
 microbeam jw11 /sa/ series, under FOLDER: $ANIMATRONIC_ARTICULATORY, else ../shared/data/articulatory
@@ -18,9 +19,11 @@ distance from the upper incisor. Three parameter sets:
   for them).
 
 `--held-back` recordings (any format, never fitted on) are scored with the fit of all the others.
-With several `--priors` or `--leads`, every combination is run and its mean held-out r printed:
-the measurement that chose the prior, and that shows whether a global articulatory lead (the plan
-shifted earlier by L) would help held out. Progress on stderr, the table on stdout.
+With several `--priors`, `--leads` or `--jaw-alphas` (the jaw dominance weight of the consonants
+whose jaw follows the vowels, english.JAW_ALPHA; 1 is the ordinary weight), every combination is
+run and its mean held-out r printed: the measurement that chose them, and that shows whether a
+global articulatory lead (the plan shifted earlier by L) would help held out. `--no-classes` fits
+every target on its own (no class shifts: english.target_classes), the fit before them. Progress on stderr, the table on stdout.
 """
 
 from __future__ import annotations
@@ -62,10 +65,12 @@ def main() -> int:
     ap.add_argument("--held-back", nargs="+", type=Path, default=[])
     ap.add_argument("--priors", nargs="+", type=float)
     ap.add_argument("--leads", nargs="+", type=float)
+    ap.add_argument("--jaw-alphas", nargs="+", type=float)
+    ap.add_argument("--no-classes", action="store_true")
     args = ap.parse_args()
 
     from animatronic.engine.params import load_default_params, load_params
-    from animatronic.fit.english import SENTENCE_FIT, fit, judged, load_recording
+    from animatronic.fit.english import JAW_ALPHA, SENTENCE_FIT, fit as fit_english, judged, load_recording
 
     root = args.data or data_root()
     paths = args.recordings or [root / r for r in SHARED]
@@ -80,29 +85,36 @@ def main() -> int:
     shipped = load_default_params("en")
     priors = args.priors or [SENTENCE_FIT.prior]
     leads = args.leads or [SENTENCE_FIT.lead]
+    alphas = args.jaw_alphas or [JAW_ALPHA]
+
+    def fit(recs, init, options, jaw_alpha):
+        return fit_english(recs, init, options, jaw_alpha=jaw_alpha, classes=not args.no_classes)
 
     results = {}
     for prior in priors:
         for lead in leads:
-            options = replace(SENTENCE_FIT, prior=prior, lead=lead)
-            rows = []
-            for k, rec in enumerate(recordings):
-                others = [r for r in recordings if r is not rec]
-                t0, c0 = time.perf_counter(), time.process_time()
-                o = fit(others, before, options)
-                progress(f"prior {prior:g}, lead {lead * 1000:.0f} ms: without {rec.name}: "
-                         f"{o.solution.iterations} iterations, {time.perf_counter() - t0:.1f} s "
-                         f"({time.process_time() - c0:.1f} s CPU)")
-                rows.append(judged(rec, o.fitted))
-            results[prior, lead] = rows
-            lips = sum(r[0] for r in rows) / len(rows)
-            jaw = sum(r[1] for r in rows) / len(rows)
-            progress(f"prior {prior:g}, lead {lead * 1000:.0f} ms: mean held-out r lips {lips:.3f}, jaw {jaw:.3f}")
+            for alpha in alphas:
+                options = replace(SENTENCE_FIT, prior=prior, lead=lead)
+                tag = f"prior {prior:g}, lead {lead * 1000:.0f} ms, jaw alpha {alpha:g}"
+                rows = []
+                for k, rec in enumerate(recordings):
+                    others = [r for r in recordings if r is not rec]
+                    t0, c0 = time.perf_counter(), time.process_time()
+                    o = fit(others, before, options, alpha)
+                    progress(f"{tag}: without {rec.name}: {o.solution.iterations} iterations, "
+                             f"{time.perf_counter() - t0:.1f} s ({time.process_time() - c0:.1f} s CPU)")
+                    rows.append(judged(rec, o.fitted))
+                results[prior, lead, alpha] = rows
+                lips = sum(r[0] for r in rows) / len(rows)
+                jaw = sum(r[1] for r in rows) / len(rows)
+                progress(f"{tag}: mean held-out r lips {lips:.3f}, jaw {jaw:.3f}")
 
-    chosen = ((SENTENCE_FIT.prior, SENTENCE_FIT.lead) if (SENTENCE_FIT.prior, SENTENCE_FIT.lead) in results
-              else next(iter(results)))
+    default = (SENTENCE_FIT.prior, SENTENCE_FIT.lead, JAW_ALPHA)
+    chosen = default if default in results else next(iter(results))
     print(f"Pearson r at zero lag over the speech, plan from the reference timings "
-          f"(held out: fitted on the other {len(recordings) - 1} recordings, prior {chosen[0]:g}, lead {chosen[1] * 1000:.0f} ms)\n")
+          f"(held out: fitted on the other {len(recordings) - 1} recordings, prior {chosen[0]:g}, "
+          f"lead {chosen[1] * 1000:.0f} ms, jaw alpha {chosen[2]:g}"
+          f"{', no classes' if args.no_classes else ''})\n")
     print("| recording | lips before | lips held out | lips shipped | jaw before | jaw held out | jaw shipped |")
     print("|---|---|---|---|---|---|---|")
     for rec, held in zip(recordings, results[chosen]):
@@ -110,17 +122,17 @@ def main() -> int:
         print(f"| {rec.name} | {b[0]:.2f} | {held[0]:.2f} | {s[0]:.2f} | {b[1]:.2f} | {held[1]:.2f} | {s[1]:.2f} |")
     if held_back:
         t0 = time.perf_counter()
-        o = fit(recordings, before, replace(SENTENCE_FIT, prior=chosen[0], lead=chosen[1]))
+        o = fit(recordings, before, replace(SENTENCE_FIT, prior=chosen[0], lead=chosen[1]), chosen[2])
         progress(f"fit of all {len(recordings)} recordings: {time.perf_counter() - t0:.1f} s")
         for rec in held_back:
             b, s, h = judged(rec, before), judged(rec, shipped), judged(rec, o.fitted)
             print(f"| {rec.name} (held back) | {b[0]:.2f} | {h[0]:.2f} | {s[0]:.2f} | {b[1]:.2f} | {h[1]:.2f} | {s[1]:.2f} |")
     if len(results) > 1:
         names = " | ".join(r.name for r in recordings)
-        print(f"\nHeld-out r (lips / jaw) per prior weight and lead:\n\n| prior | lead (ms) | mean lips | mean jaw "
-              f"| {names} |\n|---|---|---|---|" + "---|" * len(recordings))
-        for (prior, lead), rows in results.items():
-            print(f"| {prior:g} | {lead * 1000:.0f} | {sum(r[0] for r in rows) / len(rows):.3f} | "
+        print(f"\nHeld-out r (lips / jaw) per prior weight, lead and jaw alpha:\n\n| prior | lead (ms) | jaw alpha "
+              f"| mean lips | mean jaw | {names} |\n|---|---|---|---|---|" + "---|" * len(recordings))
+        for (prior, lead, alpha), rows in results.items():
+            print(f"| {prior:g} | {lead * 1000:.0f} | {alpha:g} | {sum(r[0] for r in rows) / len(rows):.3f} | "
                   f"{sum(r[1] for r in rows) / len(rows):.3f} | "
                   + " | ".join(f"{a:.2f} / {b:.2f}" for a, b in rows) + " |")
     return 0

@@ -13,8 +13,9 @@ import pytest
 
 import articulatory
 from animatronic.engine.params import IDX, load_default_params, load_params
-from animatronic.fit.english import (CHANNELS, JAW_BOX, SENTENCE_FIT, fit, informs_targets, judged, load_recording,
-                                     phone_class, plausible_start, target_boxes)
+from animatronic.fit.english import (JAW_ALPHA, JAW_BOX, JAW_FOLLOWERS, SENTENCE_FIT, fit, informs_targets,
+                                     jaw_followers, judged, load_recording, phone_class, plausible_start,
+                                     target_boxes)
 
 SHARED = ("haskins/F01_B01_S01_R01_N.mat", "mocha/fsew0_001.ema", "xrmb/jw11_tp005.txy")
 BEFORE = Path(__file__).resolve().parents[1] / "docs" / "fit" / "en-mapped.yaml"
@@ -50,15 +51,15 @@ def test_sensor_distances_are_millimetres(recordings):
 @needs_all
 def test_haskins_held_out(recordings, held_out):
     """F01 planned by the fit of MOCHA alone (the X-ray microbeam informs no target): measured
-    lips 0.74, jaw 0.58 (docs/performance.md); both far above the Italian-mapped start (0.61, 0.23)."""
+    lips 0.76, jaw 0.69 (docs/performance.md); both far above the Italian-mapped start (0.61, 0.23)."""
     before = judged(recordings["haskins"], load_params(BEFORE))
     lips, jaw = held_out["haskins"]
-    assert lips >= 0.72 and lips > before[0] + 0.1
-    assert jaw >= 0.55 and jaw > before[1] + 0.3
+    assert lips >= 0.74 and lips > before[0] + 0.1
+    assert jaw >= 0.67 and jaw > before[1] + 0.4
 
 
 #: Held-out r (lips, jaw) as docs/performance.md measures them, less 0.02.
-HELD_OUT_FLOOR = {"haskins": (0.72, 0.56), "mocha": (0.59, 0.26), "xrmb": (0.92, 0.95)}
+HELD_OUT_FLOOR = {"haskins": (0.74, 0.67), "mocha": (0.64, 0.76), "xrmb": (0.92, 0.95)}
 
 
 @needs_all
@@ -70,13 +71,13 @@ def test_every_recording_held_out_as_measured(held_out):
 @needs_all
 def test_no_recording_loses_r_held_out(recordings, held_out):
     """Held out, every recording's lips and jaw follow at least as well as with the mapped set, and
-    the mean is what docs/performance.md reports (lips 0.762, jaw 0.610)."""
+    the mean is what docs/performance.md reports (lips 0.787, jaw 0.816)."""
     before = load_params(BEFORE)
     for name, rec in recordings.items():
         b = judged(rec, before)
         assert held_out[name][0] >= b[0] and held_out[name][1] >= b[1], (name, b, held_out[name])
-    assert np.mean([h[0] for h in held_out.values()]) >= 0.75
-    assert np.mean([h[1] for h in held_out.values()]) >= 0.60
+    assert np.mean([h[0] for h in held_out.values()]) >= 0.78
+    assert np.mean([h[1] for h in held_out.values()]) >= 0.80
 
 
 @needs_all
@@ -106,19 +107,35 @@ def test_two_phone_series_informs_no_target(recordings):
 
 @needs_all
 def test_shipped_file_is_the_fit(recordings):
-    """config/params/en.yaml is the fit of the three (to its two decimals), and a phone seen in fewer
-    than min_frames frames (/w/: 3 in MOCHA) keeps its plausible start."""
+    """config/params/en.yaml is the fit of the three (to its two decimals, every coefficient), and
+    phones the recordings lack move with their class: the rounded vowels /uh ao oy/ (none in
+    either sentence) all by the same shift of the upper lip's target, and the phones outside every
+    class (the silence) not at all."""
     before = load_params(BEFORE)
     fitted, shipped = fit(list(recordings.values()), before).fitted, load_default_params("en")
-    start = plausible_start(before)
-    t = IDX["target"]
-    for ch in CHANNELS:
-        c, cs = fitted.channels.index(ch), shipped.channels.index(ch)
-        for ph in shipped.phonemes:
-            assert abs(shipped.table[t, shipped.phonemes.index(ph), cs]
-                       - fitted.table[t, fitted.phonemes.index(ph), c]) <= 0.0051, (ph, ch)
-        w = start.phonemes.index("w")
-        assert shipped.table[t, shipped.phonemes.index("w"), cs] == pytest.approx(start.table[t, w, c], abs=0.0051)
+    rows = [fitted.phonemes.index(ph) for ph in shipped.phonemes]
+    cols = [fitted.channels.index(ch) for ch in shipped.channels]
+    assert np.max(np.abs(shipped.table - fitted.table[:, rows][:, :, cols])) <= 0.0051
+    start = plausible_start(jaw_followers(before))
+    t, ulo = IDX["target"], shipped.channels.index("ULO")
+    shift = [shipped.table[t, shipped.phonemes.index(ph), ulo] - start.table[t, start.phonemes.index(ph), ulo]
+             for ph in ("uh", "ao", "oy")]
+    assert abs(shift[0]) > 0.5 and max(shift) - min(shift) < 0.1, shift
+    pau = shipped.phonemes.index("pau")
+    assert np.array_equal(shipped.table[t, pau], start.table[t, start.phonemes.index("pau")])
+
+
+def test_jaw_followers_have_the_plain_dominance():
+    """On the jaw, the labials, velars, /h/ and /r/ of the shipped file have the ordinary dominance
+    at JAW_ALPHA (their jaw follows the vowels); on the lips the closures keep Table 2's."""
+    ps = load_default_params("en")
+    jo, llo = ps.channels.index("JO"), ps.channels.index("LLO")
+    for ph in JAW_FOLLOWERS:
+        p = ps.phonemes.index(ph)
+        assert ps.table[IDX["alpha"], p, jo] == JAW_ALPHA
+        assert ps.table[IDX["theta_bw"], p, jo] == 15.0 and ps.table[IDX["resistance"], p, jo] == 0.97
+    assert ps.table[IDX["theta_bw"], ps.phonemes.index("p"), llo] == pytest.approx(8.907)
+    assert ps.table[IDX["resistance"], ps.phonemes.index("m"), llo] == 1.0
 
 
 def test_shipped_targets_are_plausible():

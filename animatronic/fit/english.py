@@ -50,6 +50,52 @@ LIP_BOX = {"ULO": (0.0, 5.92), "LLO": (0.0, 10.52)}
 VOWEL_LIP_BOX = {"ULO": (1.5, 8.9), "LLO": (3.0, 15.8)}
 
 
+#: Phonological classes whose targets share a shift (Options.target_classes; docs/fit.md, "Classes"):
+#: lip aperture by place and rounding, the jaw by vowel height and, for consonants, by whether the
+#: tongue tip or blade makes the constriction (coronals: the jaw carries the tongue tip up to the
+#: ridge) or not. The closures' lip targets are kept (keep_closures) and are in no lip class.
+ROUNDED = ("uw", "uh", "w", "ow", "oy", "ao", "r", "sh", "zh", "ch", "jh")   # English /r/ and postalveolars round
+FRONT = ("iy", "ih", "ey", "eh", "ae", "y")
+CENTRAL = ("aa", "ah", "ax", "axr", "er", "aw", "ay")
+CORONAL = ("t", "d", "dx", "s", "z", "n", "en", "nx", "l", "el", "th", "dh")
+DORSAL = ("k", "g", "ng", "hh", "hv")
+POSTALVEOLAR = ("ch", "jh", "sh", "zh")
+#: Consonants whose jaw follows the neighbouring vowels (Keating, Lindblom, Lubker and Kreiman
+#: 1994, "Variability in jaw height for segments in English and Swedish VCVs", J. Phonetics 22:
+#: much of a consonant's jaw height is set by the vowels around it, least for the alveolars, most
+#: for /h/): labials, velars, /h/ and /r/. On the jaw they get the ordinary dominance shape (the
+#: closures' Table 2 values were measured on the lips, which do close them) and alpha JAW_ALPHA.
+JAW_FOLLOWERS = ("p", "b", "m", "em", "f", "v", "k", "g", "ng", "hh", "hv", "r")
+#: Their jaw dominance weight: chosen by the leave-one-recording-out score (docs/performance.md).
+JAW_ALPHA = 0.1
+
+
+def target_classes(ps: ParamSet) -> tuple[tuple[str, tuple[str, ...]], ...]:
+    """(channel, phonemes) of every class of `ps` (Options.target_classes)."""
+    vowels = {k: tuple(p for p in ps.phonemes if p != ps.silence and phone_class(p) == k)
+              for k in ("open", "mid", "close")}
+    lips = [(ch, g) for g in (ROUNDED, FRONT, CENTRAL, CORONAL, DORSAL) for ch in ("ULO", "LLO")]
+    jaw = [("JO", vowels["open"]), ("JO", vowels["mid"]), ("JO", vowels["close"]),
+           ("JO", CORONAL + POSTALVEOLAR), ("JO", JAW_FOLLOWERS)]
+    return tuple((ch, tuple(p for p in g if p in ps.phonemes)) for ch, g in lips + jaw)
+
+
+def jaw_followers(ps: ParamSet, alpha: float = JAW_ALPHA) -> ParamSet:
+    """`ps` with JAW_FOLLOWERS' jaw dominance the ordinary one (the file's defaults: theta 15, c 1,
+    resistance 0.97, no shape) at weight `alpha`; their lips as they are."""
+    from animatronic.engine.params import DEFAULTS, IDX
+
+    table = ps.table.copy()
+    jo = ps.channels.index("JO")
+    plain = {**{k: DEFAULTS[k] for k in ("theta_bw", "theta_fw", "c_bw", "c_fw", "beta_bw", "beta_fw",
+                                        "p_bw", "p_fw")}, "resistance": 0.97, "alpha": alpha}
+    for ph in JAW_FOLLOWERS:
+        if ph in ps.phonemes:
+            for coef, v in plain.items():
+                table[IDX[coef], ps.phonemes.index(ph), jo] = v
+    return ps.with_table(table)
+
+
 def phone_class(ph: str) -> str:
     return ("open" if ph in OPEN_VOWELS else "mid" if ph in MID_VOWELS
             else "close" if ph in CLOSE_VOWELS else "consonant")
@@ -93,9 +139,9 @@ def plausible_start(ps: ParamSet) -> ParamSet:
 #: (Table 2), pauses out of the fit, the movement 10 ms ahead of the phone timings. The prior's
 #: weight, the lead and the guards' numbers are those with the best mean of the
 #: leave-one-recording-out r of lips and jaw (docs/performance.md).
-SENTENCE_FIT = Options(free="target", normalise=True, prior=1e-2, keep_closures=True, speech_only=True,
-                       max_evaluations=300, lead=0.01, bounds=("target=0:",), min_frames=5, thin_frames=30.0,
-                       gain_range=(0.5, 2.0), offset_margin=2.0)
+SENTENCE_FIT = Options(free="target", normalise=True, prior=1e-3, keep_closures=True, speech_only=True,
+                       max_evaluations=300, ftol=1e-6, lead=0.01, bounds=("target=0:",), min_frames=5,
+                       thin_frames=30.0, gain_range=(0.5, 2.0), offset_margin=2.0)
 #: Why the normalisation's bounds (SENTENCE_FIT.gain_range, offset_margin), as en.yaml's header says it.
 GAIN_NOTE = ("adult speakers' lip and jaw movements differ in size by well under a factor of two; "
              "the model's contact and rest are the tightest posture of every speaker")
@@ -173,15 +219,21 @@ def informs_targets(rec: Recording) -> bool:
 
 
 def fit(recordings: list[Recording], init: ParamSet, options: Options = SENTENCE_FIT, progress=None,
-        plausible: bool = True):
+        plausible: bool = True, jaw_alpha: float | None = JAW_ALPHA, classes: bool = True):
     """The FitOutcome of the sentence fit on these recordings (the fitted set has options.lead); with
-    `plausible`, from init's plausible_start, every target inside its box (target_boxes).
-    Recordings that do not inform targets (informs_targets) are left out of it."""
+    `plausible`, from init's plausible_start, every target inside its box (target_boxes); with
+    `jaw_alpha`, JAW_FOLLOWERS' jaw dominance plain at that weight (jaw_followers); with `classes`,
+    the targets tied through target_classes. Recordings that do not inform targets
+    (informs_targets) are left out of it."""
     from dataclasses import replace
 
     from animatronic.fit.pipeline import fit_prepared, with_lead
 
     init = with_lead(init, options.lead)
+    if jaw_alpha is not None:
+        init = jaw_followers(init, jaw_alpha)
+    if classes and not options.target_classes:
+        options = replace(options, target_classes=target_classes(init))
     if plausible:
         init = plausible_start(init)
         options = replace(options, target_boxes=target_boxes(init))

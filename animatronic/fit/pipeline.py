@@ -23,6 +23,11 @@ from animatronic.engine.params import ParamSet, dump_params
 from animatronic.engine.model import evaluate, resolve
 
 
+#: Prior factor of a target that moves with its class only (Options.target_classes): its own
+#: deviation from start + shift is pinned.
+PINNED = 10.0
+
+
 @dataclass(frozen=True)
 class Options:
     free: str | None = None                 # comma list, default problem.DEFAULT_FREE
@@ -47,6 +52,10 @@ class Options:
     gain_range: tuple[float, float] | None = None   # each speaker's gain inside it (--normalise)
     offset_margin: float | None = None      # mm: each offset within this of the speaker's tightest posture
     target_boxes: Sequence[tuple[str, str, float, float]] = ()   # (phoneme, channel, lo, hi) of its target
+    # (channel, phonemes): classes whose targets on a channel share a shift under the prior
+    # (speakers.NormalisedResiduals); members with too little evidence move with their class only.
+    target_classes: Sequence[tuple[str, Sequence[str]]] = ()
+    class_freedom: float = 1.0              # the class shift's sigma over its members' (--normalise)
 
 
 @dataclass
@@ -260,6 +269,10 @@ def fit_prepared(init: ParamSet, channels: list[str], fit_tokens: list[FitToken]
         if thin:
             notes.append(f"fewer than {options.min_frames} frames, kept as {init.path} has them: {', '.join(thin)}")
         phonemes = [p for p in phonemes if frames[p] >= options.min_frames]
+    # Class members the fit has too little of (or none): their targets move with their class only.
+    pinned = sorted({ps.phoneme_index(n) for _, names in options.target_classes for n in names
+                     if n in ps.phonemes} - set(phonemes))
+    phonemes = list(phonemes) + pinned
     ties = parse_ties(options.ties, free, ps)
     if options.tie_classes:
         from animatronic.fit.problem import identical_classes
@@ -286,12 +299,21 @@ def fit_prepared(init: ParamSet, channels: list[str], fit_tokens: list[FitToken]
     if options.normalise:
         from animatronic.fit.speakers import solve_normalised
         # A phoneme seen in few frames is pulled harder towards its start (its evidence is thin).
-        factor = np.array([np.sqrt(1.0 + options.thin_frames / max(float(sum(frames[p] for p in fp.phonemes)), 1.0))
+        factor = np.array([PINNED if set(fp.phonemes) <= set(pinned) else
+                           np.sqrt(1.0 + options.thin_frames / max(float(sum(frames[p] for p in fp.phonemes)), 1.0))
                            for fp in problem.free])
+        classes = []
+        for ch, names in options.target_classes:
+            idx = {ps.phoneme_index(n) for n in names if n in ps.phonemes}
+            members = [j for j, fp in enumerate(problem.free) if fp.coef == "target"
+                       and ps.channels[fp.channel] == ch and len(fp.phonemes) == 1 and fp.phonemes[0] in idx]
+            if members:
+                classes.append(members)
         solution = solve_normalised(problem, fit_tokens, prior_weight=options.prior,
                                     max_evaluations=options.max_evaluations, ftol=options.ftol,
                                     progress=progress, prior_factor=factor,
-                                    gain_range=options.gain_range, offset_margin=options.offset_margin)
+                                    gain_range=options.gain_range, offset_margin=options.offset_margin,
+                                    classes=classes, class_freedom=options.class_freedom)
         norm = solution.normalisation
         # Before the fit, each speaker is seen through its best offset and gain for the initial set.
         before = score(fit_tokens, ps, _EMPTY)

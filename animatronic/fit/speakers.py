@@ -116,7 +116,8 @@ class NormalisedResiduals:
 
     def __init__(self, problem: Problem, tokens: Sequence[FitToken], prior_weight: float,
                  prior_factor: np.ndarray | None = None, gain_range: tuple[float, float] | None = None,
-                 offset_margin: float | None = None):
+                 offset_margin: float | None = None, classes: Sequence[Sequence[int]] = (),
+                 class_freedom: float = 1.0):
         self.problem = problem
         self.tokens = list(tokens)
         # The inner residuals on zero recordings are F itself, with the engine's analytic Jacobian.
@@ -140,6 +141,7 @@ class NormalisedResiduals:
         self.scale = prior_scale(problem)
         # n_data / channels: the weight is per channel, so fitting fewer channels does not change it.
         self.prior = float(np.sqrt(max(prior_weight, 0.0) * self.n_data / max(self.n_ch, 1))) / self.scale
+        base = self.prior
         if prior_factor is not None:
             self.prior = self.prior * np.asarray(prior_factor, float)
         self.gain_range = gain_range or GAIN_RANGE
@@ -148,10 +150,25 @@ class NormalisedResiduals:
         self.tightest = np.array([np.percentile(self.y[self.norm_index == k], 2) if (self.norm_index == k).any()
                                   else 0.0 for k in range(n_norm)])
         self.offset_margin = offset_margin
+        # Classes (lists of model-parameter indices, each a target of one channel): the prior pulls
+        # each member towards its start plus its class's shift z_k, and z_k towards 0 with
+        # class_freedom times the member's sigma (the mean of the members'), so a class moves as a
+        # whole on what its spoken members say and its unspoken members move with it.
+        self.classes = [list(k) for k in classes]
+        self.class_of = np.full(self.n_model, -1)
+        for k, members in enumerate(self.classes):
+            self.class_of[members] = k
+        self.class_prior = np.array([float(np.mean(base[m])) / class_freedom for m in self.classes])
 
     def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         n = len(self.speakers) * self.n_ch
-        return x[: self.n_model], x[self.n_model: self.n_model + n], x[self.n_model + n:]
+        return (x[: self.n_model], x[self.n_model: self.n_model + n],
+                x[self.n_model + n: self.n_model + 2 * n])
+
+    def shifts(self, x: np.ndarray) -> np.ndarray:
+        """Each model parameter's class shift (0 outside every class)."""
+        z = x[self.n_model + 2 * len(self.speakers) * self.n_ch:]
+        return np.where(self.class_of >= 0, np.r_[z, 0.0][self.class_of], 0.0)
 
     def x0(self) -> np.ndarray:
         """The model's start, each speaker's offset and gain from a regression of y on the start's F."""
@@ -170,7 +187,7 @@ class NormalisedResiduals:
                 g = 1.0
             logg[k] = np.log(g)
             off[k] = float(np.mean(self.y[sel] - g * f[sel])) if sel.any() else 0.0
-        return np.concatenate([xm, off, logg])
+        return np.concatenate([xm, off, logg, np.zeros(len(self.classes))])
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         n = len(self.speakers) * self.n_ch
@@ -178,8 +195,9 @@ class NormalisedResiduals:
         off_lo = np.full(n, -np.inf) if m is None else self.tightest - m
         off_hi = np.full(n, np.inf) if m is None else self.tightest + m
         g_lo, g_hi = self.gain_range
-        lo = np.concatenate([self.problem.lower, off_lo, np.full(n, np.log(g_lo))])
-        hi = np.concatenate([self.problem.upper, off_hi, np.full(n, np.log(g_hi))])
+        k = len(self.classes)
+        lo = np.concatenate([self.problem.lower, off_lo, np.full(n, np.log(g_lo)), np.full(k, -np.inf)])
+        hi = np.concatenate([self.problem.upper, off_hi, np.full(n, np.log(g_hi)), np.full(k, np.inf)])
         return lo, hi
 
     def residual(self, x: np.ndarray) -> np.ndarray:
@@ -187,7 +205,9 @@ class NormalisedResiduals:
         inner = self.inner.residual(xm)
         f = inner[: self.n_data]
         data = off[self.norm_index] + np.exp(logg)[self.norm_index] * f - self.y
-        return np.concatenate([data, inner[self.n_data:], self.prior * (xm - self.problem.x0)])
+        z = x[len(x) - len(self.classes):] if self.classes else np.zeros(0)
+        return np.concatenate([data, inner[self.n_data:], self.prior * (xm - self.problem.x0 - self.shifts(x)),
+                               self.class_prior * z])
 
     def jacobian(self, x: np.ndarray):
         from scipy.sparse import csr_matrix, diags, hstack, vstack
@@ -203,11 +223,19 @@ class NormalisedResiduals:
         data_gain = csr_matrix((gain * f, (rows, self.norm_index)), shape=(self.n_data, n))
         extra = J[self.n_data:]
         m = self.n_model
-        prior = csr_matrix((self.prior, (np.arange(m), np.arange(m))), shape=(m, m))
-        zeros = lambda r: csr_matrix((r, 2 * n))  # noqa: E731
-        return vstack([hstack([data_model, data_off, data_gain]),
-                       hstack([extra, zeros(extra.shape[0])]),
-                       hstack([prior, zeros(m)])]).tocsr()
+        prior_w = np.broadcast_to(self.prior, (m,))
+        prior = csr_matrix((prior_w, (np.arange(m), np.arange(m))), shape=(m, m))
+        k = len(self.classes)
+        zeros = lambda r: csr_matrix((r, 2 * n + k))  # noqa: E731
+        inside = np.flatnonzero(self.class_of >= 0)
+        prior_z = csr_matrix((-prior_w[inside], (inside, self.class_of[inside])), shape=(m, k))
+        blocks = [hstack([data_model, data_off, data_gain, csr_matrix((self.n_data, k))]),
+                  hstack([extra, zeros(extra.shape[0])]),
+                  hstack([prior, csr_matrix((m, 2 * n)), prior_z])]
+        if k:
+            blocks.append(hstack([csr_matrix((k, m + 2 * n)),
+                                  csr_matrix((self.class_prior, (np.arange(k), np.arange(k))), shape=(k, k))]))
+        return vstack(blocks).tocsr()
 
     def normalisation(self, x: np.ndarray) -> Normalisation:
         _, off, logg = self.split(x)
@@ -233,11 +261,13 @@ def solve_normalised(problem: Problem, tokens: Sequence[FitToken], *, prior_weig
                      max_evaluations: int = 100, ftol: float = 1e-4,
                      progress: Progress | None = None, prior_factor: np.ndarray | None = None,
                      gain_range: tuple[float, float] | None = None,
-                     offset_margin: float | None = None) -> NormalisedSolution:
+                     offset_margin: float | None = None, classes: Sequence[Sequence[int]] = (),
+                     class_freedom: float = 1.0) -> NormalisedSolution:
     """Least squares of the model with a normalisation per speaker (scipy `least_squares`, `trf`);
     prior_factor multiplies each free parameter's prior row, gain_range and offset_margin bound the
     normalisation (NormalisedResiduals)."""
-    res = NormalisedResiduals(problem, tokens, prior_weight, prior_factor, gain_range, offset_margin)
+    res = NormalisedResiduals(problem, tokens, prior_weight, prior_factor, gain_range, offset_margin,
+                              classes, class_freedom)
     out, seconds, rmse = least_squares_trf(res.residual, res.jacobian, res.n_data, res.x0(), res.bounds(),
                                            ftol=ftol, max_evaluations=max_evaluations, progress=progress)
     r = out.fun[: res.n_data]

@@ -10,7 +10,7 @@
 # (the Italian measurements of config/params/it.yaml mapped to the nearest English phone, the set
 # this one replaces), each target clipped into its phone class's box. The fit:
 #   animatronic fit CORPUS --params docs/fit/en-mapped.yaml --channels ULO,LLO,JO --free target
-#     --normalise --prior 0.01 --lead 0.01 --keep-closures --speech-only
+#     --normalise --prior 0.001 --lead 0.01 --keep-closures --speech-only
 #     --bound target=0: --max-evaluations 300
 #   with the guards of animatronic/fit/english.py (SENTENCE_FIT; not command-line options):
 #   jaw targets by class (mm): open 14-24, mid 9-14, close 0-12.3, consonant 0-12.3;
@@ -18,20 +18,27 @@
 #   least 1.5/3 mm); each speaker's gain 0.5-2 and offset within 2 mm of its tightest
 #   posture (adult speakers' lip and jaw movements differ in size by well under a factor of two;
 #   the model's contact and rest are the tightest posture of every speaker);
-#   a phone needs 5 frames inside its segments to move, and one seen in n frames has
-#   sqrt(1 + 30/n) times the prior. The prior's weight and the lead were chosen by the
-#   leave-one-recording-out score among the plausible sets. Speakers' normalisation (offset mm, gain):
-#   F01: ULO +1.28 x1.41, LLO +1.58 x1.33, JO -7.33 x0.72
-#   fsew0: ULO +1.68 x0.50, LLO -0.71 x1.25, JO -3.18 x0.50
+#   targets tied through phonological classes (docs/fit.md, "Classes"): the lips by place and
+#   rounding (rounded, front, central vowels, coronal, dorsal consonants), the jaw by vowel height
+#   (open, mid, close) and consonant class (coronal; labial, velar, /h/, /r/): each class's targets
+#   share a shift under the prior, each phone deviates from it under the prior, and a phone with
+#   fewer than 5 frames inside its segments moves with its class only; a phone seen in n
+#   frames has sqrt(1 + 30/n) times the prior. On the jaw, p b m em f v k g ng hh hv r
+#   have the ordinary dominance at alpha 0.1 (their jaw follows the vowels: Keating et al. 1994).
+#   The prior's weight, the lead and that alpha were chosen by the leave-one-recording-out score
+#   of these recordings. Speakers' normalisation (offset mm, gain):
+#   F01: ULO +1.28 x1.93, LLO +1.58 x1.36, JO -7.33 x0.71
+#   fsew0: ULO +1.43 x0.89, LLO -1.14 x1.92, JO -3.02 x0.63
 # Fitted: the targets of the phones the recordings speak often enough (each line names the
 # recordings and their frames inside the phone). Not fitted, kept from the mapped set (clipped into
 # the class's box where it lies outside, said on the line): LW (no recording measures the mouth
 # corners), ULP and LLP (the real protrusion spans many times the mapped one: a scale the
 # speakers' gains cannot tell from the targets), every dominance coefficient (theta, c: freeing
-# them scored lower held out), and every phone the recordings do not have or have too little of.
-# Closures (/p b m f v/): dominance, resistance 1 and lip targets kept (Table 2 for /p b m/: what
-# closes the lips at any rate, and how far they press, which sensors cannot see; they pin the
-# lips' zero for the other phones); only their jaw is fitted. /hh hv/ keep alpha 0.3.
+# them, per phone or shared by all, scored lower held out), and every phone the recordings do not
+# have or have too little of (moved with its class where the class moved, said on the line).
+# Closures (/p b m f v/): lip dominance, resistance 1 and lip targets kept (Table 2 for /p b m/:
+# what closes the lips at any rate, and how far they press, which sensors cannot see; they pin
+# the lips' zero for the other phones); only their jaw is fitted. /hh hv/ keep alpha 0.3 on the lips.
 model: cosi
 shape: look-ahead
 silence: pau
@@ -57,50 +64,50 @@ closures:
   labiodental: [f, v]
 phonemes:
   pau: {ULO: 0.00, LLO: 0.00, ULP: 0.00, LLP: 0.00, LW: 0.00, JO: 0.00}   # rest: 0 mm (not fitted; pauses are the speaker's own posture)
-  aa: {ULO: 1.50, LLO: 7.70, ULP: -0.10, LLP: -0.11, LW: 0.90, JO: 16.72}   # fitted (Haskins F01 12 frames)
-  ah: {ULO: 4.14, LLO: 7.80, ULP: -0.10, LLP: -0.11, LW: 0.90, JO: 12.92}   # fitted (MOCHA fsew0 7 frames)
-  aw: {ULO: 3.88, LLO: 6.89, ULP: -0.10, LLP: -0.11, LW: 0.90, JO: 14.05}   # not in the recordings: the mapped value (a (onset))
-  ay: {ULO: 3.88, LLO: 6.89, ULP: -0.10, LLP: -0.11, LW: 0.90, JO: 14.05}   # not in the recordings: the mapped value (a (onset))
-  ae: {ULO: 5.42, LLO: 15.79, ULP: -0.42, LLP: -0.22, LW: 1.33, JO: 21.17}   # fitted (Haskins F01 6 frames)
-  eh: {ULO: 5.92, LLO: 10.52, ULP: -0.42, LLP: -0.22, LW: 1.33, JO: 14.00}   # not in the recordings: the mapped value (E), JO clipped into the mid box
-  ey: {ULO: 3.66, LLO: 6.51, ULP: -0.35, LLP: -0.10, LW: 1.24, JO: 13.15}   # not in the recordings: the mapped value (e)
-  ax: {ULO: 2.01, LLO: 3.00, ULP: -0.35, LLP: -0.10, LW: 1.24, JO: 9.10}   # fitted (Haskins F01 9, MOCHA fsew0 11 frames)
-  axr: {ULO: 3.66, LLO: 6.51, ULP: -0.35, LLP: -0.10, LW: 1.24, JO: 13.15}   # not in the recordings: the mapped value (e)
-  er: {ULO: 4.03, LLO: 10.87, ULP: -0.35, LLP: -0.10, LW: 1.24, JO: 14.00}   # fitted (Haskins F01 12 frames)
-  ih: {ULO: 1.90, LLO: 6.05, ULP: -0.60, LLP: -0.10, LW: 1.57, JO: 5.62}   # fitted (Haskins F01 10, MOCHA fsew0 8 frames)
-  iy: {ULO: 3.52, LLO: 7.17, ULP: -0.60, LLP: -0.10, LW: 1.57, JO: 9.95}   # fitted (MOCHA fsew0 30 frames)
-  y: {ULO: 3.45, LLO: 6.13, ULP: -0.60, LLP: -0.10, LW: 1.57, JO: 12.26}   # not in the recordings: the mapped value (i (palatal glide))
-  ao: {ULO: 5.66, LLO: 10.06, ULP: 0.75, LLP: 0.46, LW: -0.90, JO: 18.76}   # not in the recordings: the mapped value (O)
-  oy: {ULO: 5.66, LLO: 10.06, ULP: 0.75, LLP: 0.46, LW: -0.90, JO: 18.76}   # not in the recordings: the mapped value (O (onset))
-  ow: {ULO: 3.43, LLO: 6.09, ULP: 0.65, LLP: 0.43, LW: -0.73, JO: 11.86}   # not in the recordings: the mapped value (o)
-  uh: {ULO: 2.98, LLO: 5.30, ULP: 1.40, LLP: 0.96, LW: -2.36, JO: 9.67}   # not in the recordings: the mapped value (u)
-  uw: {ULO: 2.41, LLO: 4.14, ULP: 1.40, LLP: 0.96, LW: -2.36, JO: 7.53}   # fitted (Haskins F01 28 frames)
-  w: {ULO: 2.36, LLO: 4.20, ULP: 0.70, LLP: 0.64, LW: -3.31, JO: 7.22}   # too little evidence (3 frames < 5): the mapped value (w)
-  hh: {alpha: 0.3, ULO: 3.88, LLO: 6.89, ULP: -0.10, LLP: -0.11, LW: 0.90, JO: 12.30}   # not in the recordings: the mapped value (glottal: the open vowel's shape with low dominance, so the neighbours shape it), JO clipped into the consonant box
-  hv: {alpha: 0.3, ULO: 3.88, LLO: 6.89, ULP: -0.10, LLP: -0.11, LW: 0.90, JO: 12.30}   # not in the recordings: the mapped value (glottal: the open vowel's shape with low dominance, so the neighbours shape it), JO clipped into the consonant box
-  p: {theta_bw: 8.907, theta_fw: 3, c_bw: 0.881, c_fw: 2.072, resistance: 1, beta_bw: 0.025, beta_fw: 0.025, ULO: -1.49, LLO: -2.65, ULP: -0.05, LLP: -0.03, LW: 0.23, JO: 8.40}   # fitted (Haskins F01 9 frames)
-  b: {theta_bw: 8.907, theta_fw: 3, c_bw: 0.584, c_fw: 2.072, resistance: 1, beta_bw: 0.025, beta_fw: 0.025, ULO: -1.35, LLO: -2.40, ULP: -0.05, LLP: -0.02, LW: 1.61, JO: 6.29}   # fitted (Haskins F01 10 frames)
-  m: {theta_bw: 8.907, theta_fw: 3, c_bw: 0.386, c_fw: 0.595, resistance: 1, beta_bw: 0.025, beta_fw: 0.025, ULO: -1.23, LLO: -2.19, ULP: -0.05, LLP: -0.03, LW: 0.19, JO: 5.90}   # fitted (Haskins F01 10 frames)
-  em: {theta_bw: 8.907, theta_fw: 3, c_bw: 0.386, c_fw: 0.595, resistance: 1, beta_bw: 0.025, beta_fw: 0.025, ULO: -1.23, LLO: -2.19, ULP: -0.05, LLP: -0.03, LW: 0.19, JO: 3.50}   # not in the recordings: the mapped value (syllabic m)
-  f: {theta_bw: 8.907, theta_fw: 3, c_bw: 0.881, c_fw: 2.072, resistance: 1, beta_bw: 0.025, beta_fw: 0.025, ULO: 0.20, LLO: 0.35, ULP: -0.05, LLP: -2.30, LW: 1.70, JO: 8.86}   # fitted (MOCHA fsew0 7 frames)
-  v: {theta_bw: 8.907, theta_fw: 3, c_bw: 0.881, c_fw: 2.072, resistance: 1, beta_bw: 0.025, beta_fw: 0.025, ULO: 0.20, LLO: 0.35, ULP: -0.05, LLP: -2.30, LW: 1.70, JO: 6.44}   # not in the recordings: the mapped value (labiodentals: the /p/ row's dominance, resistance 1)
-  t: {ULO: 3.06, LLO: 5.45, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 10.63}   # not in the recordings: the mapped value (dentals / alveolars (Italian t row))
-  d: {ULO: 3.06, LLO: 5.45, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 10.63}   # too little evidence (4 frames < 5): the mapped value (dentals / alveolars (Italian t row))
-  dx: {ULO: 3.06, LLO: 5.45, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 10.63}   # not in the recordings: the mapped value (flap)
-  s: {ULO: 1.81, LLO: 1.09, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 0.00}   # fitted (Haskins F01 40, MOCHA fsew0 36 frames)
-  z: {ULO: 2.91, LLO: 2.75, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 3.80}   # fitted (MOCHA fsew0 13 frames)
-  th: {ULO: 3.06, LLO: 5.45, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 10.63}   # not in the recordings: the mapped value (dental fricative)
-  dh: {ULO: 2.06, LLO: 2.01, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 10.38}   # fitted (Haskins F01 10, MOCHA fsew0 7 frames)
-  k: {ULO: 5.92, LLO: 7.34, ULP: -0.41, LLP: -0.24, LW: 1.32, JO: 3.59}   # fitted (Haskins F01 18 frames)
-  g: {ULO: 3.82, LLO: 6.79, ULP: -0.41, LLP: -0.24, LW: 1.32, JO: 12.30}   # not in the recordings: the mapped value (velars, nasals (Italian "k, also g, n, r" row)), JO clipped into the consonant box
-  n: {ULO: 2.48, LLO: 7.10, ULP: -0.41, LLP: -0.24, LW: 1.32, JO: 12.30}   # fitted (Haskins F01 12 frames)
-  en: {ULO: 3.82, LLO: 6.79, ULP: -0.41, LLP: -0.24, LW: 1.32, JO: 12.30}   # not in the recordings: the mapped value (velars, nasals (Italian "k, also g, n, r" row)), JO clipped into the consonant box
-  nx: {ULO: 3.82, LLO: 6.79, ULP: -0.41, LLP: -0.24, LW: 1.32, JO: 12.30}   # not in the recordings: the mapped value (velars, nasals (Italian "k, also g, n, r" row)), JO clipped into the consonant box
-  ng: {ULO: 3.82, LLO: 6.79, ULP: -0.41, LLP: -0.24, LW: 1.32, JO: 12.30}   # too little evidence (3 frames < 5): the mapped value (velars, nasals (Italian "k, also g, n, r" row)), JO clipped into the consonant box
-  l: {ULO: 2.38, LLO: 10.52, ULP: -0.41, LLP: -0.24, LW: 1.50, JO: 11.62}   # fitted (Haskins F01 14 frames)
-  el: {ULO: 5.82, LLO: 10.35, ULP: -0.41, LLP: -0.24, LW: 1.50, JO: 12.30}   # not in the recordings: the mapped value (laterals (Italian l row)), JO clipped into the consonant box
-  ch: {ULO: 5.92, LLO: 1.59, ULP: 1.48, LLP: 0.95, LW: -2.07, JO: 1.70}   # fitted (Haskins F01 13 frames)
-  jh: {ULO: 2.42, LLO: 4.30, ULP: 1.48, LLP: 0.95, LW: -2.07, JO: 7.92}   # not in the recordings: the mapped value (postalveolars and English r, which is lip-rounded (Italian "tS, also S" row))
-  sh: {ULO: 2.42, LLO: 4.30, ULP: 1.48, LLP: 0.95, LW: -2.07, JO: 7.92}   # not in the recordings: the mapped value (postalveolars and English r, which is lip-rounded (Italian "tS, also S" row))
-  zh: {ULO: 2.42, LLO: 4.30, ULP: 1.48, LLP: 0.95, LW: -2.07, JO: 7.92}   # not in the recordings: the mapped value (postalveolars and English r, which is lip-rounded (Italian "tS, also S" row))
-  r: {ULO: 2.39, LLO: 2.90, ULP: 1.48, LLP: 0.95, LW: -2.07, JO: 8.79}   # fitted (MOCHA fsew0 10 frames)
+  aa: {ULO: 1.50, LLO: 10.14, ULP: -0.10, LLP: -0.11, LW: 0.90, JO: 24.00}   # fitted (Haskins F01 12 frames)
+  ah: {ULO: 4.86, LLO: 6.76, ULP: -0.10, LLP: -0.11, LW: 0.90, JO: 9.00}   # fitted (MOCHA fsew0 7 frames)
+  aw: {ULO: 3.23, LLO: 8.41, ULP: -0.10, LLP: -0.11, LW: 0.90, JO: 15.59}   # not in the recordings: the mapped value (a (onset)), moved with its class on ULO/LLO/JO
+  ay: {ULO: 3.23, LLO: 8.41, ULP: -0.10, LLP: -0.11, LW: 0.90, JO: 15.59}   # not in the recordings: the mapped value (a (onset)), moved with its class on ULO/LLO/JO
+  ae: {ULO: 2.57, LLO: 15.80, ULP: -0.42, LLP: -0.22, LW: 1.33, JO: 16.74}   # fitted (Haskins F01 6 frames)
+  eh: {ULO: 3.76, LLO: 13.05, ULP: -0.42, LLP: -0.22, LW: 1.33, JO: 11.11}   # not in the recordings: the mapped value (E), moved with its class on ULO/LLO/JO, JO clipped into the mid box
+  ey: {ULO: 1.50, LLO: 9.04, ULP: -0.35, LLP: -0.10, LW: 1.24, JO: 10.26}   # not in the recordings: the mapped value (e), moved with its class on ULO/LLO/JO
+  ax: {ULO: 1.50, LLO: 3.18, ULP: -0.35, LLP: -0.10, LW: 1.24, JO: 9.00}   # fitted (Haskins F01 9, MOCHA fsew0 11 frames)
+  axr: {ULO: 3.01, LLO: 8.03, ULP: -0.35, LLP: -0.10, LW: 1.24, JO: 10.26}   # not in the recordings: the mapped value (e), moved with its class on ULO/LLO/JO
+  er: {ULO: 3.17, LLO: 12.66, ULP: -0.35, LLP: -0.10, LW: 1.24, JO: 12.73}   # fitted (Haskins F01 12 frames)
+  ih: {ULO: 2.04, LLO: 6.05, ULP: -0.60, LLP: -0.10, LW: 1.57, JO: 4.51}   # fitted (Haskins F01 10, MOCHA fsew0 8 frames)
+  iy: {ULO: 2.49, LLO: 5.13, ULP: -0.60, LLP: -0.10, LW: 1.57, JO: 9.64}   # fitted (MOCHA fsew0 30 frames)
+  y: {ULO: 1.29, LLO: 8.66, ULP: -0.60, LLP: -0.10, LW: 1.57, JO: 5.27}   # not in the recordings: the mapped value (i (palatal glide)), moved with its class on ULO/LLO/JO
+  ao: {ULO: 3.62, LLO: 6.44, ULP: 0.75, LLP: 0.46, LW: -0.90, JO: 20.30}   # not in the recordings: the mapped value (O), moved with its class on ULO/LLO/JO
+  oy: {ULO: 3.62, LLO: 6.44, ULP: 0.75, LLP: 0.46, LW: -0.90, JO: 20.30}   # not in the recordings: the mapped value (O (onset)), moved with its class on ULO/LLO/JO
+  ow: {ULO: 1.50, LLO: 3.00, ULP: 0.65, LLP: 0.43, LW: -0.73, JO: 9.00}   # not in the recordings: the mapped value (o), moved with its class on ULO/LLO/JO
+  uh: {ULO: 0.94, LLO: 1.68, ULP: 1.40, LLP: 0.96, LW: -2.36, JO: 2.68}   # not in the recordings: the mapped value (u), moved with its class on ULO/LLO/JO
+  uw: {ULO: 2.00, LLO: 4.22, ULP: 1.40, LLP: 0.96, LW: -2.36, JO: 6.93}   # fitted (Haskins F01 28 frames)
+  w: {ULO: 0.00, LLO: 0.00, ULP: 0.70, LLP: 0.64, LW: -3.31, JO: 0.00}   # too little evidence (3 frames < 5): the mapped value (w), moved with its class on ULO/LLO/JO
+  hh: {alpha: 0.3, ULO: 3.65, LLO: 7.50, ULP: -0.10, LLP: -0.11, LW: 0.90, JO: {target: 8.62, alpha: 0.1}}   # not in the recordings: the mapped value (glottal: the open vowel's shape with low dominance, so the neighbours shape it), moved with its class on ULO/LLO/JO, JO clipped into the consonant box
+  hv: {alpha: 0.3, ULO: 3.65, LLO: 7.50, ULP: -0.10, LLP: -0.11, LW: 0.90, JO: {target: 8.62, alpha: 0.1}}   # not in the recordings: the mapped value (glottal: the open vowel's shape with low dominance, so the neighbours shape it), moved with its class on ULO/LLO/JO, JO clipped into the consonant box
+  p: {theta_bw: 8.907, theta_fw: 3, c_bw: 0.881, c_fw: 2.072, resistance: 1, beta_bw: 0.025, beta_fw: 0.025, ULO: -1.49, LLO: -2.65, ULP: -0.05, LLP: -0.03, LW: 0.23, JO: {target: 2.97, alpha: 0.1, theta_bw: 15, theta_fw: 15, c_bw: 1, c_fw: 1, resistance: 0.97, beta_bw: 0, beta_fw: 0}}   # fitted (Haskins F01 9 frames)
+  b: {theta_bw: 8.907, theta_fw: 3, c_bw: 0.584, c_fw: 2.072, resistance: 1, beta_bw: 0.025, beta_fw: 0.025, ULO: -1.35, LLO: -2.40, ULP: -0.05, LLP: -0.02, LW: 1.61, JO: {target: 0.21, alpha: 0.1, theta_bw: 15, theta_fw: 15, c_bw: 1, c_fw: 1, resistance: 0.97, beta_bw: 0, beta_fw: 0}}   # fitted (Haskins F01 10 frames)
+  m: {theta_bw: 8.907, theta_fw: 3, c_bw: 0.386, c_fw: 0.595, resistance: 1, beta_bw: 0.025, beta_fw: 0.025, ULO: -1.23, LLO: -2.19, ULP: -0.05, LLP: -0.03, LW: 0.19, JO: {target: 0.00, alpha: 0.1, theta_bw: 15, theta_fw: 15, c_bw: 1, c_fw: 1, resistance: 0.97, beta_bw: 0, beta_fw: 0}}   # fitted (Haskins F01 10 frames)
+  em: {theta_bw: 8.907, theta_fw: 3, c_bw: 0.386, c_fw: 0.595, resistance: 1, beta_bw: 0.025, beta_fw: 0.025, ULO: -1.23, LLO: -2.19, ULP: -0.05, LLP: -0.03, LW: 0.19, JO: {target: 0.00, alpha: 0.1, theta_bw: 15, theta_fw: 15, c_bw: 1, c_fw: 1, resistance: 0.97, beta_bw: 0, beta_fw: 0}}   # not in the recordings: the mapped value (syllabic m), moved with its class on JO
+  f: {theta_bw: 8.907, theta_fw: 3, c_bw: 0.881, c_fw: 2.072, resistance: 1, beta_bw: 0.025, beta_fw: 0.025, ULO: 0.20, LLO: 0.35, ULP: -0.05, LLP: -2.30, LW: 1.70, JO: {target: 6.55, alpha: 0.1, theta_bw: 15, theta_fw: 15, c_bw: 1, c_fw: 1, resistance: 0.97, beta_bw: 0, beta_fw: 0}}   # fitted (MOCHA fsew0 7 frames)
+  v: {theta_bw: 8.907, theta_fw: 3, c_bw: 0.881, c_fw: 2.072, resistance: 1, beta_bw: 0.025, beta_fw: 0.025, ULO: 0.20, LLO: 0.35, ULP: -0.05, LLP: -2.30, LW: 1.70, JO: {target: 2.76, alpha: 0.1, theta_bw: 15, theta_fw: 15, c_bw: 1, c_fw: 1, resistance: 0.97, beta_bw: 0, beta_fw: 0}}   # not in the recordings: the mapped value (labiodentals: the /p/ row's dominance, resistance 1), moved with its class on JO
+  t: {ULO: 0.75, LLO: 2.36, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 3.73}   # not in the recordings: the mapped value (dentals / alveolars (Italian t row)), moved with its class on ULO/LLO/JO
+  d: {ULO: 0.77, LLO: 2.19, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 3.28}   # too little evidence (4 frames < 5): the mapped value (dentals / alveolars (Italian t row)), moved with its class on ULO/LLO/JO
+  dx: {ULO: 0.75, LLO: 2.36, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 3.73}   # not in the recordings: the mapped value (flap), moved with its class on ULO/LLO/JO
+  s: {ULO: 1.47, LLO: 1.07, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 2.13}   # fitted (Haskins F01 40, MOCHA fsew0 36 frames)
+  z: {ULO: 1.71, LLO: 1.91, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 0.00}   # fitted (MOCHA fsew0 13 frames)
+  th: {ULO: 0.75, LLO: 2.36, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 3.73}   # not in the recordings: the mapped value (dental fricative), moved with its class on ULO/LLO/JO
+  dh: {ULO: 1.56, LLO: 0.92, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 9.47}   # fitted (Haskins F01 10, MOCHA fsew0 7 frames)
+  k: {ULO: 5.92, LLO: 7.30, ULP: -0.41, LLP: -0.24, LW: 1.32, JO: {target: 0.00, alpha: 0.1}}   # fitted (Haskins F01 18 frames)
+  g: {ULO: 3.59, LLO: 7.40, ULP: -0.41, LLP: -0.24, LW: 1.32, JO: {target: 8.62, alpha: 0.1}}   # not in the recordings: the mapped value (velars, nasals (Italian "k, also g, n, r" row)), moved with its class on ULO/LLO/JO, JO clipped into the consonant box
+  n: {ULO: 0.83, LLO: 6.73, ULP: -0.41, LLP: -0.24, LW: 1.32, JO: 10.88}   # fitted (Haskins F01 12 frames)
+  en: {ULO: 1.51, LLO: 3.70, ULP: -0.41, LLP: -0.24, LW: 1.32, JO: 5.40}   # not in the recordings: the mapped value (velars, nasals (Italian "k, also g, n, r" row)), moved with its class on ULO/LLO/JO, JO clipped into the consonant box
+  nx: {ULO: 1.51, LLO: 3.70, ULP: -0.41, LLP: -0.24, LW: 1.32, JO: 5.40}   # not in the recordings: the mapped value (velars, nasals (Italian "k, also g, n, r" row)), moved with its class on ULO/LLO/JO, JO clipped into the consonant box
+  ng: {ULO: 3.53, LLO: 7.41, ULP: -0.41, LLP: -0.24, LW: 1.32, JO: {target: 8.27, alpha: 0.1}}   # too little evidence (3 frames < 5): the mapped value (velars, nasals (Italian "k, also g, n, r" row)), moved with its class on ULO/LLO/JO, JO clipped into the consonant box
+  l: {ULO: 1.06, LLO: 10.52, ULP: -0.41, LLP: -0.24, LW: 1.50, JO: 11.92}   # fitted (Haskins F01 14 frames)
+  el: {ULO: 3.51, LLO: 7.26, ULP: -0.41, LLP: -0.24, LW: 1.50, JO: 5.40}   # not in the recordings: the mapped value (laterals (Italian l row)), moved with its class on ULO/LLO/JO, JO clipped into the consonant box
+  ch: {ULO: 5.92, LLO: 0.00, ULP: 1.48, LLP: 0.95, LW: -2.07, JO: 0.00}   # fitted (Haskins F01 13 frames)
+  jh: {ULO: 0.38, LLO: 0.68, ULP: 1.48, LLP: 0.95, LW: -2.07, JO: 1.02}   # not in the recordings: the mapped value (postalveolars and English r, which is lip-rounded (Italian "tS, also S" row)), moved with its class on ULO/LLO/JO
+  sh: {ULO: 0.38, LLO: 0.68, ULP: 1.48, LLP: 0.95, LW: -2.07, JO: 1.02}   # not in the recordings: the mapped value (postalveolars and English r, which is lip-rounded (Italian "tS, also S" row)), moved with its class on ULO/LLO/JO
+  zh: {ULO: 0.38, LLO: 0.68, ULP: 1.48, LLP: 0.95, LW: -2.07, JO: 1.02}   # not in the recordings: the mapped value (postalveolars and English r, which is lip-rounded (Italian "tS, also S" row)), moved with its class on ULO/LLO/JO
+  r: {ULO: 0.14, LLO: 0.13, ULP: 1.48, LLP: 0.95, LW: -2.07, JO: {target: 4.17, alpha: 0.1}}   # fitted (MOCHA fsew0 10 frames)

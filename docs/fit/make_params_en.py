@@ -31,8 +31,9 @@ sys.path.insert(0, str(ROOT))
 import numpy as np  # noqa: E402
 
 from animatronic.engine.params import COEFFICIENTS, IDX, load_params  # noqa: E402
-from animatronic.fit.english import (CHANNELS, GAIN_NOTE, JAW_BOX, SENTENCE_FIT, fit, informs_targets,  # noqa: E402
-                                     load_recording, phone_class, plausible_start)
+from animatronic.fit.english import (CHANNELS, GAIN_NOTE, JAW_ALPHA, JAW_BOX, JAW_FOLLOWERS, SENTENCE_FIT,  # noqa: E402
+                                     fit, informs_targets, jaw_followers, load_recording, phone_class,
+                                     plausible_start, target_classes)
 from animatronic.fit.pipeline import stderr_progress  # noqa: E402
 
 SEED = HERE / "en-mapped.yaml"
@@ -61,18 +62,19 @@ def fmt(v: float) -> str:
 
 
 def phoneme_line(ps, p: int) -> str:
-    """`{coef: v, ..., ULO: t, ...}`: phoneme-level coefficients (same on every channel, not the
-    defaults), then each channel's target (2 decimals: the recordings' precision)."""
+    """`{coef: v, ..., ULO: t, ..., JO: {target: t, coef: v}}`: phoneme-level coefficients (those of
+    the first channel, where not the defaults), then each channel's target (2 decimals: the
+    recordings' precision), with the coefficients in which the channel differs (the jaw of
+    english.JAW_FOLLOWERS)."""
     items = []
     for coef in COEFFICIENTS:
-        if coef == "target":
-            continue
-        values = ps.table[IDX[coef], p, :]
-        if np.all(values == values[0]) and values[0] != DEFAULT_COEF[coef]:
-            items.append(f"{coef}: {fmt(float(values[0]))}")
-        elif not np.all(values == values[0]):
-            raise SystemExit(f"{ps.phonemes[p]}: {coef} differs between channels; the compact form cannot hold it")
-    items += [f"{ch}: {ps.table[IDX['target'], p, c]:.2f}" for c, ch in enumerate(ps.channels)]
+        if coef != "target" and ps.table[IDX[coef], p, 0] != DEFAULT_COEF[coef]:
+            items.append(f"{coef}: {fmt(float(ps.table[IDX[coef], p, 0]))}")
+    for c, ch in enumerate(ps.channels):
+        own = [f"{coef}: {fmt(float(ps.table[IDX[coef], p, c]))}" for coef in COEFFICIENTS
+               if coef != "target" and ps.table[IDX[coef], p, c] != ps.table[IDX[coef], p, 0]]
+        target = f"{ps.table[IDX['target'], p, c]:.2f}"
+        items.append(f"{ch}: {{target: {target}, {', '.join(own)}}}" if own else f"{ch}: {target}")
     return "{" + ", ".join(items) + "}"
 
 
@@ -101,7 +103,8 @@ def main() -> int:
         print(f"error: recordings not found: {', '.join(missing)}", file=sys.stderr)
         return 2
     seed = load_params(SEED)
-    start = plausible_start(seed)
+    start = plausible_start(jaw_followers(seed))
+    classes = target_classes(seed)
     recordings = [load_recording(p) for p in paths]
     unused = [SHORT.get(r.name, r.name) for r in recordings if not informs_targets(r)]
     started = time.perf_counter()
@@ -110,9 +113,10 @@ def main() -> int:
     fitted = outcome.fitted
     notes = seed_notes()
     cover = coverage(outcome)
-    fitted_names = {fitted.phonemes[p] for fp in outcome.problem.free for p in fp.phonemes}
-    norm = outcome.solution.normalisation
     o = SENTENCE_FIT
+    fitted_names = {fitted.phonemes[p] for fp in outcome.problem.free for p in fp.phonemes
+                    if sum(cover.get(fitted.phonemes[p], {}).values()) >= o.min_frames}
+    norm = outcome.solution.normalisation
     if unused != ["XRMB jw11"]:
         raise SystemExit(f"the header says only the X-ray microbeam informs no target; here: {unused}")
     lines = [
@@ -136,9 +140,15 @@ def main() -> int:
         "#   least 1.5/3 mm); each speaker's gain " + f"{o.gain_range[0]:g}-{o.gain_range[1]:g}" + " and offset within "
         + f"{o.offset_margin:g} mm of its tightest",
         *[f"#   {line}" for line in textwrap.wrap("posture (" + GAIN_NOTE + ");", 94)],
-        f"#   a phone needs {o.min_frames} frames inside its segments to move, and one seen in n frames has",
-        f"#   sqrt(1 + {o.thin_frames:g}/n) times the prior. The prior's weight and the lead were chosen by the",
-        "#   leave-one-recording-out score among the plausible sets. Speakers' normalisation (offset mm, gain):",
+        "#   targets tied through phonological classes (docs/fit.md, \"Classes\"): the lips by place and",
+        "#   rounding (rounded, front, central vowels, coronal, dorsal consonants), the jaw by vowel height",
+        "#   (open, mid, close) and consonant class (coronal; labial, velar, /h/, /r/): each class's targets",
+        "#   share a shift under the prior, each phone deviates from it under the prior, and a phone with",
+        f"#   fewer than {o.min_frames} frames inside its segments moves with its class only; a phone seen in n",
+        f"#   frames has sqrt(1 + {o.thin_frames:g}/n) times the prior. On the jaw, " + " ".join(JAW_FOLLOWERS),
+        f"#   have the ordinary dominance at alpha {JAW_ALPHA:g} (their jaw follows the vowels: Keating et al. 1994).",
+        "#   The prior's weight, the lead and that alpha were chosen by the leave-one-recording-out score",
+        "#   of these recordings. Speakers' normalisation (offset mm, gain):",
     ]
     for s, sp in enumerate(norm.speakers):
         lines.append(f"#   {sp}: " + ", ".join(f"{ch} {norm.offset[s, c]:+.2f} x{norm.gain[s, c]:.2f}"
@@ -149,10 +159,11 @@ def main() -> int:
         "# the class's box where it lies outside, said on the line): LW (no recording measures the mouth",
         "# corners), ULP and LLP (the real protrusion spans many times the mapped one: a scale the",
         "# speakers' gains cannot tell from the targets), every dominance coefficient (theta, c: freeing",
-        "# them scored lower held out), and every phone the recordings do not have or have too little of.",
-        "# Closures (/p b m f v/): dominance, resistance 1 and lip targets kept (Table 2 for /p b m/: what",
-        "# closes the lips at any rate, and how far they press, which sensors cannot see; they pin the",
-        "# lips' zero for the other phones); only their jaw is fitted. /hh hv/ keep alpha 0.3.",
+        "# them, per phone or shared by all, scored lower held out), and every phone the recordings do not",
+        "# have or have too little of (moved with its class where the class moved, said on the line).",
+        "# Closures (/p b m f v/): lip dominance, resistance 1 and lip targets kept (Table 2 for /p b m/:",
+        "# what closes the lips at any rate, and how far they press, which sensors cannot see; they pin",
+        "# the lips' zero for the other phones); only their jaw is fitted. /hh hv/ keep alpha 0.3 on the lips.",
         "model: cosi",
         "shape: look-ahead",
         "silence: pau",
@@ -189,6 +200,11 @@ def main() -> int:
             src = notes.get(ph, "see en-mapped.yaml")
             why = (f"too little evidence ({n} frames < {o.min_frames}): the mapped value ({src})" if n
                    else f"not in the recordings: the mapped value ({src})")
+            moved = [ch for ch in CHANNELS if any(ch == cch and ph in g for cch, g in classes)
+                     and abs(fitted.table[IDX["target"], p, fitted.channels.index(ch)]
+                             - start.table[IDX["target"], start.phonemes.index(ph), start.channels.index(ch)]) > 0.005]
+            if moved:
+                why += f", moved with its class on {'/'.join(moved)}"
             p0 = seed.phonemes.index(ph)
             clipped = [ch for c, ch in enumerate(seed.channels) if ch in CHANNELS and abs(
                 start.table[IDX["target"], p0, c] - seed.table[IDX["target"], p0, c]) > 1e-9]
