@@ -42,8 +42,11 @@ def test_bilabials_follow_table_2(lang):
         assert (col[IDX["theta_bw"]], col[IDX["theta_fw"]], col[IDX["c_bw"]], col[IDX["c_fw"]]) == \
             (th_bw, th_fw, c_bw, c_fw)
         assert col[IDX["beta_bw"]] == col[IDX["beta_fw"]] == 0.025 and col[IDX["alpha"]] == 1.0
+    # Resistance 1 on every lip channel; the English jaw of labials follows the vowels (ordinary
+    # dominance and resistance on JO: animatronic/fit/english.py, JAW_FOLLOWERS).
+    lips = [c for c, ch in enumerate(ps.channels) if lang == "it" or ch != "JO"]
     for ph in "pbmfv":
-        assert np.all(ps.table[IDX["resistance"], ps.phoneme_index(ph)] == 1.0)
+        assert np.all(ps.table[IDX["resistance"], ps.phoneme_index(ph), lips] == 1.0)
 
 
 def _lip_aperture_at_bilabials(segments, params):
