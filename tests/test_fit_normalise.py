@@ -200,3 +200,48 @@ def test_thin_prior_pulls_harder(recovered):
     moved_plain = np.abs(plain.solution.params.table[IDX["target"]] - t0).max()
     moved_thin = np.abs(thin.solution.params.table[IDX["target"]] - t0).max()
     assert moved_plain > 0.5 and moved_thin < 0.2 * moved_plain
+
+
+def test_class_moves_a_phoneme_the_tokens_lack():
+    """Targets tied through a class (Options.target_classes): the start has every vowel's LLO target
+    1.5 mm above the truth; tokens speak /a/ and /i/ only. The data fix z + d_a = z + d_i = -1.5
+    (shift z, deviations d); equal priors on z, d_a, d_i then give z = -1.0: /u/ (no frame at all)
+    moves by it, two thirds of the way to the truth, and /a i/ come back; without the class, /u/
+    stays at its start (a prior alone keeps an unseen target exactly there)."""
+    truth = truth_params()
+    llo = truth.channels.index("LLO")
+    table = truth.table.copy()
+    for v in VOWELS:
+        table[IDX["target"], truth.phoneme_index(v), llo] += 1.5
+    start = truth.with_table(table)
+    tokens = [t for t in speaker_tokens(truth, np.random.default_rng(11)) if "u" not in t.name.split("_")[1]]
+    u = truth.phoneme_index("u")
+    base = Options(free="target", phonemes="a,i", normalise=True, prior=1e-3, ftol=1e-8, max_evaluations=300)
+    tied = fit_prepared(start, list(truth.channels), tokens, [],
+                        replace(base, target_classes=(("LLO", VOWELS),))).solution.params
+    alone = fit_prepared(start, list(truth.channels), tokens, [], base).solution.params
+    t = IDX["target"]
+    assert alone.table[t, u, llo] == pytest.approx(start.table[t, u, llo], abs=1e-9)
+    assert tied.table[t, u, llo] - start.table[t, u, llo] == pytest.approx(-1.0, abs=0.05)
+    for v in ("a", "i"):
+        p = truth.phoneme_index(v)
+        assert tied.table[t, p, llo] == pytest.approx(truth.table[t, p, llo], abs=0.15)
+
+
+def test_class_jacobian_matches_differences():
+    """NormalisedResiduals' Jacobian with a class shift against central differences."""
+    from animatronic.fit.problem import build_problem
+    from animatronic.fit.speakers import NormalisedResiduals
+
+    truth = truth_params()
+    tokens = speaker_tokens(truth, np.random.default_rng(5), repetitions=1)[:6]
+    ps = truth.select_channels(list(truth.channels))
+    phon = [truth.phoneme_index(p) for p in ("a", "i", "u")]
+    problem = build_problem(ps, phon, ("target",), [], np.array([[-5.0, 15.0]] * len(ps.channels)))
+    members = [j for j, fp in enumerate(problem.free) if fp.channel == 0]
+    res = NormalisedResiduals(problem, tokens, 1e-2, classes=[members], class_freedom=2.0)
+    x = res.x0() + np.random.default_rng(1).normal(0, 0.2, res.x0().shape)
+    J = res.jacobian(x).toarray()
+    h = 1e-6
+    num = np.column_stack([(res.residual(x + h * e) - res.residual(x - h * e)) / (2 * h) for e in np.eye(len(x))])
+    np.testing.assert_allclose(J, num, atol=1e-5)
