@@ -2,7 +2,7 @@
 
     python benchmarks/bench_lips.py [--data FOLDER] [--recordings F.mat F.ema F.txy ...]
                                     [--held-back F.mat ...] [--priors 1e-3] [--leads 0.02]
-                                    [--jaw-alphas 0.1] [--no-classes]
+                                    [--jaw-alphas 0.1] [--lip-resistances 1] [--no-classes]
 
 For each recording (default: the three shared ones, Haskins F01, MOCHA-TIMIT fsew0_001, X-ray
 microbeam jw11 /sa/ series, under FOLDER: $ANIMATRONIC_ARTICULATORY, else ../shared/data/articulatory
@@ -20,7 +20,9 @@ distance from the upper incisor. Three parameter sets:
 
 `--held-back` recordings (any format, never fitted on) are scored with the fit of all the others.
 With several `--priors`, `--leads` or `--jaw-alphas` (the jaw dominance weight of the consonants
-whose jaw follows the vowels, english.JAW_ALPHA; 1 is the ordinary weight), every combination is
+whose jaw follows the vowels, english.JAW_ALPHA; 1 is the ordinary weight) or `--lip-resistances`
+(every non-closure phone's resistance on the lips' heights, english.LIP_RESISTANCE; 0.97 is the
+paper's starting value, the set's default), every combination is
 run and its mean held-out r printed: the measurement that chose them, and that shows whether a
 global articulatory lead (the plan shifted earlier by L) would help held out. `--no-classes` fits
 every target on its own (no class shifts: english.target_classes), the fit before them. Progress on stderr, the table on stdout.
@@ -29,6 +31,7 @@ every target on its own (no class shifts: english.target_classes), the fit befor
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import sys
 import time
@@ -66,11 +69,13 @@ def main() -> int:
     ap.add_argument("--priors", nargs="+", type=float)
     ap.add_argument("--leads", nargs="+", type=float)
     ap.add_argument("--jaw-alphas", nargs="+", type=float)
+    ap.add_argument("--lip-resistances", nargs="+", type=float)
     ap.add_argument("--no-classes", action="store_true")
     args = ap.parse_args()
 
     from animatronic.engine.params import load_default_params, load_params
-    from animatronic.fit.english import JAW_ALPHA, SENTENCE_FIT, fit as fit_english, judged, load_recording
+    from animatronic.fit.english import (JAW_ALPHA, LIP_RESISTANCE, SENTENCE_FIT, fit as fit_english, judged,
+                                         load_recording)
 
     root = args.data or data_root()
     paths = args.recordings or [root / r for r in SHARED]
@@ -86,34 +91,34 @@ def main() -> int:
     priors = args.priors or [SENTENCE_FIT.prior]
     leads = args.leads or [SENTENCE_FIT.lead]
     alphas = args.jaw_alphas or [JAW_ALPHA]
+    resistances = args.lip_resistances or [LIP_RESISTANCE]
 
-    def fit(recs, init, options, jaw_alpha):
-        return fit_english(recs, init, options, jaw_alpha=jaw_alpha, classes=not args.no_classes)
+    def fit(recs, init, options, jaw_alpha, lip_resistance):
+        return fit_english(recs, init, options, jaw_alpha=jaw_alpha, lip_resistance=lip_resistance,
+                           classes=not args.no_classes)
 
     results = {}
-    for prior in priors:
-        for lead in leads:
-            for alpha in alphas:
-                options = replace(SENTENCE_FIT, prior=prior, lead=lead)
-                tag = f"prior {prior:g}, lead {lead * 1000:.0f} ms, jaw alpha {alpha:g}"
-                rows = []
-                for k, rec in enumerate(recordings):
-                    others = [r for r in recordings if r is not rec]
-                    t0, c0 = time.perf_counter(), time.process_time()
-                    o = fit(others, before, options, alpha)
-                    progress(f"{tag}: without {rec.name}: {o.solution.iterations} iterations, "
-                             f"{time.perf_counter() - t0:.1f} s ({time.process_time() - c0:.1f} s CPU)")
-                    rows.append(judged(rec, o.fitted))
-                results[prior, lead, alpha] = rows
-                lips = sum(r[0] for r in rows) / len(rows)
-                jaw = sum(r[1] for r in rows) / len(rows)
-                progress(f"{tag}: mean held-out r lips {lips:.3f}, jaw {jaw:.3f}")
+    for prior, lead, alpha, res in itertools.product(priors, leads, alphas, resistances):
+        options = replace(SENTENCE_FIT, prior=prior, lead=lead)
+        tag = f"prior {prior:g}, lead {lead * 1000:.0f} ms, jaw alpha {alpha:g}, lip resistance {res:g}"
+        rows = []
+        for rec in recordings:
+            others = [r for r in recordings if r is not rec]
+            t0, c0 = time.perf_counter(), time.process_time()
+            o = fit(others, before, options, alpha, res)
+            progress(f"{tag}: without {rec.name}: {o.solution.iterations} iterations, "
+                     f"{time.perf_counter() - t0:.1f} s ({time.process_time() - c0:.1f} s CPU)")
+            rows.append(judged(rec, o.fitted))
+        results[prior, lead, alpha, res] = rows
+        lips = sum(r[0] for r in rows) / len(rows)
+        jaw = sum(r[1] for r in rows) / len(rows)
+        progress(f"{tag}: mean held-out r lips {lips:.3f}, jaw {jaw:.3f}")
 
-    default = (SENTENCE_FIT.prior, SENTENCE_FIT.lead, JAW_ALPHA)
+    default = (SENTENCE_FIT.prior, SENTENCE_FIT.lead, JAW_ALPHA, LIP_RESISTANCE)
     chosen = default if default in results else next(iter(results))
     print(f"Pearson r at zero lag over the speech, plan from the reference timings "
           f"(held out: fitted on the other {len(recordings) - 1} recordings, prior {chosen[0]:g}, "
-          f"lead {chosen[1] * 1000:.0f} ms, jaw alpha {chosen[2]:g}"
+          f"lead {chosen[1] * 1000:.0f} ms, jaw alpha {chosen[2]:g}, lip resistance {chosen[3]:g}"
           f"{', no classes' if args.no_classes else ''})\n")
     print("| recording | lips before | lips held out | lips shipped | jaw before | jaw held out | jaw shipped |")
     print("|---|---|---|---|---|---|---|")
@@ -122,17 +127,18 @@ def main() -> int:
         print(f"| {rec.name} | {b[0]:.2f} | {held[0]:.2f} | {s[0]:.2f} | {b[1]:.2f} | {held[1]:.2f} | {s[1]:.2f} |")
     if held_back:
         t0 = time.perf_counter()
-        o = fit(recordings, before, replace(SENTENCE_FIT, prior=chosen[0], lead=chosen[1]), chosen[2])
+        o = fit(recordings, before, replace(SENTENCE_FIT, prior=chosen[0], lead=chosen[1]), chosen[2], chosen[3])
         progress(f"fit of all {len(recordings)} recordings: {time.perf_counter() - t0:.1f} s")
         for rec in held_back:
             b, s, h = judged(rec, before), judged(rec, shipped), judged(rec, o.fitted)
             print(f"| {rec.name} (held back) | {b[0]:.2f} | {h[0]:.2f} | {s[0]:.2f} | {b[1]:.2f} | {h[1]:.2f} | {s[1]:.2f} |")
     if len(results) > 1:
         names = " | ".join(r.name for r in recordings)
-        print(f"\nHeld-out r (lips / jaw) per prior weight, lead and jaw alpha:\n\n| prior | lead (ms) | jaw alpha "
-              f"| mean lips | mean jaw | {names} |\n|---|---|---|---|---|" + "---|" * len(recordings))
-        for (prior, lead, alpha), rows in results.items():
-            print(f"| {prior:g} | {lead * 1000:.0f} | {alpha:g} | {sum(r[0] for r in rows) / len(rows):.3f} | "
+        print(f"\nHeld-out r (lips / jaw) per prior weight, lead, jaw alpha and lip resistance:\n\n| prior | lead (ms) "
+              f"| jaw alpha | lip resistance | mean lips | mean jaw | {names} |\n|---|---|---|---|---|---|"
+              + "---|" * len(recordings))
+        for (prior, lead, alpha, res), rows in results.items():
+            print(f"| {prior:g} | {lead * 1000:.0f} | {alpha:g} | {res:g} | {sum(r[0] for r in rows) / len(rows):.3f} | "
                   f"{sum(r[1] for r in rows) / len(rows):.3f} | "
                   + " | ".join(f"{a:.2f} / {b:.2f}" for a, b in rows) + " |")
     return 0

@@ -13,9 +13,9 @@ import pytest
 
 import articulatory
 from animatronic.engine.params import IDX, load_default_params, load_params
-from animatronic.fit.english import (JAW_ALPHA, JAW_BOX, JAW_FOLLOWERS, SENTENCE_FIT, fit, informs_targets,
-                                     jaw_followers, judged, load_recording, phone_class, plausible_start,
-                                     target_boxes)
+from animatronic.fit.english import (JAW_ALPHA, JAW_BOX, JAW_FOLLOWERS, LIP_RESISTANCE, SENTENCE_FIT, fit,
+                                     informs_targets, jaw_followers, judged, load_recording, local_lips,
+                                     phone_class, plausible_start, target_boxes)
 
 SHARED = ("haskins/F01_B01_S01_R01_N.mat", "mocha/fsew0_001.ema", "xrmb/jw11_tp005.txy")
 BEFORE = Path(__file__).resolve().parents[1] / "docs" / "fit" / "en-mapped.yaml"
@@ -51,15 +51,15 @@ def test_sensor_distances_are_millimetres(recordings):
 @needs_all
 def test_haskins_held_out(recordings, held_out):
     """F01 planned by the fit of MOCHA alone (the X-ray microbeam informs no target): measured
-    lips 0.76, jaw 0.69 (docs/performance.md); both far above the Italian-mapped start (0.61, 0.23)."""
+    lips 0.79, jaw 0.69 (docs/performance.md); both far above the Italian-mapped start (0.61, 0.23)."""
     before = judged(recordings["haskins"], load_params(BEFORE))
     lips, jaw = held_out["haskins"]
-    assert lips >= 0.74 and lips > before[0] + 0.1
+    assert lips >= 0.77 and lips > before[0] + 0.15
     assert jaw >= 0.67 and jaw > before[1] + 0.4
 
 
 #: Held-out r (lips, jaw) as docs/performance.md measures them, less 0.02.
-HELD_OUT_FLOOR = {"haskins": (0.74, 0.67), "mocha": (0.64, 0.76), "xrmb": (0.92, 0.95)}
+HELD_OUT_FLOOR = {"haskins": (0.77, 0.67), "mocha": (0.73, 0.76), "xrmb": (0.93, 0.95)}
 
 
 @needs_all
@@ -71,12 +71,12 @@ def test_every_recording_held_out_as_measured(held_out):
 @needs_all
 def test_no_recording_loses_r_held_out(recordings, held_out):
     """Held out, every recording's lips and jaw follow at least as well as with the mapped set, and
-    the mean is what docs/performance.md reports (lips 0.787, jaw 0.816)."""
+    the mean is what docs/performance.md reports (lips 0.833, jaw 0.816)."""
     before = load_params(BEFORE)
     for name, rec in recordings.items():
         b = judged(rec, before)
         assert held_out[name][0] >= b[0] and held_out[name][1] >= b[1], (name, b, held_out[name])
-    assert np.mean([h[0] for h in held_out.values()]) >= 0.78
+    assert np.mean([h[0] for h in held_out.values()]) >= 0.82
     assert np.mean([h[1] for h in held_out.values()]) >= 0.80
 
 
@@ -116,7 +116,7 @@ def test_shipped_file_is_the_fit(recordings):
     rows = [fitted.phonemes.index(ph) for ph in shipped.phonemes]
     cols = [fitted.channels.index(ch) for ch in shipped.channels]
     assert np.max(np.abs(shipped.table - fitted.table[:, rows][:, :, cols])) <= 0.0051
-    start = plausible_start(jaw_followers(before))
+    start = plausible_start(local_lips(jaw_followers(before)))
     t, ulo = IDX["target"], shipped.channels.index("ULO")
     shift = [shipped.table[t, shipped.phonemes.index(ph), ulo] - start.table[t, start.phonemes.index(ph), ulo]
              for ph in ("uh", "ao", "oy")]
@@ -136,6 +136,21 @@ def test_jaw_followers_have_the_plain_dominance():
         assert ps.table[IDX["theta_bw"], p, jo] == 15.0 and ps.table[IDX["resistance"], p, jo] == 0.97
     assert ps.table[IDX["theta_bw"], ps.phonemes.index("p"), llo] == pytest.approx(8.907)
     assert ps.table[IDX["resistance"], ps.phonemes.index("m"), llo] == 1.0
+
+
+def test_every_phone_resists_on_the_lips_heights():
+    """The shipped file's resistance: LIP_RESISTANCE on ULO and LLO for every phone but the silence
+    (a phone's influence on the aperture ends at its neighbours' targets), the paper's 0.97 on the
+    protrusion and the mouth corners but for the closures (1)."""
+    ps = load_default_params("en")
+    res = IDX["resistance"]
+    for p, ph in enumerate(ps.phonemes):
+        if ph == ps.silence:
+            continue
+        for ch in ("ULO", "LLO"):
+            assert ps.table[res, p, ps.channels.index(ch)] == LIP_RESISTANCE, (ph, ch)
+        for ch in ("ULP", "LLP", "LW"):
+            assert ps.table[res, p, ps.channels.index(ch)] == (1.0 if ph in ps.closures else 0.97), (ph, ch)
 
 
 def test_shipped_targets_are_plausible():

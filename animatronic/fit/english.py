@@ -70,6 +70,29 @@ JAW_FOLLOWERS = ("p", "b", "m", "em", "f", "v", "k", "g", "ng", "hh", "hv", "r")
 JAW_ALPHA = 0.1
 
 
+#: The lips' resistance of every phone but the closures (which have 1 already): 1, so that on the
+#: lip aperture a phone's influence ends at its neighbours' target instants, at any speech rate
+#: (docs/model.md, "Temporal resistance"), instead of the paper's starting value 0.97, under which
+#: a chain of phones passes each one's influence on to the next closure. Chosen by the
+#: leave-one-recording-out score among 0-1 (docs/performance.md); the protrusion and the mouth
+#: corners keep 0.97 (lip rounding anticipates across several consonants).
+LIP_RESISTANCE = 1.0
+LIP_CHANNELS = ("ULO", "LLO")
+
+
+def local_lips(ps: ParamSet, resistance: float = LIP_RESISTANCE) -> ParamSet:
+    """`ps` with every phoneme's resistance on the lips' heights (LIP_CHANNELS) `resistance`, the
+    silence and the closures as they are."""
+    from animatronic.engine.params import IDX
+
+    table = ps.table.copy()
+    for p, ph in enumerate(ps.phonemes):
+        if ph != ps.silence and ps.closure_kind(ph) is None:
+            for ch in LIP_CHANNELS:
+                table[IDX["resistance"], p, ps.channels.index(ch)] = resistance
+    return ps.with_table(table)
+
+
 def target_classes(ps: ParamSet) -> tuple[tuple[str, tuple[str, ...]], ...]:
     """(channel, phonemes) of every class of `ps` (Options.target_classes)."""
     vowels = {k: tuple(p for p in ps.phonemes if p != ps.silence and phone_class(p) == k)
@@ -219,10 +242,12 @@ def informs_targets(rec: Recording) -> bool:
 
 
 def fit(recordings: list[Recording], init: ParamSet, options: Options = SENTENCE_FIT, progress=None,
-        plausible: bool = True, jaw_alpha: float | None = JAW_ALPHA, classes: bool = True):
+        plausible: bool = True, jaw_alpha: float | None = JAW_ALPHA, classes: bool = True,
+        lip_resistance: float | None = LIP_RESISTANCE):
     """The FitOutcome of the sentence fit on these recordings (the fitted set has options.lead); with
     `plausible`, from init's plausible_start, every target inside its box (target_boxes); with
-    `jaw_alpha`, JAW_FOLLOWERS' jaw dominance plain at that weight (jaw_followers); with `classes`,
+    `jaw_alpha`, JAW_FOLLOWERS' jaw dominance plain at that weight (jaw_followers); with
+    `lip_resistance`, every phone's resistance on the lips that (local_lips); with `classes`,
     the targets tied through target_classes. Recordings that do not inform targets
     (informs_targets) are left out of it."""
     from dataclasses import replace
@@ -232,6 +257,8 @@ def fit(recordings: list[Recording], init: ParamSet, options: Options = SENTENCE
     init = with_lead(init, options.lead)
     if jaw_alpha is not None:
         init = jaw_followers(init, jaw_alpha)
+    if lip_resistance is not None:
+        init = local_lips(init, lip_resistance)
     if classes and not options.target_classes:
         options = replace(options, target_classes=target_classes(init))
     if plausible:

@@ -25,10 +25,12 @@
 #   fewer than 5 frames inside its segments moves with its class only; a phone seen in n
 #   frames has sqrt(1 + 30/n) times the prior. On the jaw, p b m em f v k g ng hh hv r
 #   have the ordinary dominance at alpha 0.1 (their jaw follows the vowels: Keating et al. 1994).
-#   The prior's weight, the lead and that alpha were chosen by the leave-one-recording-out score
-#   of these recordings. Speakers' normalisation (offset mm, gain):
-#   F01: ULO +1.28 x1.93, LLO +1.58 x1.36, JO -7.33 x0.71
-#   fsew0: ULO +1.43 x0.89, LLO -1.14 x1.92, JO -3.02 x0.63
+#   On the lips' heights every phone has resistance 1 (a phone's influence on the lip aperture
+#   ends at its neighbours' targets); the protrusion and mouth corners keep 0.97.
+#   The prior's weight, the lead, that alpha and that resistance were chosen by the
+#   leave-one-recording-out score of these recordings. Speakers' normalisation (offset mm, gain):
+#   F01: ULO +1.28 x1.17, LLO +1.58 x0.93, JO -7.33 x0.71
+#   fsew0: ULO +0.89 x0.84, LLO -0.14 x0.68, JO -3.02 x0.63
 # Fitted: the targets of the phones the recordings speak often enough (each line names the
 # recordings and their frames inside the phone). Not fitted, kept from the mapped set (clipped into
 # the class's box where it lies outside, said on the line): LW (no recording measures the mouth
@@ -39,6 +41,7 @@
 # Closures (/p b m f v/): lip dominance, resistance 1 and lip targets kept (Table 2 for /p b m/:
 # what closes the lips at any rate, and how far they press, which sensors cannot see; they pin
 # the lips' zero for the other phones); only their jaw is fitted. /hh hv/ keep alpha 0.3 on the lips.
+# Resistance (docs/model.md): a phone's resistance bounds its neighbours' influence; 1 on ULO/LLO.
 model: cosi
 shape: look-ahead
 silence: pau
@@ -64,50 +67,50 @@ closures:
   labiodental: [f, v]
 phonemes:
   pau: {ULO: 0.00, LLO: 0.00, ULP: 0.00, LLP: 0.00, LW: 0.00, JO: 0.00}   # rest: 0 mm (not fitted; pauses are the speaker's own posture)
-  aa: {ULO: 1.50, LLO: 10.14, ULP: -0.10, LLP: -0.11, LW: 0.90, JO: 24.00}   # fitted (Haskins F01 12 frames)
-  ah: {ULO: 4.86, LLO: 6.76, ULP: -0.10, LLP: -0.11, LW: 0.90, JO: 9.00}   # fitted (MOCHA fsew0 7 frames)
-  aw: {ULO: 3.23, LLO: 8.41, ULP: -0.10, LLP: -0.11, LW: 0.90, JO: 15.59}   # not in the recordings: the mapped value (a (onset)), moved with its class on ULO/LLO/JO
-  ay: {ULO: 3.23, LLO: 8.41, ULP: -0.10, LLP: -0.11, LW: 0.90, JO: 15.59}   # not in the recordings: the mapped value (a (onset)), moved with its class on ULO/LLO/JO
-  ae: {ULO: 2.57, LLO: 15.80, ULP: -0.42, LLP: -0.22, LW: 1.33, JO: 16.74}   # fitted (Haskins F01 6 frames)
-  eh: {ULO: 3.76, LLO: 13.05, ULP: -0.42, LLP: -0.22, LW: 1.33, JO: 11.11}   # not in the recordings: the mapped value (E), moved with its class on ULO/LLO/JO, JO clipped into the mid box
-  ey: {ULO: 1.50, LLO: 9.04, ULP: -0.35, LLP: -0.10, LW: 1.24, JO: 10.26}   # not in the recordings: the mapped value (e), moved with its class on ULO/LLO/JO
-  ax: {ULO: 1.50, LLO: 3.18, ULP: -0.35, LLP: -0.10, LW: 1.24, JO: 9.00}   # fitted (Haskins F01 9, MOCHA fsew0 11 frames)
-  axr: {ULO: 3.01, LLO: 8.03, ULP: -0.35, LLP: -0.10, LW: 1.24, JO: 10.26}   # not in the recordings: the mapped value (e), moved with its class on ULO/LLO/JO
-  er: {ULO: 3.17, LLO: 12.66, ULP: -0.35, LLP: -0.10, LW: 1.24, JO: 12.73}   # fitted (Haskins F01 12 frames)
-  ih: {ULO: 2.04, LLO: 6.05, ULP: -0.60, LLP: -0.10, LW: 1.57, JO: 4.51}   # fitted (Haskins F01 10, MOCHA fsew0 8 frames)
-  iy: {ULO: 2.49, LLO: 5.13, ULP: -0.60, LLP: -0.10, LW: 1.57, JO: 9.64}   # fitted (MOCHA fsew0 30 frames)
-  y: {ULO: 1.29, LLO: 8.66, ULP: -0.60, LLP: -0.10, LW: 1.57, JO: 5.27}   # not in the recordings: the mapped value (i (palatal glide)), moved with its class on ULO/LLO/JO
-  ao: {ULO: 3.62, LLO: 6.44, ULP: 0.75, LLP: 0.46, LW: -0.90, JO: 20.30}   # not in the recordings: the mapped value (O), moved with its class on ULO/LLO/JO
-  oy: {ULO: 3.62, LLO: 6.44, ULP: 0.75, LLP: 0.46, LW: -0.90, JO: 20.30}   # not in the recordings: the mapped value (O (onset)), moved with its class on ULO/LLO/JO
-  ow: {ULO: 1.50, LLO: 3.00, ULP: 0.65, LLP: 0.43, LW: -0.73, JO: 9.00}   # not in the recordings: the mapped value (o), moved with its class on ULO/LLO/JO
-  uh: {ULO: 0.94, LLO: 1.68, ULP: 1.40, LLP: 0.96, LW: -2.36, JO: 2.68}   # not in the recordings: the mapped value (u), moved with its class on ULO/LLO/JO
-  uw: {ULO: 2.00, LLO: 4.22, ULP: 1.40, LLP: 0.96, LW: -2.36, JO: 6.93}   # fitted (Haskins F01 28 frames)
-  w: {ULO: 0.00, LLO: 0.00, ULP: 0.70, LLP: 0.64, LW: -3.31, JO: 0.00}   # too little evidence (3 frames < 5): the mapped value (w), moved with its class on ULO/LLO/JO
-  hh: {alpha: 0.3, ULO: 3.65, LLO: 7.50, ULP: -0.10, LLP: -0.11, LW: 0.90, JO: {target: 8.62, alpha: 0.1}}   # not in the recordings: the mapped value (glottal: the open vowel's shape with low dominance, so the neighbours shape it), moved with its class on ULO/LLO/JO, JO clipped into the consonant box
-  hv: {alpha: 0.3, ULO: 3.65, LLO: 7.50, ULP: -0.10, LLP: -0.11, LW: 0.90, JO: {target: 8.62, alpha: 0.1}}   # not in the recordings: the mapped value (glottal: the open vowel's shape with low dominance, so the neighbours shape it), moved with its class on ULO/LLO/JO, JO clipped into the consonant box
+  aa: {ULO: {target: 1.50, resistance: 1}, LLO: {target: 10.89, resistance: 1}, ULP: -0.10, LLP: -0.11, LW: 0.90, JO: 24.00}   # fitted (Haskins F01 12 frames)
+  ah: {ULO: {target: 2.82, resistance: 1}, LLO: {target: 6.38, resistance: 1}, ULP: -0.10, LLP: -0.11, LW: 0.90, JO: 9.00}   # fitted (MOCHA fsew0 7 frames)
+  aw: {ULO: {target: 2.26, resistance: 1}, LLO: {target: 7.08, resistance: 1}, ULP: -0.10, LLP: -0.11, LW: 0.90, JO: 15.60}   # not in the recordings: the mapped value (a (onset)), moved with its class on ULO/LLO/JO
+  ay: {ULO: {target: 2.26, resistance: 1}, LLO: {target: 7.08, resistance: 1}, ULP: -0.10, LLP: -0.11, LW: 0.90, JO: 15.60}   # not in the recordings: the mapped value (a (onset)), moved with its class on ULO/LLO/JO
+  ae: {ULO: {target: 2.20, resistance: 1}, LLO: {target: 14.04, resistance: 1}, ULP: -0.42, LLP: -0.22, LW: 1.33, JO: 16.75}   # fitted (Haskins F01 6 frames)
+  eh: {ULO: {target: 3.75, resistance: 1}, LLO: {target: 13.53, resistance: 1}, ULP: -0.42, LLP: -0.22, LW: 1.33, JO: 11.11}   # not in the recordings: the mapped value (E), moved with its class on ULO/LLO/JO, JO clipped into the mid box
+  ey: {ULO: {target: 1.50, resistance: 1}, LLO: {target: 9.52, resistance: 1}, ULP: -0.35, LLP: -0.10, LW: 1.24, JO: 10.26}   # not in the recordings: the mapped value (e), moved with its class on ULO/LLO/JO
+  ax: {ULO: {target: 2.04, resistance: 1}, LLO: {target: 3.98, resistance: 1}, ULP: -0.35, LLP: -0.10, LW: 1.24, JO: 9.00}   # fitted (Haskins F01 9, MOCHA fsew0 11 frames)
+  axr: {ULO: {target: 2.04, resistance: 1}, LLO: {target: 6.70, resistance: 1}, ULP: -0.35, LLP: -0.10, LW: 1.24, JO: 10.26}   # not in the recordings: the mapped value (e), moved with its class on ULO/LLO/JO
+  er: {ULO: {target: 1.50, resistance: 1}, LLO: {target: 5.96, resistance: 1}, ULP: -0.35, LLP: -0.10, LW: 1.24, JO: 12.73}   # fitted (Haskins F01 12 frames)
+  ih: {ULO: {target: 2.54, resistance: 1}, LLO: {target: 9.13, resistance: 1}, ULP: -0.60, LLP: -0.10, LW: 1.57, JO: 4.51}   # fitted (Haskins F01 10, MOCHA fsew0 8 frames)
+  iy: {ULO: {target: 2.72, resistance: 1}, LLO: {target: 9.14, resistance: 1}, ULP: -0.60, LLP: -0.10, LW: 1.57, JO: 9.64}   # fitted (MOCHA fsew0 30 frames)
+  y: {ULO: {target: 1.28, resistance: 1}, LLO: {target: 9.14, resistance: 1}, ULP: -0.60, LLP: -0.10, LW: 1.57, JO: 5.27}   # not in the recordings: the mapped value (i (palatal glide)), moved with its class on ULO/LLO/JO
+  ao: {ULO: {target: 3.63, resistance: 1}, LLO: {target: 6.77, resistance: 1}, ULP: 0.75, LLP: 0.46, LW: -0.90, JO: 20.31}   # not in the recordings: the mapped value (O), moved with its class on ULO/LLO/JO
+  oy: {ULO: {target: 3.63, resistance: 1}, LLO: {target: 6.77, resistance: 1}, ULP: 0.75, LLP: 0.46, LW: -0.90, JO: 20.31}   # not in the recordings: the mapped value (O (onset)), moved with its class on ULO/LLO/JO
+  ow: {ULO: {target: 1.50, resistance: 1}, LLO: {target: 3.00, resistance: 1}, ULP: 0.65, LLP: 0.43, LW: -0.73, JO: 9.00}   # not in the recordings: the mapped value (o), moved with its class on ULO/LLO/JO
+  uh: {ULO: {target: 0.95, resistance: 1}, LLO: {target: 2.01, resistance: 1}, ULP: 1.40, LLP: 0.96, LW: -2.36, JO: 2.68}   # not in the recordings: the mapped value (u), moved with its class on ULO/LLO/JO
+  uw: {ULO: {target: 1.53, resistance: 1}, LLO: {target: 3.39, resistance: 1}, ULP: 1.40, LLP: 0.96, LW: -2.36, JO: 6.93}   # fitted (Haskins F01 28 frames)
+  w: {ULO: {target: 0.00, resistance: 1}, LLO: {target: 0.64, resistance: 1}, ULP: 0.70, LLP: 0.64, LW: -3.31, JO: 0.00}   # too little evidence (3 frames < 5): the mapped value (w), moved with its class on ULO/LLO/JO
+  hh: {alpha: 0.3, ULO: {target: 2.80, resistance: 1}, LLO: {target: 7.82, resistance: 1}, ULP: -0.10, LLP: -0.11, LW: 0.90, JO: {target: 8.62, alpha: 0.1}}   # not in the recordings: the mapped value (glottal: the open vowel's shape with low dominance, so the neighbours shape it), moved with its class on ULO/LLO/JO, JO clipped into the consonant box
+  hv: {alpha: 0.3, ULO: {target: 2.80, resistance: 1}, LLO: {target: 7.82, resistance: 1}, ULP: -0.10, LLP: -0.11, LW: 0.90, JO: {target: 8.62, alpha: 0.1}}   # not in the recordings: the mapped value (glottal: the open vowel's shape with low dominance, so the neighbours shape it), moved with its class on ULO/LLO/JO, JO clipped into the consonant box
   p: {theta_bw: 8.907, theta_fw: 3, c_bw: 0.881, c_fw: 2.072, resistance: 1, beta_bw: 0.025, beta_fw: 0.025, ULO: -1.49, LLO: -2.65, ULP: -0.05, LLP: -0.03, LW: 0.23, JO: {target: 2.97, alpha: 0.1, theta_bw: 15, theta_fw: 15, c_bw: 1, c_fw: 1, resistance: 0.97, beta_bw: 0, beta_fw: 0}}   # fitted (Haskins F01 9 frames)
   b: {theta_bw: 8.907, theta_fw: 3, c_bw: 0.584, c_fw: 2.072, resistance: 1, beta_bw: 0.025, beta_fw: 0.025, ULO: -1.35, LLO: -2.40, ULP: -0.05, LLP: -0.02, LW: 1.61, JO: {target: 0.21, alpha: 0.1, theta_bw: 15, theta_fw: 15, c_bw: 1, c_fw: 1, resistance: 0.97, beta_bw: 0, beta_fw: 0}}   # fitted (Haskins F01 10 frames)
   m: {theta_bw: 8.907, theta_fw: 3, c_bw: 0.386, c_fw: 0.595, resistance: 1, beta_bw: 0.025, beta_fw: 0.025, ULO: -1.23, LLO: -2.19, ULP: -0.05, LLP: -0.03, LW: 0.19, JO: {target: 0.00, alpha: 0.1, theta_bw: 15, theta_fw: 15, c_bw: 1, c_fw: 1, resistance: 0.97, beta_bw: 0, beta_fw: 0}}   # fitted (Haskins F01 10 frames)
   em: {theta_bw: 8.907, theta_fw: 3, c_bw: 0.386, c_fw: 0.595, resistance: 1, beta_bw: 0.025, beta_fw: 0.025, ULO: -1.23, LLO: -2.19, ULP: -0.05, LLP: -0.03, LW: 0.19, JO: {target: 0.00, alpha: 0.1, theta_bw: 15, theta_fw: 15, c_bw: 1, c_fw: 1, resistance: 0.97, beta_bw: 0, beta_fw: 0}}   # not in the recordings: the mapped value (syllabic m), moved with its class on JO
   f: {theta_bw: 8.907, theta_fw: 3, c_bw: 0.881, c_fw: 2.072, resistance: 1, beta_bw: 0.025, beta_fw: 0.025, ULO: 0.20, LLO: 0.35, ULP: -0.05, LLP: -2.30, LW: 1.70, JO: {target: 6.55, alpha: 0.1, theta_bw: 15, theta_fw: 15, c_bw: 1, c_fw: 1, resistance: 0.97, beta_bw: 0, beta_fw: 0}}   # fitted (MOCHA fsew0 7 frames)
   v: {theta_bw: 8.907, theta_fw: 3, c_bw: 0.881, c_fw: 2.072, resistance: 1, beta_bw: 0.025, beta_fw: 0.025, ULO: 0.20, LLO: 0.35, ULP: -0.05, LLP: -2.30, LW: 1.70, JO: {target: 2.76, alpha: 0.1, theta_bw: 15, theta_fw: 15, c_bw: 1, c_fw: 1, resistance: 0.97, beta_bw: 0, beta_fw: 0}}   # not in the recordings: the mapped value (labiodentals: the /p/ row's dominance, resistance 1), moved with its class on JO
-  t: {ULO: 0.75, LLO: 2.36, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 3.73}   # not in the recordings: the mapped value (dentals / alveolars (Italian t row)), moved with its class on ULO/LLO/JO
-  d: {ULO: 0.77, LLO: 2.19, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 3.28}   # too little evidence (4 frames < 5): the mapped value (dentals / alveolars (Italian t row)), moved with its class on ULO/LLO/JO
-  dx: {ULO: 0.75, LLO: 2.36, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 3.73}   # not in the recordings: the mapped value (flap), moved with its class on ULO/LLO/JO
-  s: {ULO: 1.47, LLO: 1.07, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 2.13}   # fitted (Haskins F01 40, MOCHA fsew0 36 frames)
-  z: {ULO: 1.71, LLO: 1.91, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 0.00}   # fitted (MOCHA fsew0 13 frames)
-  th: {ULO: 0.75, LLO: 2.36, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 3.73}   # not in the recordings: the mapped value (dental fricative), moved with its class on ULO/LLO/JO
-  dh: {ULO: 1.56, LLO: 0.92, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 9.47}   # fitted (Haskins F01 10, MOCHA fsew0 7 frames)
-  k: {ULO: 5.92, LLO: 7.30, ULP: -0.41, LLP: -0.24, LW: 1.32, JO: {target: 0.00, alpha: 0.1}}   # fitted (Haskins F01 18 frames)
-  g: {ULO: 3.59, LLO: 7.40, ULP: -0.41, LLP: -0.24, LW: 1.32, JO: {target: 8.62, alpha: 0.1}}   # not in the recordings: the mapped value (velars, nasals (Italian "k, also g, n, r" row)), moved with its class on ULO/LLO/JO, JO clipped into the consonant box
-  n: {ULO: 0.83, LLO: 6.73, ULP: -0.41, LLP: -0.24, LW: 1.32, JO: 10.88}   # fitted (Haskins F01 12 frames)
-  en: {ULO: 1.51, LLO: 3.70, ULP: -0.41, LLP: -0.24, LW: 1.32, JO: 5.40}   # not in the recordings: the mapped value (velars, nasals (Italian "k, also g, n, r" row)), moved with its class on ULO/LLO/JO, JO clipped into the consonant box
-  nx: {ULO: 1.51, LLO: 3.70, ULP: -0.41, LLP: -0.24, LW: 1.32, JO: 5.40}   # not in the recordings: the mapped value (velars, nasals (Italian "k, also g, n, r" row)), moved with its class on ULO/LLO/JO, JO clipped into the consonant box
-  ng: {ULO: 3.53, LLO: 7.41, ULP: -0.41, LLP: -0.24, LW: 1.32, JO: {target: 8.27, alpha: 0.1}}   # too little evidence (3 frames < 5): the mapped value (velars, nasals (Italian "k, also g, n, r" row)), moved with its class on ULO/LLO/JO, JO clipped into the consonant box
-  l: {ULO: 1.06, LLO: 10.52, ULP: -0.41, LLP: -0.24, LW: 1.50, JO: 11.92}   # fitted (Haskins F01 14 frames)
-  el: {ULO: 3.51, LLO: 7.26, ULP: -0.41, LLP: -0.24, LW: 1.50, JO: 5.40}   # not in the recordings: the mapped value (laterals (Italian l row)), moved with its class on ULO/LLO/JO, JO clipped into the consonant box
-  ch: {ULO: 5.92, LLO: 0.00, ULP: 1.48, LLP: 0.95, LW: -2.07, JO: 0.00}   # fitted (Haskins F01 13 frames)
-  jh: {ULO: 0.38, LLO: 0.68, ULP: 1.48, LLP: 0.95, LW: -2.07, JO: 1.02}   # not in the recordings: the mapped value (postalveolars and English r, which is lip-rounded (Italian "tS, also S" row)), moved with its class on ULO/LLO/JO
-  sh: {ULO: 0.38, LLO: 0.68, ULP: 1.48, LLP: 0.95, LW: -2.07, JO: 1.02}   # not in the recordings: the mapped value (postalveolars and English r, which is lip-rounded (Italian "tS, also S" row)), moved with its class on ULO/LLO/JO
-  zh: {ULO: 0.38, LLO: 0.68, ULP: 1.48, LLP: 0.95, LW: -2.07, JO: 1.02}   # not in the recordings: the mapped value (postalveolars and English r, which is lip-rounded (Italian "tS, also S" row)), moved with its class on ULO/LLO/JO
-  r: {ULO: 0.14, LLO: 0.13, ULP: 1.48, LLP: 0.95, LW: -2.07, JO: {target: 4.17, alpha: 0.1}}   # fitted (MOCHA fsew0 10 frames)
+  t: {ULO: {target: 2.13, resistance: 1}, LLO: {target: 6.01, resistance: 1}, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 3.73}   # not in the recordings: the mapped value (dentals / alveolars (Italian t row)), moved with its class on ULO/LLO/JO
+  d: {ULO: {target: 2.23, resistance: 1}, LLO: {target: 6.65, resistance: 1}, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 3.28}   # too little evidence (4 frames < 5): the mapped value (dentals / alveolars (Italian t row)), moved with its class on ULO/LLO/JO
+  dx: {ULO: {target: 2.13, resistance: 1}, LLO: {target: 6.01, resistance: 1}, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 3.73}   # not in the recordings: the mapped value (flap), moved with its class on ULO/LLO/JO
+  s: {ULO: {target: 2.04, resistance: 1}, LLO: {target: 2.49, resistance: 1}, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 2.13}   # fitted (Haskins F01 40, MOCHA fsew0 36 frames)
+  z: {ULO: {target: 2.80, resistance: 1}, LLO: {target: 5.69, resistance: 1}, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 0.00}   # fitted (MOCHA fsew0 13 frames)
+  th: {ULO: {target: 2.13, resistance: 1}, LLO: {target: 6.01, resistance: 1}, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 3.73}   # not in the recordings: the mapped value (dental fricative), moved with its class on ULO/LLO/JO
+  dh: {ULO: {target: 2.11, resistance: 1}, LLO: {target: 2.30, resistance: 1}, ULP: -0.15, LLP: -0.05, LW: 1.36, JO: 9.47}   # fitted (Haskins F01 10, MOCHA fsew0 7 frames)
+  k: {ULO: {target: 3.70, resistance: 1}, LLO: {target: 4.44, resistance: 1}, ULP: -0.41, LLP: -0.24, LW: 1.32, JO: {target: 0.00, alpha: 0.1}}   # fitted (Haskins F01 18 frames)
+  g: {ULO: {target: 2.74, resistance: 1}, LLO: {target: 7.72, resistance: 1}, ULP: -0.41, LLP: -0.24, LW: 1.32, JO: {target: 8.62, alpha: 0.1}}   # not in the recordings: the mapped value (velars, nasals (Italian "k, also g, n, r" row)), moved with its class on ULO/LLO/JO, JO clipped into the consonant box
+  n: {ULO: {target: 2.22, resistance: 1}, LLO: {target: 5.78, resistance: 1}, ULP: -0.41, LLP: -0.24, LW: 1.32, JO: 10.88}   # fitted (Haskins F01 12 frames)
+  en: {ULO: {target: 2.89, resistance: 1}, LLO: {target: 7.35, resistance: 1}, ULP: -0.41, LLP: -0.24, LW: 1.32, JO: 5.40}   # not in the recordings: the mapped value (velars, nasals (Italian "k, also g, n, r" row)), moved with its class on ULO/LLO/JO, JO clipped into the consonant box
+  nx: {ULO: {target: 2.89, resistance: 1}, LLO: {target: 7.35, resistance: 1}, ULP: -0.41, LLP: -0.24, LW: 1.32, JO: 5.40}   # not in the recordings: the mapped value (velars, nasals (Italian "k, also g, n, r" row)), moved with its class on ULO/LLO/JO, JO clipped into the consonant box
+  ng: {ULO: {target: 2.70, resistance: 1}, LLO: {target: 7.81, resistance: 1}, ULP: -0.41, LLP: -0.24, LW: 1.32, JO: {target: 8.27, alpha: 0.1}}   # too little evidence (3 frames < 5): the mapped value (velars, nasals (Italian "k, also g, n, r" row)), moved with its class on ULO/LLO/JO, JO clipped into the consonant box
+  l: {ULO: {target: 1.51, resistance: 1}, LLO: {target: 10.52, resistance: 1}, ULP: -0.41, LLP: -0.24, LW: 1.50, JO: 11.93}   # fitted (Haskins F01 14 frames)
+  el: {ULO: {target: 4.89, resistance: 1}, LLO: {target: 10.52, resistance: 1}, ULP: -0.41, LLP: -0.24, LW: 1.50, JO: 5.40}   # not in the recordings: the mapped value (laterals (Italian l row)), moved with its class on ULO/LLO/JO, JO clipped into the consonant box
+  ch: {ULO: {target: 5.31, resistance: 1}, LLO: {target: 0.28, resistance: 1}, ULP: 1.48, LLP: 0.95, LW: -2.07, JO: 0.00}   # fitted (Haskins F01 13 frames)
+  jh: {ULO: {target: 0.39, resistance: 1}, LLO: {target: 1.01, resistance: 1}, ULP: 1.48, LLP: 0.95, LW: -2.07, JO: 1.02}   # not in the recordings: the mapped value (postalveolars and English r, which is lip-rounded (Italian "tS, also S" row)), moved with its class on ULO/LLO/JO
+  sh: {ULO: {target: 0.39, resistance: 1}, LLO: {target: 1.01, resistance: 1}, ULP: 1.48, LLP: 0.95, LW: -2.07, JO: 1.02}   # not in the recordings: the mapped value (postalveolars and English r, which is lip-rounded (Italian "tS, also S" row)), moved with its class on ULO/LLO/JO
+  zh: {ULO: {target: 0.39, resistance: 1}, LLO: {target: 1.01, resistance: 1}, ULP: 1.48, LLP: 0.95, LW: -2.07, JO: 1.02}   # not in the recordings: the mapped value (postalveolars and English r, which is lip-rounded (Italian "tS, also S" row)), moved with its class on ULO/LLO/JO
+  r: {ULO: {target: 1.28, resistance: 1}, LLO: {target: 2.01, resistance: 1}, ULP: 1.48, LLP: 0.95, LW: -2.07, JO: {target: 4.17, alpha: 0.1}}   # fitted (MOCHA fsew0 10 frames)

@@ -31,9 +31,9 @@ sys.path.insert(0, str(ROOT))
 import numpy as np  # noqa: E402
 
 from animatronic.engine.params import COEFFICIENTS, IDX, load_params  # noqa: E402
-from animatronic.fit.english import (CHANNELS, GAIN_NOTE, JAW_ALPHA, JAW_BOX, JAW_FOLLOWERS, SENTENCE_FIT,  # noqa: E402
-                                     fit, informs_targets, jaw_followers, load_recording, phone_class,
-                                     plausible_start, target_classes)
+from animatronic.fit.english import (CHANNELS, GAIN_NOTE, JAW_ALPHA, JAW_BOX, JAW_FOLLOWERS,  # noqa: E402
+                                     LIP_RESISTANCE, SENTENCE_FIT, fit, informs_targets, jaw_followers,
+                                     load_recording, local_lips, phone_class, plausible_start, target_classes)
 from animatronic.fit.pipeline import stderr_progress  # noqa: E402
 
 SEED = HERE / "en-mapped.yaml"
@@ -62,17 +62,22 @@ def fmt(v: float) -> str:
 
 
 def phoneme_line(ps, p: int) -> str:
-    """`{coef: v, ..., ULO: t, ..., JO: {target: t, coef: v}}`: phoneme-level coefficients (those of
-    the first channel, where not the defaults), then each channel's target (2 decimals: the
-    recordings' precision), with the coefficients in which the channel differs (the jaw of
-    english.JAW_FOLLOWERS)."""
+    """`{coef: v, ..., ULO: t, ..., JO: {target: t, coef: v}}`: phoneme-level coefficients (each
+    one's most common value over the channels, where not the default), then each channel's target
+    (2 decimals: the recordings' precision), with the coefficients in which the channel differs
+    (the lips' resistance, english.LIP_RESISTANCE; the jaw of english.JAW_FOLLOWERS)."""
     items = []
+    common = {}
     for coef in COEFFICIENTS:
-        if coef != "target" and ps.table[IDX[coef], p, 0] != DEFAULT_COEF[coef]:
-            items.append(f"{coef}: {fmt(float(ps.table[IDX[coef], p, 0]))}")
+        if coef == "target":
+            continue
+        values, counts = np.unique(ps.table[IDX[coef], p, :], return_counts=True)
+        common[coef] = values[np.argmax(counts)]
+        if common[coef] != DEFAULT_COEF[coef]:
+            items.append(f"{coef}: {fmt(float(common[coef]))}")
     for c, ch in enumerate(ps.channels):
         own = [f"{coef}: {fmt(float(ps.table[IDX[coef], p, c]))}" for coef in COEFFICIENTS
-               if coef != "target" and ps.table[IDX[coef], p, c] != ps.table[IDX[coef], p, 0]]
+               if coef != "target" and ps.table[IDX[coef], p, c] != common[coef]]
         target = f"{ps.table[IDX['target'], p, c]:.2f}"
         items.append(f"{ch}: {{target: {target}, {', '.join(own)}}}" if own else f"{ch}: {target}")
     return "{" + ", ".join(items) + "}"
@@ -103,7 +108,7 @@ def main() -> int:
         print(f"error: recordings not found: {', '.join(missing)}", file=sys.stderr)
         return 2
     seed = load_params(SEED)
-    start = plausible_start(jaw_followers(seed))
+    start = plausible_start(local_lips(jaw_followers(seed)))
     classes = target_classes(seed)
     recordings = [load_recording(p) for p in paths]
     unused = [SHORT.get(r.name, r.name) for r in recordings if not informs_targets(r)]
@@ -147,8 +152,10 @@ def main() -> int:
         f"#   fewer than {o.min_frames} frames inside its segments moves with its class only; a phone seen in n",
         f"#   frames has sqrt(1 + {o.thin_frames:g}/n) times the prior. On the jaw, " + " ".join(JAW_FOLLOWERS),
         f"#   have the ordinary dominance at alpha {JAW_ALPHA:g} (their jaw follows the vowels: Keating et al. 1994).",
-        "#   The prior's weight, the lead and that alpha were chosen by the leave-one-recording-out score",
-        "#   of these recordings. Speakers' normalisation (offset mm, gain):",
+        f"#   On the lips' heights every phone has resistance {LIP_RESISTANCE:g} (a phone's influence on the lip aperture",
+        "#   ends at its neighbours' targets); the protrusion and mouth corners keep 0.97.",
+        "#   The prior's weight, the lead, that alpha and that resistance were chosen by the",
+        "#   leave-one-recording-out score of these recordings. Speakers' normalisation (offset mm, gain):",
     ]
     for s, sp in enumerate(norm.speakers):
         lines.append(f"#   {sp}: " + ", ".join(f"{ch} {norm.offset[s, c]:+.2f} x{norm.gain[s, c]:.2f}"
@@ -164,6 +171,7 @@ def main() -> int:
         "# Closures (/p b m f v/): lip dominance, resistance 1 and lip targets kept (Table 2 for /p b m/:",
         "# what closes the lips at any rate, and how far they press, which sensors cannot see; they pin",
         "# the lips' zero for the other phones); only their jaw is fitted. /hh hv/ keep alpha 0.3 on the lips.",
+        "# Resistance (docs/model.md): a phone's resistance bounds its neighbours' influence; 1 on ULO/LLO.",
         "model: cosi",
         "shape: look-ahead",
         "silence: pau",
