@@ -196,6 +196,10 @@ def _load_bus(w: _Where, doc: Any) -> BusConfig:
             options[key.name] = key.parse(bus.get(key.name, key.default))
         except ValueError as e:
             raise w.error(str(e), bus, key.name, what=f"bus: {key.name}") from None
+    wrong = family.check_options(options) if family.check_options is not None else None
+    if wrong is not None:
+        key, message = wrong
+        raise w.error(message, bus, key, what=f"bus: {key}")
     for other in sorted(_BUS_KEYS - {"kind", "port", "baud"} - set(options)):
         if other in bus:
             having = [(f, k) for f in families.all_families() for k in f.bus_keys if k.name == other]
@@ -297,6 +301,11 @@ def _load_servo(w: _Where, servos: Any, name: Any, bus: BusConfig,
     if lo < spec.units_min or hi > spec.units_max:
         raise w.error(f"[{lo}, {hi}] is outside what a {spec.name} can reach "
                       f"({spec.units_min}..{spec.units_max} {spec.unit_name})", node, "limits", name, "limits")
+    family = families.get(bus.kind)
+    ceiling = family.units_ceiling(bus.options) if family.units_ceiling is not None else None
+    if ceiling is not None and hi > ceiling:
+        raise w.error(f"[{lo}, {hi}] goes beyond what this bus can command with its bus: settings "
+                      f"(at most {math.floor(ceiling)} {spec.unit_name})", node, "limits", name, "limits")
     # Calibration points may lie beyond the limits (a curve measured over the whole travel, the
     # limits narrowed later to protect the mechanics): the curve maps, the limits clamp, last.
 

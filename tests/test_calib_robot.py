@@ -196,3 +196,36 @@ def test_cli_check_reports_one_line_and_exit_2(tmp_path: Path) -> None:
     assert proc.returncode == 2
     assert proc.stderr.startswith("error: ") and proc.stderr.count("\n") == 1
     assert "servo 'jaw': neutral" in proc.stderr and "Traceback" not in proc.stderr
+
+
+PCA_HEAD = """\
+name: pca
+bus: {kind: pca9685, port: sim, pwm_hz: PWM}
+servos:
+  jaw:
+    id: 0
+    model: hobby
+    drive: {JO: 1.0}
+    calibration: [[0, 1000], [10, 2000]]
+    limits: [1000, HI]
+"""
+
+
+def test_pca9685_limits_must_fit_in_the_pwm_period(tmp_path: Path) -> None:
+    """A pulse longer than the PWM period cannot be generated: 1500 Hz is a 667 µs period (PRE_SCALE
+    3 at 25 MHz: 4 x 4096 / 25 MHz = 655.36 µs, one count short of it 655.2 µs), so 1950 µs limits
+    are refused on the limits' line, with the largest there is."""
+    ok = load_robot(write(tmp_path, PCA_HEAD.replace("PWM", "50").replace("HI", "2000")))
+    assert ok.servos["jaw"].limits == (1000, 2000)
+    with pytest.raises(ConfigError) as e:
+        load_robot(write(tmp_path, PCA_HEAD.replace("PWM", "1500").replace("HI", "1950")))
+    assert ":9: servo 'jaw': limits:" in str(e.value) and "at most 655 µs" in str(e.value)
+    lo = load_robot(write(tmp_path, PCA_HEAD.replace("PWM", "1500").replace("HI", "600").replace("[0, 1000]", "[0, 500]").replace("[1000, 600]", "[500, 600]")))
+    assert lo.servos["jaw"].limits == (500, 600)
+
+
+def test_pca9685_pwm_the_oscillator_cannot_give_is_refused_on_its_line(tmp_path: Path) -> None:
+    text = PCA_HEAD.replace("pwm_hz: PWM", "pwm_hz: 1500, oscillator_hz: 5000000").replace("HI", "2000")
+    with pytest.raises(ConfigError) as e:
+        load_robot(write(tmp_path, text))
+    assert ":2: bus: pwm_hz: 1500 Hz is outside what a PCA9685 at 5 MHz can generate (5-349 Hz)" in str(e.value)

@@ -42,7 +42,8 @@ def test_the_record_is_complete(kind):
     assert isinstance(fam, Family) and fam.name == kind
     for f in dataclasses.fields(Family):
         value = getattr(fam, f.name)
-        assert value is not None or f.name in ("default_baud", "bauds"), f.name
+        # optional hooks: None where the family has nothing to check
+        assert value is not None or f.name in ("default_baud", "bauds", "check_options", "units_ceiling"), f.name
         if isinstance(value, str):
             assert value, f"{kind}: {f.name} is empty"
     assert fam.ids.lo >= 0 and fam.ids.hi >= fam.ids.lo
@@ -55,6 +56,11 @@ def test_the_record_is_complete(kind):
         assert isinstance(key, BusKey) and key.name not in ("kind", "port", "baud")
         assert key.parse(key.default) == key.default       # the default passes its own check
         assert key.refused
+    defaults = {k.name: k.default for k in fam.bus_keys}
+    if fam.check_options is not None:                      # the defaults pass the cross-checks
+        assert fam.check_options(defaults) is None
+    if fam.units_ceiling is not None:                      # and leave every model its full reach
+        assert all(fam.units_ceiling(defaults) >= m.units_max for m in fam.models)
 
 
 @pytest.mark.parametrize("kind", NAMES)

@@ -34,6 +34,7 @@ import time
 from collections.abc import Iterable, Mapping
 from typing import Any, Protocol
 
+import animatronic.families.pca9685 as family
 from animatronic.bus.base import BusFault, DriverTrace, StreamingBus, port_error, port_gone
 from animatronic.errors import BusError, ConfigError
 
@@ -42,8 +43,8 @@ RESTART, AI, SLEEP = 0x80, 0x20, 0x10
 OUTDRV = 0x04
 FULL = 0x10
 CHANNELS = 16
-COUNTS = 4096
-NOMINAL_OSC_HZ = 25_000_000.0
+COUNTS = family.COUNTS
+NOMINAL_OSC_HZ = family.NOMINAL_OSC_HZ
 #: The oscillator needs 500 µs after SLEEP is cleared before RESTART may be written.
 WAKE_S = 0.0006
 #: Tries of a transfer before the board counts as gone (noise on a long bus fails one now and then).
@@ -61,12 +62,10 @@ class I2CTransport(Protocol):
 
 
 def prescale_for(pwm_hz: float, oscillator_hz: float = NOMINAL_OSC_HZ) -> int:
-    """PRE_SCALE for `pwm_hz`: round(f_osc / (4096 f)) - 1, which must be 3..255 (24-1526 Hz)."""
-    value = round(oscillator_hz / (COUNTS * pwm_hz)) - 1
-    if not 3 <= value <= 255:
-        low, high = oscillator_hz / (COUNTS * 256.5), oscillator_hz / (COUNTS * 3.5)
-        raise ConfigError(f"bus.pwm_hz: {pwm_hz:g} Hz is outside what a PCA9685 at "
-                          f"{oscillator_hz / 1e6:g} MHz can generate ({low:.0f}-{high:.0f} Hz)")
+    """PRE_SCALE for `pwm_hz` (families.pca9685.prescale); ConfigError when the board cannot."""
+    value = family.prescale(pwm_hz, oscillator_hz)
+    if value is None:
+        raise ConfigError(f"bus.pwm_hz: {family.pwm_range_message(pwm_hz, oscillator_hz)}")
     return value
 
 

@@ -52,6 +52,10 @@ The record (`Family`), field by field:
 - `sim_model` (protocol | None -> str): the model of a simulated servo that names none.
 - `sim_id` (int, default 0): the id of the one servo a simulator started without a list has.
 - `doc` (str): a paragraph on the family (its module's docstring).
+- `check_options` (options -> (key, message) | None, optional): the bus keys checked together once
+  each is valid alone (a PCA9685's `pwm_hz` must be one its oscillator can give).
+- `units_ceiling` (options -> float | None, optional): the largest value the bus can command with
+  these options, below the models' own (a PCA9685's pulse must end inside its PWM period).
 """
 
 from __future__ import annotations

@@ -47,6 +47,42 @@ def _hz(lo: float, hi: float):
     return parse
 
 
+#: The PWM counter's steps per period and the oscillator a board has unless told otherwise.
+COUNTS = 4096
+NOMINAL_OSC_HZ = 25_000_000.0
+
+
+def prescale(pwm_hz: float, oscillator_hz: float = NOMINAL_OSC_HZ) -> int | None:
+    """PRE_SCALE for `pwm_hz`: round(f_osc / (4096 f)) - 1 (datasheet 7.3.5), or None when that
+    is outside the 3..255 the register takes."""
+    value = round(oscillator_hz / (COUNTS * pwm_hz)) - 1
+    return value if 3 <= value <= 255 else None
+
+
+def pwm_range_message(pwm_hz: float, oscillator_hz: float) -> str:
+    low, high = oscillator_hz / (COUNTS * 256.5), oscillator_hz / (COUNTS * 3.5)
+    return (f"{pwm_hz:g} Hz is outside what a PCA9685 at {oscillator_hz / 1e6:g} MHz can generate "
+            f"({low:.0f}-{high:.0f} Hz)")
+
+
+def period_us(options: Any) -> float | None:
+    """The PWM period the board really runs at with these options (PRE_SCALE is an integer)."""
+    p = prescale(options["pwm_hz"], options["oscillator_hz"])
+    return None if p is None else COUNTS * (p + 1) * 1e6 / options["oscillator_hz"]
+
+
+def _check_options(options: Any) -> tuple[str, str] | None:
+    if prescale(options["pwm_hz"], options["oscillator_hz"]) is None:
+        return "pwm_hz", pwm_range_message(options["pwm_hz"], options["oscillator_hz"])
+    return None
+
+
+def _units_ceiling(options: Any) -> float | None:
+    # A pulse must end before the period does: one count short of it is the longest there is.
+    period = period_us(options)
+    return None if period is None else period * (COUNTS - 1) / COUNTS
+
+
 def _options(bus: Any) -> dict:
     return {**{k.name: k.default for k in BUS_KEYS}, **(getattr(bus, "options", None) or {})}
 
@@ -85,4 +121,6 @@ FAMILY = Family(
     sim_baud=100_000,      # the I2C clock the simulated bus times its transfers at (a Pi's default)
     sim_model=lambda protocol: "hobby",
     doc=__doc__ or "",
+    check_options=_check_options,
+    units_ceiling=_units_ceiling,
 )

@@ -104,6 +104,12 @@ class Family:
     sim_model: Callable[[int | None], str]
     sim_id: int = 0
     doc: str = field(default="", compare=False)
+    #: The bus keys checked together, once each is valid on its own: the first wrong one as
+    #: (key, message), or None. None: the keys are independent.
+    check_options: Callable[[Mapping[str, Any]], tuple[str, str] | None] | None = None
+    #: The largest value, in the family's unit, the bus can command with these options (a PWM
+    #: board's pulse must end inside its period), or None: the models' own range is the bound.
+    units_ceiling: Callable[[Mapping[str, Any]], float | None] | None = None
 
     def model(self, name: str) -> ServoModel | None:
         """The model `name` of this family, or None."""
