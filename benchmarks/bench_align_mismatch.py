@@ -234,11 +234,10 @@ def measure_english(x: np.ndarray, text: str, min_llr: float | None = None) -> R
     # the check as align makes it (only the words forced below their bound decoded again)
     named = [words[aligned.words[k][2]].name
              for k, _ in confidence.unsaid_words(dec, x, aligned.words, min_llr=min_llr)]
-    floors = (any(score < english.WORD_SCORE_FLOOR and (e - s) * 100 >= english.MIN_SCORED_FRAMES
-                  for s, e, _, score in aligned.words)
-              or aligned.score_per_frame < english.MEAN_SCORE_FLOOR
-              or any(e - s >= english.MIN_SCORED_PAUSE and score < english.PAUSE_SCORE_FLOOR
-                     for s, e, score in aligned.silences))
+    # the older checks as align makes them (english.py): the score floors, with the synthesis
+    # path's second opinion when the low scores do not stand out from the recording's own
+    refusal, singled_out = english.score_check(aligned, words, "case")
+    floors = refusal is not None and (singled_out or not english.matches_by_synthesis(x, words))
     return Result("words" if named else "floors" if floors else None, llrs, named, floors)
 
 
