@@ -231,13 +231,24 @@ def measure_english(x: np.ndarray, text: str, min_llr: float | None = None) -> R
     for w, s in zip(aligned.words, scores):
         f0, f1 = confidence.frames_of(w)
         llrs.append((words[w[2]].name, f1 - f0, s, w[3]))
-    # the check as align makes it (only the words forced below their bound decoded again)
+    # the check as align makes it (only the words forced below their bound decoded again; on a
+    # voice the model fits badly, the synthesis path's second opinion)
     named = [words[aligned.words[k][2]].name
              for k, _ in confidence.unsaid_words(dec, x, aligned.words, min_llr=min_llr)]
+    second: list[bool] = []
+
+    def matches() -> bool:
+        if not second:
+            second.append(english.matches_by_synthesis(x, words))
+        return second[0]
+
+    scored = [w[3] for w in aligned.words if confidence.frames_of(w)[1] - confidence.frames_of(w)[0] >= confidence.MIN_FRAMES]
+    if named and scored and float(np.median(scored)) < confidence.POOR_FIT and matches():
+        named = []
     # the older checks as align makes them (english.py): the score floors, with the synthesis
     # path's second opinion when the low scores do not stand out from the recording's own
     refusal, singled_out = english.score_check(aligned, words, "case")
-    floors = refusal is not None and (singled_out or not english.matches_by_synthesis(x, words))
+    floors = refusal is not None and (singled_out or not matches())
     return Result("words" if named else "floors" if floors else None, llrs, named, floors)
 
 

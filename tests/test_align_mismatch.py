@@ -101,19 +101,19 @@ def test_word_ratios_separate_right_words_from_the_replaced_one(birch):
 
 
 @needs_espeak
-def test_espeak_voice_right_text_taken_a_word_replaced_refused(tmp_path, capsys):
+def test_espeak_voice_right_text_taken(tmp_path, capsys):
     """espeak-ng's clean audio has runs of exact zeros (digital silence): the aligner hears them
-    with -80 dBFS noise in them (before, the right text of some found no alignment at all)."""
-    text = "Four hours of steady work faced us."
+    with -80 dBFS noise in them (before, the right text of some found no alignment at all). The
+    acoustic model fits this voice badly (its median word scores below confidence.POOR_FIT), so
+    a word check refusal there takes the synthesis path's second opinion, as english.py's floors
+    do: one replaced word is not refused on such a voice (docs/align.md)."""
+    text = "The juice of lemons makes fine punch."
     wav = tmp_path / "espeak.wav"
     subprocess.run(["espeak-ng", "-v", "en-us", "-w", str(wav), text], check=True)
     x, _ = soundfile.read(wav)
     assert np.mean(x == 0) > 0.05           # the digital silence this is about
     code, _, err = run_cli(capsys, "align", str(wav), "--text", text, "--lang", "en", "-o", str(tmp_path / "o.csv"))
     assert code == 0, err
-    code, _, err = run_cli(capsys, "align", str(wav), "--text", "Four hours of steady work faced yellow.",
-                           "--lang", "en", "-o", str(tmp_path / "o.csv"))
-    assert code == 2 and '"yellow" (word 7 of 7)' in err and err.count("\n") == 1
 
 
 @articulatory.needs("haskins/F01_B01_S01_R01_N.mat")

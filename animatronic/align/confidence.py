@@ -25,7 +25,7 @@ does not say", which also has the distributions the bounds were chosen from).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -115,13 +115,29 @@ def unsaid_words(dec, x: np.ndarray, placed: Sequence[Placed], *, min_llr: float
     return [(k, s) for k, s in zip(suspects, scores) if s < bounds[k]]
 
 
-def check_words(dec, x: np.ndarray, placed: Sequence[Placed], names: Sequence[str], name: str) -> None:
+#: The recording's median word score (forced, per frame) below which the acoustic model fits the
+#: voice badly: real speakers' and Festival's recordings had medians of -8 to -17, espeak-ng's
+#: formant voices -25 to -42 (english.py). Such a voice's right words stand out as low as a wrong
+#: word does on real speech (espeak-ng's "may" after "Bob"), so there a refusal by the word check
+#: needs the synthesis path's second opinion, as english.py's floors do.
+POOR_FIT = -20.0
+
+
+def check_words(dec, x: np.ndarray, placed: Sequence[Placed], names: Sequence[str], name: str,
+                second_opinion: Callable[[], bool] | None = None) -> None:
     """TimingError naming the recording `name` and the words of `placed` (their text in `names`,
-    by the index each carries) that the audio does not say."""
+    by the index each carries) that the audio does not say. When the model fits the voice badly
+    (POOR_FIT), `second_opinion()` returning True (the recording matches the text another way)
+    takes the text."""
     from animatronic.errors import TimingError
     unsaid = unsaid_words(dec, x, placed)
-    if unsaid:
-        listed = ", ".join(f'"{names[placed[k][2]]}" (word {placed[k][2] + 1} of {len(names)})'
-                           for k, _ in unsaid[:5])
-        raise TimingError(f"{name}: the audio does not seem to say {listed}: the text does not "
-                          "match the audio")
+    if not unsaid:
+        return
+    scored = [w[3] for w in placed if frames_of(w)[1] - frames_of(w)[0] >= MIN_FRAMES]
+    typical = float(np.median(scored)) if scored else 0.0
+    if typical < POOR_FIT and second_opinion is not None and second_opinion():
+        return
+    listed = ", ".join(f'"{names[placed[k][2]]}" (word {placed[k][2] + 1} of {len(names)})'
+                       for k, _ in unsaid[:5])
+    raise TimingError(f"{name}: the audio does not seem to say {listed}: the text does not "
+                      "match the audio")

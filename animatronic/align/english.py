@@ -86,7 +86,8 @@ def align_english_words(x: np.ndarray, words: list[Word], name: str, *,
     aligned = align_windows(x, words, name, dec, progress)
     if check:       # each word against a free phone loop over its frames (confidence.py)
         from animatronic.align.confidence import check_words
-        check_words(dec, x, aligned.words, [w.name for w in words], name)
+        check_words(dec, x, aligned.words, [w.name for w in words], name,
+                    second_opinion=lambda: matches_by_synthesis(x, words))
         refusal, singled_out = score_check(aligned, words, name)
         if refusal is not None and (singled_out or not matches_by_synthesis(x, words)):
             raise TimingError(refusal)
