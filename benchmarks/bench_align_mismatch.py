@@ -213,7 +213,6 @@ _PRONOUNCED: dict[str, list] = {}
 def measure_english(x: np.ndarray, text: str, min_llr: float | None = None) -> Result:
     """Align `x` to `text` as `align` does, and every word's ratio (not only those screened)."""
     from animatronic.align import confidence, english, sphinx
-    from animatronic.align.audio import dithered
     from animatronic.align.frontend import pronounce
     from animatronic.errors import TimingError
     min_llr = confidence.MIN_LLR if min_llr is None else min_llr
@@ -221,7 +220,6 @@ def measure_english(x: np.ndarray, text: str, min_llr: float | None = None) -> R
         _PRONOUNCED[text] = list(pronounce(text, "en").words)
     words = _PRONOUNCED[text]
     dec = sphinx.decoder()
-    x = dithered(x)
     try:
         aligned = english.align_windows(x, words, "case", dec)
     except TimingError:

@@ -83,11 +83,10 @@ def test_word_ratios_separate_right_words_from_the_replaced_one(birch):
     """The measure itself: every right word's forced-minus-free score per frame is above the
     bound; the replaced word's below it, and below every right word's."""
     from animatronic.align import confidence, sphinx
-    from animatronic.align.audio import dithered, load_audio
+    from animatronic.align.audio import load_audio
     from animatronic.align.english import align_windows
     from animatronic.align.frontend import pronounce
     x, _ = load_audio(birch)
-    x = dithered(x)
     ratios = {}
     for text in (BIRCH, ROUGH):
         words = list(pronounce(text, "en").words)
@@ -102,9 +101,8 @@ def test_word_ratios_separate_right_words_from_the_replaced_one(birch):
 
 @needs_espeak
 def test_espeak_voice_right_text_taken(tmp_path, capsys):
-    """espeak-ng's clean audio has runs of exact zeros (digital silence): the aligner hears them
-    with -80 dBFS noise in them (before, the right text of some found no alignment at all). The
-    acoustic model fits this voice badly (its median word scores below confidence.POOR_FIT), so
+    """espeak-ng's clean audio has runs of exact zeros (digital silence, filled before the model
+    hears it: sphinx.fill_digital_silence). The acoustic model fits this voice badly (its median word scores below confidence.POOR_FIT), so
     a word check refusal there takes the synthesis path's second opinion, as english.py's floors
     do: one replaced word is not refused on such a voice (docs/align.md)."""
     text = "The juice of lemons makes fine punch."
@@ -126,18 +124,6 @@ def test_a_real_speaker_one_word_replaced():
     with pytest.raises(TimingError, match=r'does not seem to say .*"rough" \(word 7 of 8\)'):
         align_audio(ref.audio, ROUGH, "en")
     assert align_audio(ref.audio, ROUGH, "en", check=False).phones
-
-
-def test_dither_fills_digital_silence_only():
-    from animatronic.align.audio import DIGITAL_RUN, dithered
-    rng = np.random.default_rng(1)
-    speech = (0.1 * rng.standard_normal(8000)).astype(np.float32)
-    x = np.concatenate([np.zeros(4000, np.float32), speech, np.zeros(DIGITAL_RUN - 1, np.float32), speech])
-    y = dithered(x)
-    assert np.all(y[:4000] != 0) and 5e-5 < np.std(y[:4000]) < 2e-4
-    # speech, and a run of zeros too short to be digital silence (a zero crossing), untouched
-    assert np.array_equal(y[4000:], x[4000:])
-    assert dithered(speech) is not None and np.array_equal(dithered(speech), speech)
 
 
 # ---- Italian (alignment by synthesis) -------------------------------------------------------------

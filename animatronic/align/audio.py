@@ -115,37 +115,6 @@ def resampled(samples: np.ndarray, rate: int, target: int) -> np.ndarray:
     return resample_poly(samples, target // g, rate // g).astype(np.float32)
 
 
-#: Digital silence, and the noise put into it before the acoustic model hears a recording.
-#: Synthesised speech (espeak-ng, Festival, many neural voices) has runs of exact zeros, whose
-#: log energy the model has never seen: on espeak-ng's clean audio the right text found no
-#: alignment at all, or its words scored as if not spoken. A run of DIGITAL_RUN samples or more
-#: below one 16-bit step gets white noise of DITHER rms (about -80 dBFS, a quiet room's level);
-#: the rest is left as it is (noise added everywhere, measured, moved real recordings'
-#: boundaries: 52 of 61 within 20 ms became 48).
-DIGITAL_FLOOR = 2.0 ** -15
-DIGITAL_RUN = 80
-DITHER = 1e-4
-
-
-def dithered(samples: np.ndarray, rms: float = DITHER) -> np.ndarray:
-    """`samples` with seeded white noise of `rms` in their runs of digital silence."""
-    x = np.asarray(samples, dtype=np.float32)
-    quiet = np.abs(x) < DIGITAL_FLOOR
-    if not quiet.any():
-        return x
-    # the runs of quiet samples: their edges, and the long ones among them
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], quiet.view(np.int8), [0]])))
-    starts, ends = edges[0::2], edges[1::2]
-    long_runs = ends - starts >= DIGITAL_RUN
-    if not long_runs.any():
-        return x
-    out = x.copy()
-    noise = np.random.default_rng(0).normal(0.0, rms, len(x)).astype(np.float32)
-    for a, b in zip(starts[long_runs], ends[long_runs]):
-        out[a:b] += noise[a:b]
-    return out
-
-
 #: How audio files begin: RIFF/RF64 WAVE, FLAC, Ogg, MP3 (an ID3 tag or a frame sync), AIFF,
 #: MP4/M4A (`ftyp` at byte 4), WebM/Matroska. Enough to tell a recording from a timing file.
 def is_wav_container(path: str | os.PathLike[str]) -> bool:

@@ -23,7 +23,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from animatronic.align.audio import dithered, resampled
+from animatronic.align.audio import resampled
 from animatronic.align.core import Alignment, assemble
 from animatronic.align.frontend import Word, start_pronounce
 from animatronic.align.refine import refine_sibilants
@@ -82,7 +82,6 @@ def align_english_words(x: np.ndarray, words: list[Word], name: str, *,
     alignment is found at all)."""
     if dec is None:
         dec = decoder(**options)
-    x = dithered(x)     # runs of exact zeros in synthesised speech (audio.py)
     aligned = align_windows(x, words, name, dec, progress)
     if check:       # each word against a free phone loop over its frames (confidence.py)
         from animatronic.align.confidence import check_words
