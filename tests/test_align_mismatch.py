@@ -143,3 +143,24 @@ def test_italian_one_word_replaced_is_refused_naming_it():
                                           r'\(word 2 of 12\): the text does not match the audio$'):
         align_samples(case.samples, case.rate, wrong, "it", "rec.wav")
     assert align_samples(case.samples, case.rate, wrong, "it", "rec.wav", check=False).phones
+
+
+@needs_festival
+def test_head_play_refuses_and_no_check_takes_it(birch):
+    """`head.play(wav=..., text=...)` refuses a text its recording does not say, as `align` does,
+    and `no_check=True` (serve's `"no_check": true`) takes it: the utterance is read and planned
+    at once, so the refusal is raised by play itself."""
+    from animatronic import Head
+    with Head.open(port="sim", audio=False, log=lambda s: None, lang="en") as head:
+        with pytest.raises(TimingError, match="rough"):
+            head.play(wav=str(birch), text=ROUGH, wait=False)
+        done = head.play(wav=str(birch), text=ROUGH, no_check=True)
+        assert done.result.state == "finished"
+
+
+def test_serve_play_takes_no_check_as_a_boolean():
+    from animatronic.serve.protocol import ProtocolError, parse
+    req = parse('{"id": 1, "op": "play", "wav": "a.wav", "text": "x", "no_check": true}')
+    assert req.fields["no_check"] is True
+    with pytest.raises(ProtocolError, match="no_check"):
+        parse('{"id": 1, "op": "play", "wav": "a.wav", "text": "x", "no_check": "yes"}')

@@ -172,16 +172,17 @@ class Head:
                                                      "speed": speed, "no_audio": no_audio}, id), wait)
 
     def play(self, timings: str | None = None, wav: str | None = None, *, text: str | None = None,
-             lang: str | None = None, fmt: str = "auto", no_audio: bool = False, wait: bool = True,
-             id: Any = None) -> Utterance:
+             lang: str | None = None, fmt: str = "auto", no_audio: bool = False, no_check: bool = False,
+             wait: bool = True, id: Any = None) -> Utterance:
         """Speak speech made elsewhere: a timing file (any format `plan` reads, or a word timing
         file: ElevenLabs, Whisper, CSV words) and its audio; or `wav` alone (WAV, MP3, FLAC, OGG)
         with its `text`, aligned to it (`head.play(wav="reply.mp3", text="...")`). The input is
-        read and planned now, so a bad one raises here (`TimingError`)."""
+        read and planned now, so a bad one raises here (`TimingError`). `no_check`: take an
+        aligned text even where its scores say the recording does not say it (`--no-check`)."""
         utterance = Utterance(self.cancel, "play", {"timings": timings, "wav": wav, "text": text, "lang": lang,
-                                             "no_audio": no_audio}, id)
+                                             "no_audio": no_audio, "no_check": no_check}, id)
         self._check_open()
-        utterance.prepared = self.planner.play(timings, wav, lang=lang, fmt=fmt, text=text)
+        utterance.prepared = self.planner.play(timings, wav, lang=lang, fmt=fmt, text=text, no_check=no_check)
         utterance.state = "ready"
         return self._enqueue(utterance, wait)
 

@@ -208,7 +208,7 @@ class Planner:
         return reply
 
     def play(self, timings: str | None, wav: str | None, lang: str | None = None,
-             fmt: str = "auto", text: str | None = None) -> Prepared:
+             fmt: str = "auto", text: str | None = None, no_check: bool = False) -> Prepared:
         """Speech made elsewhere: a timing file (any format `plan` reads, or a word timing file:
         ElevenLabs, Whisper, CSV words) and its audio; or the audio alone with its `text`, aligned
         (animatronic.align). Audio that is not a WAV the player plays is decoded into one."""
@@ -220,9 +220,9 @@ class Planner:
         t0 = time.monotonic()
         params, _ = self.for_lang(lang)
         if timings is None:
-            request = self.request(wav, ("audio",), lang, transcript=text)
+            request = self.request(wav, ("audio",), lang, transcript=text, no_check=no_check)
         else:
-            request = self.request(timings, ("words", "timings"), lang, format=fmt, wav=wav)
+            request = self.request(timings, ("words", "timings"), lang, format=fmt, wav=wav, no_check=no_check)
         tmp = tempfile.mkdtemp(prefix="animatronic-head-")
         try:
             got = resolve(request, params=params, note=lambda message: None,

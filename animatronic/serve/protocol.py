@@ -20,7 +20,7 @@ FIELDS: dict[str, dict[str, tuple[tuple[type, ...], bool]]] = {
     "play": {"timings": ((str,), False), "wav": ((str,), False), "text": ((str,), False),
              "audio_base64": ((str,), False), "timings_text": ((str,), False),
              "format": ((str,), False),
-             "lang": ((str,), False), "no_audio": ((bool,), False)},
+             "lang": ((str,), False), "no_audio": ((bool,), False), "no_check": ((bool,), False)},
     "stop": {"flush": ((bool,), False)},
     "status": {},
     "reset": {},

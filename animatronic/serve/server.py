@@ -223,7 +223,8 @@ class Server:
                 ticket.files = files
             await self.loop.run_in_executor(None, functools.partial(
                 self.head.play, timings, wav, text=f.get("text"), lang=f.get("lang"),
-                fmt=f.get("format", "auto"), no_audio=f.get("no_audio", False), wait=False, id=ticket))
+                fmt=f.get("format", "auto"), no_audio=f.get("no_audio", False), no_check=f.get("no_check", False),
+                wait=False, id=ticket))
         except AnimatronicError as e:
             if files is None:
                 raise
