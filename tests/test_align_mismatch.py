@@ -164,3 +164,24 @@ def test_serve_play_takes_no_check_as_a_boolean():
     assert req.fields["no_check"] is True
     with pytest.raises(ProtocolError, match="no_check"):
         parse('{"id": 1, "op": "play", "wav": "a.wav", "text": "x", "no_check": "yes"}')
+
+
+@needs_festival
+def test_second_opinion_is_asked_once(birch, monkeypatch):
+    """The synthesis path's second opinion (an alignment by synthesis of its own, 0.3-0.9 s) is
+    asked once per alignment, though both the word check and the score floors may need it: a
+    voice the model fits badly, whose words are refused by both."""
+    from animatronic.align import confidence, english
+    from animatronic.align.audio import load_audio, resampled
+    from animatronic.align.frontend import pronounce
+    from animatronic.align.sphinx import RATE
+    calls = []
+    monkeypatch.setattr(english, "matches_by_synthesis", lambda x, words: calls.append(1) or True)
+    monkeypatch.setattr(confidence, "POOR_FIT", 0.0)        # every voice "fits badly" here
+    monkeypatch.setattr(english, "WORD_SCORE_FLOOR", 0.0)   # every word "scores low" ...
+    monkeypatch.setattr(english, "WORD_BELOW_TYPICAL", 1e9)  # ... without standing out
+    x, rate = load_audio(birch)
+    words = list(pronounce(ROUGH, "en").words)
+    phones, spans = english.align_english_words(resampled(x, rate, RATE), words, "birch.wav")
+    assert [w for *_, w in spans] == [w.name for w in words]
+    assert len(calls) == 1

@@ -19,6 +19,7 @@ the same sounds backwards (docs/align.md).
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 
 import numpy as np
@@ -85,10 +86,11 @@ def align_english_words(x: np.ndarray, words: list[Word], name: str, *,
     aligned = align_windows(x, words, name, dec, progress)
     if check:       # each word against a free phone loop over its frames (confidence.py)
         from animatronic.align.confidence import check_words
-        check_words(dec, x, aligned.words, [w.name for w in words], name,
-                    second_opinion=lambda: matches_by_synthesis(x, words))
+        # both checks may ask; it is an alignment by synthesis of its own (0.3-0.9 s): asked once
+        second_opinion = functools.cache(lambda: matches_by_synthesis(x, words))
+        check_words(dec, x, aligned.words, [w.name for w in words], name, second_opinion=second_opinion)
         refusal, singled_out = score_check(aligned, words, name)
-        if refusal is not None and (singled_out or not matches_by_synthesis(x, words)):
+        if refusal is not None and (singled_out or not second_opinion()):
             raise TimingError(refusal)
     duration = len(x) / RATE
     phones = [(label, _shift(start), _shift(end, duration)) for label, start, end in aligned.phones]
