@@ -26,8 +26,12 @@ does not say", which also has the distributions the bounds were chosen from).
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from pocketsphinx import Decoder
 
 #: Log-likelihood ratio per frame (pocketsphinx's units) below which a word is not in the audio,
 #: chosen on right texts (docs/performance.md, "A text the recording does not say"): words of
@@ -43,9 +47,9 @@ MIN_FRAMES = 8
 SHORT_MIN_LLR = -60.0
 #: Frames of audio decoded on each side of a word by the loop, so it starts and ends in context.
 MARGIN = 15
+#: The name the phone loop's search is added to the decoder under.
 LOOP = "animatronic-confidence-loop"
-RATE = 16000
-HOP = 160              # samples per 10 ms frame
+HOP = 160              # samples per 10 ms frame at 16 kHz
 WINDOW = 410           # samples of the analysis window (25.6 ms)
 
 #: An aligned word as sphinx.Aligned gives it: (start s, end s, index into the words, score/frame).
@@ -53,10 +57,11 @@ Placed = tuple[float, float, int, float]
 
 
 def frames_of(word: Placed) -> tuple[int, int]:
+    """The first and one-past-the-last 10 ms frame of `word`."""
     return int(round(word[0] * 100)), int(round(word[1] * 100))
 
 
-def word_llr(dec, x: np.ndarray, placed: Sequence[Placed]) -> list[float]:
+def word_llr(dec: Decoder, x: np.ndarray, placed: Sequence[Placed]) -> list[float]:
     """The log-likelihood ratio per frame of each word of `placed`, the 16 kHz `x` as aligned by
     `dec` (whose model the loop uses)."""
     from animatronic.align.sphinx import to_pcm16
@@ -105,7 +110,7 @@ def bound(word: Placed, min_llr: float = MIN_LLR, short_min_llr: float = SHORT_M
     return min_llr if f1 - f0 >= MIN_FRAMES else short_min_llr
 
 
-def unsaid_words(dec, x: np.ndarray, placed: Sequence[Placed], *, min_llr: float = MIN_LLR,
+def unsaid_words(dec: Decoder, x: np.ndarray, placed: Sequence[Placed], *, min_llr: float = MIN_LLR,
                  short_min_llr: float = SHORT_MIN_LLR) -> list[tuple[int, float]]:
     """(position in `placed`, ratio) of each word whose ratio is below its bound: the words the
     audio does not say. Only the words whose forced score is below the bound are decoded again."""
@@ -123,7 +128,7 @@ def unsaid_words(dec, x: np.ndarray, placed: Sequence[Placed], *, min_llr: float
 POOR_FIT = -20.0
 
 
-def check_words(dec, x: np.ndarray, placed: Sequence[Placed], names: Sequence[str], name: str,
+def check_words(dec: Decoder, x: np.ndarray, placed: Sequence[Placed], names: Sequence[str], name: str,
                 second_opinion: Callable[[], bool] | None = None) -> None:
     """TimingError naming the recording `name` and the words of `placed` (their text in `names`,
     by the index each carries) that the audio does not say. When the model fits the voice badly

@@ -35,7 +35,11 @@ MIN_WORD = 0.2
 #: within REACH seconds of the stretch the warping path pairs with it.
 PIECE = 6.0
 REACH = 2.0
+#: A word's side that meets a pause is judged from this far (s) inside it.
 PAUSE_TRIM = 0.05
+#: The cost of the free path's jump to another template phone, in multiples of the median
+#: local distance of the forced path (a phone loop's insertion penalty).
+JUMP = 3.0
 BLOCK = 512      # recording frames per distance block (memory: BLOCK x template frames)
 
 
@@ -112,10 +116,6 @@ def _pairs(feats: np.ndarray) -> np.ndarray:
     out = feats[: n // 2 * 2].reshape(-1, 2, feats.shape[1]).mean(axis=1)
     return np.vstack([out, feats[n // 2 * 2:]]) if n % 2 else out
 
-
-#: The cost of the free path's jump to another template phone, in multiples of the median
-#: local distance of the forced path (a phone loop's insertion penalty).
-JUMP = 3.0
 
 
 def free_path(target_feats: np.ndarray, template_feats: np.ndarray, starts: np.ndarray,
