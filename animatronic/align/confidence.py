@@ -128,6 +128,13 @@ def unsaid_words(dec: Decoder, x: np.ndarray, placed: Sequence[Placed], *, min_l
 POOR_FIT = -20.0
 
 
+def fits_badly(placed: Sequence[Placed]) -> bool:
+    """Does the acoustic model fit the voice badly: the median forced score per frame of the
+    words of MIN_FRAMES or more below POOR_FIT?"""
+    scored = [w[3] for w in placed if frames_of(w)[1] - frames_of(w)[0] >= MIN_FRAMES]
+    return bool(scored) and float(np.median(scored)) < POOR_FIT
+
+
 def check_words(dec: Decoder, x: np.ndarray, placed: Sequence[Placed], names: Sequence[str], name: str,
                 second_opinion: Callable[[], bool] | None = None) -> None:
     """TimingError naming the recording `name` and the words of `placed` (their text in `names`,
@@ -138,9 +145,7 @@ def check_words(dec: Decoder, x: np.ndarray, placed: Sequence[Placed], names: Se
     unsaid = unsaid_words(dec, x, placed)
     if not unsaid:
         return
-    scored = [w[3] for w in placed if frames_of(w)[1] - frames_of(w)[0] >= MIN_FRAMES]
-    typical = float(np.median(scored)) if scored else 0.0
-    if typical < POOR_FIT and second_opinion is not None and second_opinion():
+    if fits_badly(placed) and second_opinion is not None and second_opinion():
         return
     listed = ", ".join(f'"{names[placed[k][2]]}" (word {placed[k][2] + 1} of {len(names)})'
                        for k, _ in unsaid[:5])

@@ -60,6 +60,7 @@ def prescale(pwm_hz: float, oscillator_hz: float = NOMINAL_OSC_HZ) -> int | None
 
 
 def pwm_range_message(pwm_hz: float, oscillator_hz: float) -> str:
+    """Why `pwm_hz` is refused: the range of PWM frequencies PRE_SCALE 3..255 gives at `oscillator_hz`."""
     low, high = oscillator_hz / (COUNTS * 256.5), oscillator_hz / (COUNTS * 3.5)
     return (f"{pwm_hz:g} Hz is outside what a PCA9685 at {oscillator_hz / 1e6:g} MHz can generate "
             f"({low:.0f}-{high:.0f} Hz)")
@@ -72,6 +73,7 @@ def period_us(options: Any) -> float | None:
 
 
 def _check_options(options: Any) -> tuple[str, str] | None:
+    # Family.check_options: pwm_hz and oscillator_hz are each in range alone, not always together.
     if prescale(options["pwm_hz"], options["oscillator_hz"]) is None:
         return "pwm_hz", pwm_range_message(options["pwm_hz"], options["oscillator_hz"])
     return None
