@@ -240,12 +240,11 @@ def measure_english(x: np.ndarray, text: str, min_llr: float | None = None) -> R
             second.append(english.matches_by_synthesis(x, words))
         return second[0]
 
-    scored = [w[3] for w in aligned.words if confidence.frames_of(w)[1] - confidence.frames_of(w)[0] >= confidence.MIN_FRAMES]
-    if named and scored and float(np.median(scored)) < confidence.POOR_FIT and matches():
+    if named and confidence.fits_badly(aligned.words) and matches():
         named = []
     # the older checks as align makes them (english.py): the score floors, with the synthesis
     # path's second opinion when the low scores do not stand out from the recording's own
-    refusal, singled_out = english.score_check(aligned, words, "case")
+    refusal, singled_out = english.score_check(aligned, words, "case", x)
     floors = refusal is not None and (singled_out or not matches())
     return Result("words" if named else "floors" if floors else None, llrs, named, floors)
 

@@ -185,3 +185,19 @@ def test_second_opinion_is_asked_once(birch, monkeypatch):
     phones, spans = english.align_english_words(resampled(x, rate, RATE), words, "birch.wav")
     assert [w for *_, w in spans] == [w.name for w in words]
     assert len(calls) == 1
+
+
+@needs_festival
+def test_words_left_out_before_the_first_are_refused(birch, tmp_path, capsys):
+    """Speech the text leaves out before its first word lies in the leading pause, which
+    pocketsphinx scores like silence (-2 per frame over "The birch canoe"); its level is speech's.
+    Refused, nothing written; --no-check takes it."""
+    out = tmp_path / "out.csv"
+    code, stdout, err = run_cli(capsys, "align", str(birch), "--text", "slid on the smooth planks.",
+                                "--lang", "en", "-o", str(out))
+    assert code == 2 and stdout == "" and not out.exists()
+    assert err.startswith(f"error: {birch}: the text does not match the audio: it has speech the text "
+                          "does not say (0.00-0.8"), err
+    code, _, err = run_cli(capsys, "align", str(birch), "--text", "slid on the smooth planks.",
+                           "--lang", "en", "--no-check", "-o", str(out))
+    assert code == 0 and out.is_file(), err

@@ -53,6 +53,11 @@ MEAN_BELOW_TYPICAL = 10.0
 PAUSE_SCORE_FLOOR = -25.0
 MIN_SCORED_FRAMES = 8
 MIN_SCORED_PAUSE = 0.3     # seconds: a short pause may hold a breath or a click
+#: Seconds of loud frames (loud_frames) in a pause that are speech the text does not say. The
+#: pause's acoustic score alone misses it at the start of a recording: pocketsphinx's first
+#: silence scored -2 per frame over 0.9 s of Festival saying "The birch canoe" left out of the
+#: text, above the recording's real pauses.
+SPEECH_IN_PAUSE = 0.3
 #: Long recordings are aligned WINDOW seconds of expected speech at a time (see align_windows).
 WINDOW = 30.0
 SLACK = 1.4
@@ -89,7 +94,7 @@ def align_english_words(x: np.ndarray, words: list[Word], name: str, *,
         # both checks may ask; it is an alignment by synthesis of its own (0.3-0.9 s): asked once
         second_opinion = functools.cache(lambda: matches_by_synthesis(x, words))
         check_words(dec, x, aligned.words, [w.name for w in words], name, second_opinion=second_opinion)
-        refusal, singled_out = score_check(aligned, words, name)
+        refusal, singled_out = score_check(aligned, words, name, x)
         if refusal is not None and (singled_out or not second_opinion()):
             raise TimingError(refusal)
     duration = len(x) / RATE
@@ -99,11 +104,13 @@ def align_english_words(x: np.ndarray, words: list[Word], name: str, *,
     return phones, spans
 
 
-def score_check(aligned: Aligned, words: list[Word], name: str) -> tuple[str | None, bool]:
-    """Why the scores say the text is not what was said (None: they do not), and whether the
-    evidence is the text's own rather than possibly the voice's (every word of a voice the model
-    fits badly scores low): a word far below the recording's other words, speech in a pause, or
-    a mean below the typical word (words stretched over speech that is not theirs)."""
+def score_check(aligned: Aligned, words: list[Word], name: str,
+                x: np.ndarray) -> tuple[str | None, bool]:
+    """Why the scores (or the level of the 16 kHz `x` in a pause) say the text is not what was
+    said (None: they do not), and whether the evidence is the text's own rather than possibly the
+    voice's (every word of a voice the model fits badly scores low): a word far below the
+    recording's other words, speech in a pause, or a mean below the typical word (words
+    stretched over speech that is not theirs)."""
     scored = [(start, end, i, score) for start, end, i, score in aligned.words
               if (end - start) * 100 >= MIN_SCORED_FRAMES]
     typical = float(np.median([score for *_, score in scored])) if scored else 0.0
@@ -115,8 +122,11 @@ def score_check(aligned: Aligned, words: list[Word], name: str) -> tuple[str | N
         reasons.append(f"{name}: the text does not match the audio: {listed} "
                        f"{'is' if len(low) == 1 else 'are'} not in it")
         own |= any(score < typical - WORD_BELOW_TYPICAL for *_, score in low)
+    loud = loud_frames(x)
     unsaid = [(s, e) for s, e, score in aligned.silences
-              if e - s >= MIN_SCORED_PAUSE and score < PAUSE_SCORE_FLOOR]
+              if e - s >= MIN_SCORED_PAUSE
+              and (score < PAUSE_SCORE_FLOOR
+                   or loud[int(round(s * 100)):int(round(e * 100))].sum() * 0.01 >= SPEECH_IN_PAUSE)]
     if unsaid:
         s, e = unsaid[0]
         reasons.append(f"{name}: the text does not match the audio: it has speech the text does "
@@ -128,6 +138,19 @@ def score_check(aligned: Aligned, words: list[Word], name: str) -> tuple[str | N
                        f"{MEAN_SCORE_FLOOR:.0f})")
         own |= aligned.score_per_frame < typical - MEAN_BELOW_TYPICAL
     return (reasons[0] if reasons else None), own
+
+
+def loud_frames(x: np.ndarray) -> np.ndarray:
+    """Each 10 ms frame of the 16 kHz `x`: is it louder than half-way in dB from the recording's
+    noise floor (5th percentile) to its loud frames (95th)? Speech, as the synthesis path's pause
+    check counts it (synthesis._check_pauses)."""
+    hop = RATE // 100
+    frames = x[:len(x) // hop * hop].reshape(-1, hop)
+    if not len(frames):
+        return np.zeros(0, dtype=bool)
+    level = 10 * np.log10(np.maximum((frames.astype(np.float64) ** 2).mean(axis=1), 1e-10))
+    floor, top = np.percentile(level, [5, 95])
+    return level > 0.5 * (floor + top)
 
 
 def matches_by_synthesis(x: np.ndarray, words: list[Word]) -> bool:
