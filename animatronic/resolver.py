@@ -474,6 +474,11 @@ def _read_audio(request: Request, ctx: Context) -> Resolved:
     from animatronic.align.audio import load_audio
     from animatronic.align.core import align_samples, recognize_samples
     text = _transcript(request)
+    if text is None and request.no_check:
+        words = request.name("transcript") + ("" if request.named == "field"    # the protocol has no file
+                                              else f" or {request.name('transcript_file')}")
+        raise ConfigError(f"{request.name('no_check')}: only with {words} (recognised phones have no "
+                          "text to check)")
     _checked_params(request, ctx)      # a bad parameter file or --fallback: refused before aligning
     samples, rate = load_audio(request.source)
     progress = _progress(request.source, ctx.note)

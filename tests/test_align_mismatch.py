@@ -201,3 +201,13 @@ def test_words_left_out_before_the_first_are_refused(birch, tmp_path, capsys):
     code, _, err = run_cli(capsys, "align", str(birch), "--text", "slid on the smooth planks.",
                            "--lang", "en", "--no-check", "-o", str(out))
     assert code == 0 and out.is_file(), err
+
+
+@pytest.mark.parametrize("command", ["align", "plan"])
+def test_no_check_without_a_text_is_refused(birch, tmp_path, capsys, command):
+    """Phones recognised from a recording with no text have nothing for --no-check to take: the
+    option is refused (one line, exit 2, nothing written), not silently ignored."""
+    out = tmp_path / "out.csv"
+    code, stdout, err = run_cli(capsys, command, str(birch), "--lang", "en", "--no-check", "-o", str(out))
+    assert code == 2 and stdout == "" and not out.exists()
+    assert err == "error: --no-check: only with --text or --text-file (recognised phones have no text to check)\n"

@@ -77,6 +77,9 @@ def resolve(path: str, *, audio: str | None, text: str | None, lang: str, progre
     if audio is not None:
         raise ConfigError(f"--audio {audio}: only with a word timing file ({path} is audio)")
     if text is None:
+        if not check:
+            raise ConfigError("--no-check: only with --text or --text-file (recognised phones have no "
+                              "text to check)")
         return recognize_audio(path, lang, progress=progress)
     return align_audio(path, text, lang, progress=progress, check=check)
 
