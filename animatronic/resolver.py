@@ -505,6 +505,10 @@ def _read_words(request: Request, ctx: Context) -> Resolved:
         folder = os.path.dirname(ctx.audio_path) if ctx.audio_path else _scratch()
         recording = embedded_recording(request.source, folder)
     if recording is None:
+        if request.no_check:
+            raise ConfigError(f"{request.name('no_check')}: only with a recording ({request.source}'s words "
+                              f"are spread over their spans, with no scores to check): give it with "
+                              f"{request.name('wav' if request.named == 'field' else 'audio')}")
         result = align_word_file(request.source, request.lang)
         return Resolved("words", request.source, os.path.basename(request.source), list(result.phones),
                         params=params)

@@ -211,3 +211,18 @@ def test_no_check_without_a_text_is_refused(birch, tmp_path, capsys, command):
     code, stdout, err = run_cli(capsys, command, str(birch), "--lang", "en", "--no-check", "-o", str(out))
     assert code == 2 and stdout == "" and not out.exists()
     assert err == "error: --no-check: only with --text or --text-file (recognised phones have no text to check)\n"
+
+
+@pytest.mark.parametrize("command", ["align", "plan"])
+def test_no_check_on_words_without_their_recording_is_refused(tmp_path, capsys, command):
+    """A word timing file with no recording is spread over its spans, no scores made: --no-check
+    there is refused, as with recognised phones, naming the option that gives the recording."""
+    words = tmp_path / "words.csv"
+    words.write_text("start,end,word\n0.1,0.4,hello\n0.45,0.9,world\n")
+    out = tmp_path / "out.csv"
+    code, stdout, err = run_cli(capsys, command, str(words), "--lang", "en", "--no-check", "-o", str(out))
+    assert code == 2 and stdout == "" and not out.exists()
+    assert err == (f"error: --no-check: only with a recording ({words}'s words are spread over their spans, "
+                   "with no scores to check): give it with --audio\n")
+    code, _, err = run_cli(capsys, command, str(words), "--lang", "en", "-o", str(out))
+    assert code == 0 and out.is_file(), err

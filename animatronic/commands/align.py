@@ -72,6 +72,9 @@ def resolve(path: str, *, audio: str | None, text: str | None, lang: str, progre
             from animatronic.align.core import embedded_recording
             with tempfile.TemporaryDirectory(prefix="animatronic-align-") as tmp:
                 embedded = embedded_recording(path, tmp)
+                if embedded is None and not check:
+                    raise ConfigError(f"--no-check: only with a recording ({path}'s words are spread "
+                                      "over their spans, with no scores to check): give it with --audio")
                 return align_word_file(path, lang, audio=embedded, progress=progress, check=check)
         return align_word_file(path, lang, audio=audio, progress=progress, check=check)
     if audio is not None:
