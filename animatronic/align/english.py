@@ -28,7 +28,7 @@ from animatronic.align.audio import resampled
 from animatronic.align.core import Alignment, assemble
 from animatronic.align.frontend import Word, start_pronounce
 from animatronic.align.refine import refine_sibilants
-from animatronic.align.sphinx import RATE, Aligned, align_words, decoder
+from animatronic.align.sphinx import FRAME, RATE, Aligned, align_words, decoder
 from animatronic.errors import TimingError
 
 SILENCE = "pau"
@@ -126,7 +126,7 @@ def score_check(aligned: Aligned, words: list[Word], name: str,
     unsaid = [(s, e) for s, e, score in aligned.silences
               if e - s >= MIN_SCORED_PAUSE
               and (score < PAUSE_SCORE_FLOOR
-                   or loud[int(round(s * 100)):int(round(e * 100))].sum() * 0.01 >= SPEECH_IN_PAUSE)]
+                   or loud[int(round(s / FRAME)):int(round(e / FRAME))].sum() * FRAME >= SPEECH_IN_PAUSE)]
     if unsaid:
         s, e = unsaid[0]
         reasons.append(f"{name}: the text does not match the audio: it has speech the text does "
@@ -144,7 +144,7 @@ def loud_frames(x: np.ndarray) -> np.ndarray:
     """Each 10 ms frame of the 16 kHz `x`: is it louder than half-way in dB from the recording's
     noise floor (5th percentile) to its loud frames (95th)? Speech, as the synthesis path's pause
     check counts it (synthesis._check_pauses)."""
-    hop = RATE // 100
+    hop = int(round(FRAME * RATE))
     frames = x[:len(x) // hop * hop].reshape(-1, hop)
     if not len(frames):
         return np.zeros(0, dtype=bool)
