@@ -47,31 +47,7 @@ class Protocol1Bus(PacketBus):
     """Every servo on one Protocol 1.0 bus, as the bus sees them."""
 
     def feed(self, data: bytes, now: float) -> None:
-        self.buffer += data
-        self.last_rx = now
-        while True:
-            start = self.buffer.find(b"\xff\xff")
-            if start < 0:
-                keep = 1 if self.buffer.endswith(b"\xff") else 0
-                del self.buffer[:len(self.buffer) - keep]
-                return
-            del self.buffer[:start]
-            # A run of FF is header padding; the ID is the first byte after it that is not FF.
-            while len(self.buffer) > 2 and self.buffer[2] == 0xFF:
-                del self.buffer[:1]
-            if len(self.buffer) < 4:
-                return
-            length = self.buffer[3]
-            if length < 2:
-                del self.buffer[:2]
-                self.rejected += 1
-                continue
-            total = 4 + length
-            if len(self.buffer) < total:
-                return
-            pkt = bytes(self.buffer[:total])
-            del self.buffer[:total]
-            self._packet(pkt, now)
+        self.feed_ff_ff(data, now)
 
     def _status(self, servo: DynamixelServo, error: int, params: bytes, ready_at: float, level: int,
                 context: tuple[int, int, int] | None = None) -> None:

@@ -49,30 +49,7 @@ class FeetechBus(PacketDevice):
 
     # -- receive buffer -------------------------------------------------------------------------
     def feed(self, data: bytes, now: float) -> None:
-        self.buffer += data
-        self.last_rx = now
-        while True:
-            start = self.buffer.find(b"\xff\xff")
-            if start < 0:
-                keep = 1 if self.buffer.endswith(b"\xff") else 0
-                del self.buffer[:len(self.buffer) - keep]
-                return
-            del self.buffer[:start]
-            while len(self.buffer) > 2 and self.buffer[2] == 0xFF:   # FF padding before the ID
-                del self.buffer[:1]
-            if len(self.buffer) < 4:
-                return
-            length = self.buffer[3]
-            if length < 2 or length > MAX_LENGTH:
-                del self.buffer[:2]
-                self.rejected += 1
-                continue
-            total = 4 + length
-            if len(self.buffer) < total:
-                return
-            pkt = bytes(self.buffer[:total])
-            del self.buffer[:total]
-            self._packet(pkt, now)
+        self.feed_ff_ff(data, now, MAX_LENGTH)
 
     # -- dispatch -------------------------------------------------------------------------------
     def _listening(self, now: float) -> list[FeetechServo]:
