@@ -19,13 +19,16 @@ from typing import NamedTuple
 
 
 class Item(NamedTuple):
-    """One control-table item: where it is, how wide, who may write it, its default and range."""
+    """One control-table item: where it is, how wide, who may write it, its default and range,
+    and for a sign-magnitude value (Feetech's) the bit that holds the sign (None: unsigned or, on
+    Dynamixel, two's complement)."""
     address: int
     size: int
     access: str          # "R" or "RW"
     default: int
     lo: int | None = None
     hi: int | None = None
+    sign: int | None = None
 
 
 # The X series shares one layout (e-manual; docs/hardware.md); the models differ in defaults and a few items.

@@ -16,19 +16,8 @@ units is used: 1 speed unit = 1 step/s (0.0146 rpm), 0 = as fast as the motor go
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
 
-
-class Item(NamedTuple):
-    """One control-table item: where, how wide, who may write it, its default, range and sign bit."""
-    address: int
-    size: int
-    access: str            # "R" or "RW"
-    default: int
-    lo: int | None = None
-    hi: int | None = None
-    sign: int | None = None
-
+from firmware_sim.control_tables import Item
 
 #: The first RAM address (Torque_Enable) on both families.
 EEPROM_END = 40
