@@ -20,6 +20,13 @@ import numpy as np
 from animatronic.errors import TimingError
 from animatronic.inputs import PIPE_LIMIT, read_bytes
 
+#: Speech in a pause: this long a stretch of loud frames (`loud`) inside one pause means the
+#: text lacks words the recording says (both aligners' pause checks: English's pause scores miss
+#: it at the start of a recording, pocketsphinx's first silence scored -2 per frame over 0.9 s of
+#: Festival saying "The birch canoe" left out of the text; by synthesis, half the text left the
+#: rest of the speech to the final pause at a path distance a match can have). Shorter, it may be
+#: a breath or a click.
+SPEECH_IN_PAUSE = 0.3
 #: Below this peak (about -60 dBFS) a recording is silence or dither: there is no speech to align.
 SILENT_PEAK = 1e-3
 #: Shorter than this there is not one phone in it (10 ms is one analysis frame of the aligner).
@@ -89,6 +96,13 @@ def _short(why: str) -> str:
     # libsndfile's messages start with "Error opening <_io.BytesIO object at 0x...>: "
     why = why.split(": ", 1)[-1] if why.startswith("Error opening") else why
     return why.strip().rstrip(".") or "unknown format"
+
+
+def loud(level_db: np.ndarray) -> np.ndarray:
+    """Which frames of a recording, given their levels in dB, are speech: louder than half-way
+    from its noise floor (5th percentile) to its loud frames (95th)."""
+    floor, top = np.percentile(level_db, [5, 95])
+    return level_db > 0.5 * (floor + top)
 
 
 def resampled(samples: np.ndarray, rate: int, target: int) -> np.ndarray:

@@ -24,7 +24,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from animatronic.align.audio import resampled
+from animatronic.align.audio import SPEECH_IN_PAUSE, loud, resampled
 from animatronic.align.core import Alignment, assemble
 from animatronic.align.frontend import Word, start_pronounce
 from animatronic.align.refine import refine_sibilants
@@ -53,11 +53,6 @@ MEAN_BELOW_TYPICAL = 10.0
 PAUSE_SCORE_FLOOR = -25.0
 MIN_SCORED_FRAMES = 8
 MIN_SCORED_PAUSE = 0.3     # seconds: a short pause may hold a breath or a click
-#: Seconds of loud frames (loud_frames) in a pause that are speech the text does not say. The
-#: pause's acoustic score alone misses it at the start of a recording: pocketsphinx's first
-#: silence scored -2 per frame over 0.9 s of Festival saying "The birch canoe" left out of the
-#: text, above the recording's real pauses.
-SPEECH_IN_PAUSE = 0.3
 #: Long recordings are aligned WINDOW seconds of expected speech at a time (see align_windows).
 WINDOW = 30.0
 SLACK = 1.4
@@ -141,16 +136,13 @@ def score_check(aligned: Aligned, words: list[Word], name: str,
 
 
 def loud_frames(x: np.ndarray) -> np.ndarray:
-    """Each 10 ms frame of the 16 kHz `x`: is it louder than half-way in dB from the recording's
-    noise floor (5th percentile) to its loud frames (95th)? Speech, as the synthesis path's pause
-    check counts it (synthesis._check_pauses)."""
+    """Each 10 ms frame of the 16 kHz `x`: is it speech (audio.loud, as the synthesis path's pause
+    check counts it)?"""
     hop = int(round(FRAME * RATE))
     frames = x[:len(x) // hop * hop].reshape(-1, hop)
     if not len(frames):
         return np.zeros(0, dtype=bool)
-    level = 10 * np.log10(np.maximum((frames.astype(np.float64) ** 2).mean(axis=1), 1e-10))
-    floor, top = np.percentile(level, [5, 95])
-    return level > 0.5 * (floor + top)
+    return loud(10 * np.log10(np.maximum((frames.astype(np.float64) ** 2).mean(axis=1), 1e-10)))
 
 
 def matches_by_synthesis(x: np.ndarray, words: list[Word]) -> bool:

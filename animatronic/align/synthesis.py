@@ -34,6 +34,7 @@ import numpy as np
 # imported inside align_by_synthesis, after Festival has been started: it runs on the other core
 # meanwhile. They are used through their modules (synth_path.fine_path, ...), which is also
 # where benchmarks/bench_align_italian.py swaps a step out.
+from animatronic.align.audio import SPEECH_IN_PAUSE, loud
 from animatronic.align.synth_template import start_template, voices_for
 from animatronic.errors import TimingError
 from animatronic.segments import Segment
@@ -47,11 +48,6 @@ from animatronic.segments import Segment
 #: down to 10 dB; another sentence at most 0.05 in noise, but up to 0.09 clean (a bound that
 #: rose for clean audio refused right texts too).
 MIN_GAIN = 0.07
-#: Speech in a pause: this long a stretch of loud frames (over half-way in dB from the noise
-#: floor to the loud frames) inside one silence phone means the text lacks words the recording
-#: says (half the text, measured, left the rest of the speech to the final pause at a path
-#: distance a match can have).
-SPEECH_IN_PAUSE = 0.3
 SILENCE = {"it": "#", "en": "pau"}   # the voices' silence phone
 
 #: Fine passes at most, and the change of rate below which another is not worth it.
@@ -170,9 +166,7 @@ def _check_pauses(edges: np.ndarray, labels: list[str], silence: str, power: np.
                   hop: float) -> None:
     """TimingError if a silence phone holds SPEECH_IN_PAUSE seconds of loud frames."""
     from animatronic.align.synth_features import WINDOW
-    level = 10 * np.log10(power.sum(axis=1))
-    floor, loud = np.percentile(level, [5, 95])
-    speech = level > 0.5 * (floor + loud)
+    speech = loud(10 * np.log10(power.sum(axis=1)))
     for i, label in enumerate(labels):
         if label != silence:
             continue
