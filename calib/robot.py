@@ -277,7 +277,8 @@ def _load_servo(w: _Where, servos: Any, name: Any, bus: BusConfig,
             raise w.error(f"missing key '{key}'", servos, name, name)
 
     sid = node["id"]
-    ids = families.get(bus.kind).ids
+    family = families.get(bus.kind)
+    ids = family.ids
     if sid not in ids:
         raise w.error(f"must be a {ids.label} {ids.lo}..{ids.hi}, not {sid!r}", node, "id", name, "id")
 
@@ -301,7 +302,6 @@ def _load_servo(w: _Where, servos: Any, name: Any, bus: BusConfig,
     if lo < spec.units_min or hi > spec.units_max:
         raise w.error(f"[{lo}, {hi}] is outside what a {spec.name} can reach "
                       f"({spec.units_min}..{spec.units_max} {spec.unit_name})", node, "limits", name, "limits")
-    family = families.get(bus.kind)
     ceiling = family.units_ceiling(bus.options) if family.units_ceiling is not None else None
     if ceiling is not None and hi > ceiling:
         raise w.error(f"[{lo}, {hi}] goes beyond what this bus can command with its bus: settings "
