@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from animatronic.align.accents import british
 from animatronic.align.frontend import Word
 from animatronic.errors import TimingError
 
@@ -98,12 +99,29 @@ def arpabet(phones: tuple[tuple[str, float], ...]) -> list[str]:
     return out
 
 
+#: Give each word its British pronunciation as a variant too (accents.py).
+ACCENTS = True
+
+
+def add_variant(dec, key: str, phones: tuple[str, ...]) -> None:
+    """`phones` as one more pronunciation of the dictionary word `key` (`key(2)`, `key(3)`...:
+    pocketsphinx's alternates, among which the alignment picks by the audio), unless it has it."""
+    pron = " ".join(phones)
+    n = 1
+    while (have := dec.lookup_word(key if n == 1 else f"{key}({n})")) is not None:
+        if have == pron:
+            return
+        n += 1
+    dec.add_word(f"{key}({n})", pron, update=True)
+
+
 def align_words(samples: np.ndarray, words: list[Word], name: str,
                 progress: Callable[[float], None] | None = None, dec=None, **options: object) -> Aligned:
     """Align the 16 kHz `samples` to `words` (their order). TimingError naming `name` when the
     alignment does not reach the end of the text. `progress(fraction)` is called as it goes."""
     dec = decoder(**options) if dec is None else dec
     keys = []
+    accent = british([w.name for w in words]) if ACCENTS else [None] * len(words)
     for i, word in enumerate(words):
         key = _KEY.sub("", word.name.lower()) or f"w{i}"
         if dec.lookup_word(key) is None:
@@ -112,6 +130,8 @@ def align_words(samples: np.ndarray, words: list[Word], name: str,
                 continue
             key = f"{key}__{i}"
             dec.add_word(key, " ".join(pron), update=True)
+        if accent[i] is not None:
+            add_variant(dec, key, accent[i])
         keys.append((key, i))
     if not keys:
         raise TimingError(f"{name}: the text has no words to align")

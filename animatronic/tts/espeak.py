@@ -30,6 +30,7 @@ import ctypes
 import os
 import re
 import threading
+from collections.abc import Sequence
 from ctypes import CFUNCTYPE, POINTER, byref, c_char, c_char_p, c_int, c_short, c_size_t, c_uint, c_void_p
 
 from animatronic.errors import ConfigError, TTSError
@@ -213,6 +214,18 @@ def _synth(lib, text: str) -> tuple[bytes, list[tuple[int, str]], int]:
     if status != _EE_OK:
         raise TTSError(f"espeak-ng synthesis failed (status {status})")
     return b"".join(chunks), events, total[0]
+
+
+def phonemes(texts: Sequence[str], voice: str) -> list[list[str]]:
+    """espeak-ng's phoneme mnemonics for each of `texts` said by `voice` (no audio: its lexicon and
+    letter-to-sound rules), stress marks and pauses dropped. One voice switch for all of them
+    (switching costs ~25 ms; each text then well under 1 ms). TTSError when the library or the
+    voice is missing."""
+    with _lock:
+        lib, _ = _library()
+        if lib.espeak_SetVoiceByName(voice.encode()) != _EE_OK:
+            raise TTSError(f"espeak-ng has no voice {voice!r}: apt-get install espeak-ng-data")
+        return [[name for name, _ in _stress_sequence(lib, checked_text(text))] for text in texts]
 
 
 def _stress_sequence(lib, text: str) -> list[tuple[str, bool]]:
