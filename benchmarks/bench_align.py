@@ -388,10 +388,29 @@ TTS_SENTENCES = [
 ]
 
 
+def british_truth(text: str, tmp: Path) -> list[Segment]:
+    """The phone times of `espeak-ng -w`'s audio (its default voice, British English): the library
+    saying the text in the same voice gives the same samples (the command line's file only has
+    more silence at the end) and its phone events; the phonemes labelled as British English says
+    them (align.accents.BRITISH over the espeak-en phone set: `A@` is aa, not aa r)."""
+    import yaml
+
+    from animatronic.align.accents import BRITISH, VOICE
+    from animatronic.timings.phonesets import map_labels, phoneset_path
+    from animatronic.tts import espeak
+    table = tmp / "espeak-en-gb.yaml"
+    if not table.exists():
+        doc = yaml.safe_load(phoneset_path("espeak-en").read_text(encoding="utf-8"))
+        doc["name"] = "espeak-en-gb"
+        doc["map"].update({k: (list(v) if v else None) for k, v in BRITISH.items()})
+        table.write_text(yaml.safe_dump(doc, allow_unicode=True), encoding="utf-8")
+    return map_labels(espeak.synthesize(text, lang="en", voice=VOICE, raw=True), phoneset=table)
+
+
 def part_tts(verbose: bool) -> list[str]:
     """Twelve Harvard-style sentences said by Festival (kal_diphone) and espeak-ng (en-us through
     its library, whose phone events give the truth; and its command line's default voice, British
-    English, as a user runs `espeak-ng -w`), plus the three real recordings: how many right texts
+    English, as a user runs `espeak-ng -w`, the truth from the library in that voice), plus the three real recordings: how many right texts
     `align` accepts, its boundaries against the voices' own, and how many wrong texts it refuses
     (the middle word replaced by "elephant", another sentence, the first half of the words)."""
     from animatronic.align import align_audio
@@ -404,7 +423,7 @@ def part_tts(verbose: bool) -> list[str]:
         cases.append(("espeak-ng en-us", tmp / f"e{i}.wav", text,
                       espeak.synthesize(text, lang="en", wav_path=tmp / f"e{i}.wav")))
         subprocess.run(["espeak-ng", "-w", str(tmp / f"g{i}.wav"), text], check=True)
-        cases.append(("espeak-ng command line (en-gb)", tmp / f"g{i}.wav", text, None))
+        cases.append(("espeak-ng command line (en-gb)", tmp / f"g{i}.wav", text, british_truth(text, tmp)))
     cases += [("real recordings", r.audio, r.text, r.phones) for r in references()]
 
     def attempt(audio, text):

@@ -54,9 +54,27 @@ BRITISH: dict[str, tuple[str, ...]] = {
 }
 
 
-def british(words: Sequence[str]) -> list[tuple[str, ...] | None]:
-    """Each word's British pronunciation in ARPAbet (None: none to give: espeak-ng or its data
-    missing, a phoneme without a label, or a word with no phonemes)."""
+#: espeak-ng's General American voice, whose spelling of the same word is the comparison.
+AMERICAN_VOICE = "en-us"
+#: en-us phonemes whose value differs from espeak-en.yaml's: BATH's `aa` is /æ/ in en-us (its
+#: phoneme table), the map's aa being British.
+AMERICAN: dict[str, tuple[str, ...]] = {"aa": ("ae",)}
+
+
+def british(words: Sequence[str], before_vowel: Sequence[bool] | None = None) -> list[tuple[str, ...] | None]:
+    """Each word's British pronunciation in ARPAbet where the accents differ in it (None: they do
+    not, or there is none to give: espeak-ng or its data missing, a phoneme without a label).
+    `before_vowel[i]`: the next word begins with a vowel.
+
+    "The accents differ" is read off espeak-ng itself: its en voice's spelling of the word in
+    British values against its en-us voice's spelling in General American ones ("map" m a p in
+    both, M AA P against M AE P; "of" 0 v against V v). A word both say alike ("elephant") gets
+    no variant: espeak-ng's lexicon differing from CMUdict's in a reduced vowel is not an accent,
+    and every variant is one more way for a word the audio does not say to fit it.
+
+    Linking r: a British speaker drops a word's final r before a consonant or a pause, but says
+    it before a vowel ("for us" /fɔːrʌs/, as espeak-ng's en voice does in a sentence: `r-`), so
+    there the British word keeps the American final R (and is then often the same word)."""
     missing = [w for w in dict.fromkeys(words) if w not in _cache]
     if missing:
         if len(_cache) > CACHE:     # a long-running head meets new words forever
@@ -64,17 +82,27 @@ def british(words: Sequence[str]) -> list[tuple[str, ...] | None]:
         from animatronic.errors import TTSError
         from animatronic.tts import espeak
         try:
-            spelled = espeak.phonemes(missing, VOICE)
+            gb = espeak.phonemes(missing, VOICE)
+            us = espeak.phonemes(missing, AMERICAN_VOICE)
         except (TTSError, OSError):
-            spelled = [[] for _ in missing]
-        for word, mnemonics in zip(missing, spelled):
-            _cache[word] = _arpabet(tuple(mnemonics))
-    return [_cache[w] for w in words]
+            gb = us = [[] for _ in missing]
+        for word, g, u in zip(missing, gb, us):
+            _cache[word] = (_arpabet(tuple(g), BRITISH), _arpabet(tuple(u), AMERICAN))
+    out: list[tuple[str, ...] | None] = []
+    for i, word in enumerate(words):
+        gb_word, us_word = _cache[word]
+        if (gb_word and us_word and before_vowel is not None and before_vowel[i]
+                and us_word[-1] == "R" and gb_word[-1] != "R"):
+            gb_word = gb_word + ("R",)
+        out.append(gb_word if gb_word != us_word else None)
+    return out
 
 
-#: word -> its British ARPAbet (None: none); espeak-ng's answer for a word does not change.
-_cache: dict[str, tuple[str, ...] | None] = {}
+#: word -> (British, American) ARPAbet (None: none); espeak-ng's answer does not change.
+_cache: dict[str, tuple[tuple[str, ...] | None, tuple[str, ...] | None]] = {}
 CACHE = 50000
+#: ARPAbet's vowels (linking r comes before these).
+VOWELS = frozenset("AA AE AH AO AW AY EH ER EY IH IY OW OY UH UW".split())
 
 
 @functools.lru_cache(maxsize=1)
@@ -83,11 +111,12 @@ def _phoneset():
     return load_phoneset("espeak-en")
 
 
-def _arpabet(mnemonics: tuple[str, ...]) -> tuple[str, ...] | None:
+def _arpabet(mnemonics: tuple[str, ...], accent: dict[str, tuple[str, ...]]) -> tuple[str, ...] | None:
+    """`mnemonics` in ARPAbet, `accent`'s values where it has them, else espeak-en.yaml's."""
     from animatronic.align.sphinx import arpabet
     radio: list[str] = []
     for m in mnemonics:
-        labels = BRITISH.get(m)
+        labels = accent.get(m)
         if labels is None:
             labels = _phoneset().labels_for(m)
             if labels is None:

@@ -44,12 +44,14 @@ FRAME_CENTRE = 0.0078
 #: stands out from the same recording: a word WORD_BELOW_TYPICAL below the recording's median
 #: word (spoken words came at most 53 below, on espeak-ng; substituted ones 51-80), speech in a
 #: pause, or a mean MEAN_BELOW_TYPICAL below the median word (words stretched over speech that is
-#: not theirs). Low scores that do not stand out may be the voice's: the synthesis path's match
-#: test then decides (matches_by_synthesis). Measured in docs/performance.md.
+#: not theirs; a text's first half came down to 12 below, spoken words to 10.7 below: espeak-ng
+#: en-us's "The juice of lemons...", once "of" fits as AA V, accents.py: a median of 7 words
+#: moves with one word's score). Low scores that do not stand out may be the voice's: the
+#: synthesis path's match test then decides (matches_by_synthesis). Measured in docs/performance.md.
 WORD_SCORE_FLOOR = -50.0
 WORD_BELOW_TYPICAL = 60.0
 MEAN_SCORE_FLOOR = -30.0
-MEAN_BELOW_TYPICAL = 10.0
+MEAN_BELOW_TYPICAL = 12.0
 PAUSE_SCORE_FLOOR = -25.0
 MIN_SCORED_FRAMES = 8
 MIN_SCORED_PAUSE = 0.3     # seconds: a short pause may hold a breath or a click
@@ -70,25 +72,24 @@ def align_english(samples: np.ndarray, rate: int, text: str, name: str, *,
     dec = decoder(**options)              # the model loads while Festival reads the text
     x = resampled(samples, rate, RATE)
     words = list(pending.result().words)
-    phones, spans = align_english_words(x, words, name, progress=progress, dec=dec, check=check, text=text)
+    phones, spans = align_english_words(x, words, name, progress=progress, dec=dec, check=check)
     return assemble(phones, spans, SILENCE, len(x) / RATE)
 
 
 def align_english_words(x: np.ndarray, words: list[Word], name: str, *,
                         progress: Callable[[float], None] | None = None, dec=None,
-                        check: bool = True, text: str | None = None, **options: object
+                        check: bool = True, **options: object
                         ) -> tuple[list[tuple[str, float, float]], list[tuple[float, float, str]]]:
     """Phones `(label, start, end)` and words `(start, end, name)` of the 16 kHz `x` aligned to
-    `words` (read from `text`, if given); TimingError when the words are not in the audio (not
-    `check`: only when no alignment is found at all)."""
+    `words`; TimingError when the words are not in the audio (not `check`: only when no
+    alignment is found at all)."""
     if dec is None:
         dec = decoder(**options)
     aligned = align_windows(x, words, name, dec, progress)
     if check:       # each word against a free phone loop over its frames (confidence.py)
         from animatronic.align.confidence import check_words
         # both checks may ask; it is an alignment by synthesis of its own (0.3-0.9 s): asked once
-        second_opinion = functools.cache(
-            lambda: matches_by_synthesis(x, words) if text is None else matches_by_synthesis(x, words, text))
+        second_opinion = functools.cache(lambda: matches_by_synthesis(x, words))
         check_words(dec, x, aligned.words, [w.name for w in words], name, second_opinion=second_opinion)
         refusal, singled_out = score_check(aligned, words, name, x)
         if refusal is not None and (singled_out or not second_opinion()):
@@ -146,19 +147,17 @@ def loud_frames(x: np.ndarray) -> np.ndarray:
     return loud(10 * np.log10(np.maximum((frames.astype(np.float64) ** 2).mean(axis=1), 1e-10)))
 
 
-def matches_by_synthesis(x: np.ndarray, words: list[Word], text: str | None = None) -> bool:
+def matches_by_synthesis(x: np.ndarray, words: list[Word]) -> bool:
     """The second opinion when the scores could be the voice's: does the recording follow
-    Festival's synthesis of the words (of `text` as written, when given: its punctuation is
-    where Festival pauses, as a speaker does; the words alone run on where the recording
-    pauses) better than the same sounds backwards (the test the Italian path applies,
-    docs/align.md: it compares the recording with itself, so a voice the acoustic model fits
-    badly does not count against the text)."""
+    Festival's synthesis of the words better than the same sounds backwards (the test the
+    Italian path applies, docs/align.md: it compares the recording with itself, so a voice the
+    acoustic model fits badly does not count against the text)."""
     try:
         from animatronic.align.synthesis import align_by_synthesis
     except ImportError:
         return False
     try:
-        align_by_synthesis(x, RATE, text if text is not None else " ".join(w.name for w in words), "en")
+        align_by_synthesis(x, RATE, " ".join(w.name for w in words), "en")
     except TimingError:
         return False
     return True

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from animatronic.align.accents import british
+from animatronic.align.accents import VOWELS, british
 from animatronic.align.frontend import Word
 from animatronic.errors import TimingError
 
@@ -121,7 +121,9 @@ def align_words(samples: np.ndarray, words: list[Word], name: str,
     alignment does not reach the end of the text. `progress(fraction)` is called as it goes."""
     dec = decoder(**options) if dec is None else dec
     keys = []
-    accent = british([w.name for w in words]) if ACCENTS else [None] * len(words)
+    firsts = [next(iter(arpabet(w.phones)), None) for w in words]
+    accent = (british([w.name for w in words], [f in VOWELS for f in firsts[1:]] + [False])
+              if ACCENTS else [None] * len(words))
     for i, word in enumerate(words):
         key = _KEY.sub("", word.name.lower()) or f"w{i}"
         if dec.lookup_word(key) is None:
