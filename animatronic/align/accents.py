@@ -20,6 +20,7 @@ a phoneme neither knows (a word espeak-ng reads as another language) gets no var
 from __future__ import annotations
 
 import functools
+import threading
 from collections.abc import Sequence
 
 #: espeak-ng's British voice (file gmw/en; `en-gb` is its language code, which the library's
@@ -98,6 +99,27 @@ def british(words: Sequence[str], before_vowel: Sequence[bool] | None = None) ->
     return out
 
 
+def warm() -> None:
+    """Load espeak-ng and its two voices in the background, once per process: on a first call
+    that is most of british()'s cost (0.1-0.3 s), which then overlaps the caller's own loading
+    (Festival reading the text, the acoustic model); espeak-ng's lock orders the two."""
+    global _warming
+    if _warming is None:
+        _warming = threading.Thread(target=_load_voices, name="animatronic-accents", daemon=True)
+        _warming.start()
+
+
+def _load_voices() -> None:
+    from animatronic.errors import TTSError
+    from animatronic.tts import espeak
+    try:
+        espeak.phonemes(["a"], VOICE)
+        espeak.phonemes(["a"], AMERICAN_VOICE)
+    except (TTSError, OSError):
+        pass        # british() then finds the same and gives no variants
+
+
+_warming: threading.Thread | None = None
 #: word -> (British, American) ARPAbet (None: none); espeak-ng's answer does not change.
 _cache: dict[str, tuple[tuple[str, ...] | None, tuple[str, ...] | None]] = {}
 CACHE = 50000

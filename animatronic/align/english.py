@@ -24,6 +24,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from animatronic.align import accents
 from animatronic.align.audio import SPEECH_IN_PAUSE, loud, resampled
 from animatronic.align.core import Alignment, assemble
 from animatronic.align.frontend import Word, start_pronounce
@@ -69,6 +70,7 @@ def align_english(samples: np.ndarray, rate: int, text: str, name: str, *,
                   progress: Callable[[float], None] | None = None, check: bool = True,
                   **options: object) -> Alignment:
     pending = start_pronounce(text, "en")
+    accents.warm()                        # espeak-ng's voices, for the British variants (sphinx.py)
     dec = decoder(**options)              # the model loads while Festival reads the text
     x = resampled(samples, rate, RATE)
     words = list(pending.result().words)
