@@ -50,14 +50,21 @@ def test_british_variants_where_the_accents_differ():
     assert got[8] == ("F", "AO")     # "for me": the r not said
 
 
-def test_variant_added_once_as_a_dictionary_alternate():
-    from animatronic.align.sphinx import add_variant, decoder
+def test_variant_is_the_occurrences_own_dictionary_word():
+    """A variant makes a word of that place in the text (`of__3`, with the dictionary's
+    pronunciations and the variant), once; the dictionary's own word is left as it came, and a
+    variant it has already adds nothing."""
+    from animatronic.align.sphinx import add_variant, decoder, pronunciations
     dec = decoder()
-    assert dec.lookup_word("of") == "AH V" and dec.lookup_word("of(2)") is None
-    add_variant(dec, "of", ("AA", "V"))
-    add_variant(dec, "of", ("AA", "V"))
-    add_variant(dec, "of", ("AH", "V"))
-    assert dec.lookup_word("of(2)") == "AA V" and dec.lookup_word("of(3)") is None
+    assert pronunciations(dec, "of") == ["AH V"]
+    assert add_variant(dec, "of", ("AA", "V"), 3) == "of__3"
+    assert add_variant(dec, "of", ("AA", "V"), 3) == "of__3"
+    assert pronunciations(dec, "of__3") == ["AH V", "AA V"]
+    assert pronunciations(dec, "of") == ["AH V"]
+    assert add_variant(dec, "was", ("W", "AA", "Z"), 1) == "was"      # W AA Z is in CMUdict
+    dec.add_word("zorp__2", "Z AO R P", update=True)                   # a front-end word
+    assert add_variant(dec, "zorp__2", ("Z", "AO", "P"), 2) == "zorp__2"
+    assert pronunciations(dec, "zorp__2") == ["Z AO R P", "Z AO P"]
 
 
 @needs_espeak

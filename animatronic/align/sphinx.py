@@ -103,16 +103,35 @@ def arpabet(phones: tuple[tuple[str, float], ...]) -> list[str]:
 ACCENTS = True
 
 
-def add_variant(dec, key: str, phones: tuple[str, ...]) -> None:
-    """`phones` as one more pronunciation of the dictionary word `key` (`key(2)`, `key(3)`...:
-    pocketsphinx's alternates, among which the alignment picks by the audio), unless it has it."""
+def pronunciations(dec, key: str) -> list[str]:
+    """The dictionary word `key`'s pronunciations: `key`, `key(2)`, `key(3)`... (pocketsphinx's
+    alternates, among which the alignment picks by the audio)."""
+    out: list[str] = []
+    while (have := dec.lookup_word(key if not out else f"{key}({len(out) + 1})")) is not None:
+        out.append(have)
+    return out
+
+
+def add_variant(dec, key: str, phones: tuple[str, ...], occurrence: int) -> str:
+    """The dictionary word to align word number `occurrence` of the text as: `key` when `phones`
+    is among its pronunciations already, else a word of this occurrence's own (`key__N`, as the
+    front end's words are) with `key`'s pronunciations and `phones` as one more. Its own, not
+    `key`'s: the variant belongs to this place in the text (a final r is dropped before a
+    consonant, not before a vowel: accents.py)."""
+    have = pronunciations(dec, key)
     pron = " ".join(phones)
-    n = 1
-    while (have := dec.lookup_word(key if n == 1 else f"{key}({n})")) is not None:
-        if have == pron:
-            return
-        n += 1
-    dec.add_word(f"{key}({n})", pron, update=True)
+    if pron in have:
+        return key
+    own = key if key.endswith(f"__{occurrence}") else f"{key}__{occurrence}"
+    if own != key:
+        if not pronunciations(dec, own):      # (a window of a long text may have made it)
+            for n, p in enumerate(have, 1):
+                dec.add_word(own if n == 1 else f"{own}({n})", p, update=False)
+        have = pronunciations(dec, own)
+        if pron in have:
+            return own
+    dec.add_word(f"{own}({len(have) + 1})", pron, update=True)
+    return own
 
 
 def align_words(samples: np.ndarray, words: list[Word], name: str,
@@ -133,7 +152,7 @@ def align_words(samples: np.ndarray, words: list[Word], name: str,
             key = f"{key}__{i}"
             dec.add_word(key, " ".join(pron), update=True)
         if accent[i] is not None:
-            add_variant(dec, key, accent[i])
+            key = add_variant(dec, key, accent[i], i)
         keys.append((key, i))
     if not keys:
         raise TimingError(f"{name}: the text has no words to align")
