@@ -33,8 +33,11 @@ VOICE = "en"
 BRITISH: dict[str, tuple[str, ...]] = {
     # TRAP: British [a] is open, as open as the model's AA; General American /æ/ is raised
     "a": ("aa",),
-    # non-rhotic: START /ɑː/, NORTH-FORCE /ɔː/, SQUARE /ɛː/, NEAR /ɪə/, CURE /ʊə/, lettER /ə/,
-    # fire /aɪə/, hour /aʊə/: the r of espeak-en.yaml's vowel + r is not said
+    # non-rhotic: START /ɑː/, NORTH-FORCE /ɔː/, SQUARE /ɛː/, NEAR /ɪə/, CURE /ʊə/, fire /aɪə/,
+    # hour /aʊə/: the r of espeak-en.yaml's vowel + r is not said. Not lettER (`3`, unstressed
+    # /ə/): as AH it let an added "letter" through on a real recording and gained nothing on the
+    # British voice's sentences (docs/performance.md, "British English"); the model's unstressed
+    # ER stays.
     "A@": ("aa",),
     "O@": ("ao",),
     "o@": ("ao",),
@@ -42,7 +45,6 @@ BRITISH: dict[str, tuple[str, ...]] = {
     "i@": ("ih", "ax"),
     "i@3": ("ih", "ax"),
     "U@": ("uh", "ax"),
-    "3": ("ax",),
     # NURSE /ɜː/ without r: its first two formants are General American ER's, the third is not
     # lowered; of the vowels without r, UH's F1-F2 are nearest (RP /ɜː/ 478, 1436 Hz, Deterding
     # 1997; American /ʊ/ 469, 1122 Hz, /ʌ/ 623, 1200 Hz, Hillenbrand et al. 1995, men)
