@@ -1,77 +1,138 @@
-"""Word timings + the audio: each stretch of words aligned to the recording inside its own span.
+"""Word timings + the audio: the file's words aligned to the recording as its text would be; the
+file's times cut a long recording into windows and check where each word was placed.
 
-The words of a timing file are cut into stretches at the pauses between them (and at most
-STRETCH_WORDS words each); each stretch is aligned to the audio between its first word's start
-and its last word's end, widened by MARGIN (the file's times are a recogniser's or a
-synthesiser's, a few tens of ms off), never into the next stretch. So the file's times bound the
-alignment and a long recording is aligned piece by piece. Words that are not in their span's
-audio are an error, as for a text that does not match its recording.
+Cutting each stretch of words out of the recording and aligning it alone is not the same as
+aligning the recording: pocketsphinx normalises the cepstra over the audio it is given (`cmn
+batch`) and estimates the noise from it, so a crop with little silence around its words moves
+boundaries well inside it (measured, docs/performance.md "Word timing files": the Haskins
+sentence cropped to its words widened by 0.15 s placed 79 % of boundaries within 20 ms, the
+whole recording 82 %). So:
+
+- a recording of up to 1.5 WINDOW seconds is aligned whole, the file's words its text: the same
+  alignment as `align REC --text` (its accuracy, its speed, its checks of words not in the audio);
+- a longer one is aligned a window at a time (time and memory of one pass grow faster than the
+  audio, english.align_windows): windows of at most WINDOW seconds of the file's words, cut in
+  the middle of the widest pause between words in each window's second half, so every window
+  has its own audio around its words and the cuts fall where nobody speaks;
+- each word the alignment placed is checked against the file's span for it: a word placed more
+  than PLACE_TOLERANCE outside it is out of place (the file's times are not this recording's:
+  another take, an offset timeline) and the file is refused rather than one of them believed.
 """
 
 from __future__ import annotations
 
+import difflib
 from collections.abc import Callable
 
 import numpy as np
 
 from animatronic.align.core import SILENCE, Alignment, assemble
 from animatronic.align.frontend import Word
-from animatronic.align.spread import Phones
+from animatronic.align.spread import Phones, letters
+from animatronic.errors import TimingError
 
-MARGIN = 0.15
-PAUSE = 0.15
-STRETCH_WORDS = 12
+#: Seconds of the file's words per window of a long recording (english.py's window, measured
+#: there: as exact as one pass, a fraction of its time and memory).
+WINDOW = 30.0
+#: How far (seconds) outside its span in the file a word may be placed before the file's times are
+#: taken not to be this recording's. A recogniser's or a synthesiser's word times are off by
+#: tens of ms (the Festival and Haskins word files: at most 0.03 s, docs/performance.md), the
+#: rougher ones (Whisper's own, without a forced alignment) by a few hundred; a file of another
+#: take or timeline is off by more than a word lasts.
+PLACE_TOLERANCE = 0.5
 
 
-def stretches(words: list[tuple[float, float, str]], per_word: list[Phones]) -> list[list[int]]:
-    """Indices of the words with phones, grouped at pauses."""
-    groups: list[list[int]] = []
-    for i, ((s, e, _), phones) in enumerate(zip(words, per_word)):
-        if not phones:
-            continue
-        if groups and s - words[groups[-1][-1]][1] < PAUSE and len(groups[-1]) < STRETCH_WORDS:
-            groups[-1].append(i)
-        else:
-            groups.append([i])
-    return groups
+def windows(words: list[tuple[float, float, str]], keep: list[int], duration: float
+            ) -> list[tuple[float, float, list[int]]]:
+    """(start, end, indices of `keep`'s words) of each window; together they cover the audio."""
+    out: list[tuple[float, float, list[int]]] = []
+    t0, k = 0.0, 0
+    while k < len(keep):
+        if duration - t0 <= 1.5 * WINDOW or words[keep[-1]][1] - t0 <= 1.5 * WINDOW:
+            out.append((t0, duration, keep[k:]))
+            break
+        j = k
+        while j + 1 < len(keep) and words[keep[j + 1]][1] - t0 <= WINDOW:
+            j += 1
+        # the widest pause after a word ending in the window's second half (else after word j)
+        gaps = [(words[keep[i + 1]][0] - words[keep[i]][1], i) for i in range(k, j + 1)
+                if i + 1 < len(keep) and words[keep[i]][1] - t0 >= WINDOW / 2]
+        gap, cut = max(gaps) if gaps else (0.0, j)
+        t1 = min(duration, max(t0, (words[keep[cut]][1] + words[keep[cut + 1]][0]) / 2))
+        out.append((t0, t1, keep[k:cut + 1]))
+        t0, k = t1, cut + 1
+    return out
 
 
 def align_in_spans(samples: np.ndarray, rate: int, words: list[tuple[float, float, str]],
                    per_word: list[Phones], lang: str, name: str, *,
                    progress: Callable[[float], None] | None = None, check: bool = True) -> Alignment:
     duration = len(samples) / rate
-    groups = stretches(words, per_word)
+    keep = [i for i, p in enumerate(per_word) if p]
+    if not keep:
+        raise TimingError(f"{name}: the file's words have no phones to align")
+    parts = windows(words, keep, duration)
+    dec = None
+    if lang == "en":          # one model load for every window
+        from animatronic.align.sphinx import decoder
+        dec = decoder()
     phones: list[tuple[str, float, float]] = []
-    spans: list[tuple[float, float, str]] = []
-    for g, group in enumerate(groups):
-        prev_end = words[groups[g - 1][-1]][1] if g else 0.0
-        next_start = words[groups[g + 1][0]][0] if g + 1 < len(groups) else duration
-        lo = max(0.0, words[group[0]][0] - MARGIN, (prev_end + words[group[0]][0]) / 2 if g else 0.0)
-        hi = min(duration, words[group[-1]][1] + MARGIN,
-                 (words[group[-1]][1] + next_start) / 2 if g + 1 < len(groups) else duration)
-        if hi - lo < 0.03:
-            continue
+    placed: list[tuple[float, float, str]] = []
+    for n, (lo, hi, group) in enumerate(parts):
         piece = samples[int(lo * rate):int(np.ceil(hi * rate))]
-        where = f"{name} ({lo:.2f}-{hi:.2f} s)"
-        ph, sp = _align_piece(piece, rate, [words[i] for i in group], [per_word[i] for i in group], lang,
-                              where, check)
+        where = name if len(parts) == 1 else f"{name} ({lo:.2f}-{hi:.2f} s)"
+        ph, sp = _align_piece(piece, rate, [words[i] for i in group], [per_word[i] for i in group],
+                              lang, where, check, dec)
         phones += [(label, s + lo, e + lo) for label, s, e in ph if label != SILENCE[lang]]
-        spans += [(s + lo, e + lo, w) for s, e, w in sp]
+        placed += [(s + lo, e + lo, w) for s, e, w in sp]
         if progress is not None:
-            progress((g + 1) / len(groups))
-    return assemble(phones, spans, SILENCE[lang], duration)
+            progress((n + 1) / len(parts))
+    spans = named_as_the_file(placed, [words[i] for i in keep], lang)
+    if check:
+        check_places(spans, name)
+    return assemble(phones, [(s, e, w) for s, e, w, _ in spans], SILENCE[lang], duration)
+
+
+def named_as_the_file(placed: list[tuple[float, float, str]], words: list[tuple[float, float, str]],
+                      lang: str) -> list[tuple[float, float, str, tuple[float, float] | None]]:
+    """The placed words `(start, end, name, the file's span or None)`: each matched to the
+    file's word by their letters in order (the synthesis path names them as Festival reads them:
+    "tre" for "3"), renamed by the file's spelling; unmatched ones keep their name, and no span."""
+    a = [letters(w, lang) for *_, w in placed]
+    b = [letters(w, lang) for *_, w in words]
+    if len(a) == len(b):
+        pairs = dict(enumerate(range(len(b))))
+    else:
+        pairs = {}
+        for block in difflib.SequenceMatcher(None, a, b, autojunk=False).get_matching_blocks():
+            pairs.update((block.a + i, block.b + i) for i in range(block.size))
+    out = []
+    for i, (s, e, w) in enumerate(placed):
+        j = pairs.get(i)
+        out.append((s, e, w, None) if j is None else (s, e, words[j][2], (words[j][0], words[j][1])))
+    return out
+
+
+def check_places(spans: list[tuple[float, float, str, tuple[float, float] | None]], name: str) -> None:
+    """TimingError naming the words the audio has more than PLACE_TOLERANCE outside the file's spans."""
+    off = [(w, s, e, span) for s, e, w, span in spans
+           if span is not None and not span[0] - PLACE_TOLERANCE <= (s + e) / 2 <= span[1] + PLACE_TOLERANCE]
+    if off:
+        listed = ", ".join(f"{w!r} (the file: {a:.2f}-{b:.2f} s, the audio: {s:.2f}-{e:.2f} s)"
+                           for w, s, e, (a, b) in off[:3])
+        raise TimingError(f"{name}: the file's times are not the recording's: {listed}"
+                          f"{' and more' if len(off) > 3 else ''}; more than {PLACE_TOLERANCE} s out "
+                          "of place")
 
 
 def _align_piece(piece: np.ndarray, rate: int, words: list[tuple[float, float, str]],
-                 per_word: list[Phones], lang: str, where: str, check: bool = True):
+                 per_word: list[Phones], lang: str, where: str, check: bool, dec):
     if lang == "en":
         from animatronic.align.audio import resampled
         from animatronic.align.english import align_english_words
         from animatronic.align.sphinx import RATE
         fe_words = [Word(k, w, tuple(p)) for k, ((_, _, w), p) in enumerate(zip(words, per_word))]
-        ph, sp = align_english_words(resampled(piece, rate, RATE), fe_words, where, check=check)
-        # the span's words by the file's spelling ("23", not "twenty")
-        return ph, [(s, e, words[k][2]) for k, (s, e, _) in enumerate(sp)] if len(sp) == len(words) else sp
+        return align_english_words(resampled(piece, rate, RATE), fe_words, where, check=check, dec=dec)
     from animatronic.align.core import by_synthesis
     text = " ".join(w for _, _, w in words)
     result = by_synthesis(piece, rate, text, lang, where, None, check)

@@ -20,7 +20,8 @@ from animatronic.align.frontend import Pronounced
 Phones = list[tuple[str, float]]
 
 
-def _letters(s: str, lang: str) -> str:
+def letters(s: str, lang: str) -> str:
+    """`s` as the letters that spell it (lower-case ASCII, accents and punctuation dropped)."""
     from animatronic.tts.festival import to_latin1
     try:
         s = to_latin1(s, lang)
@@ -32,15 +33,15 @@ def _letters(s: str, lang: str) -> str:
 
 def word_phones(words: list[tuple[float, float, str]], pron: Pronounced, lang: str) -> list[Phones]:
     """The phones of each of `words` (in order), from the front end's reading of them all."""
-    tokens = [_letters(t, lang) for t in pron.tokens]
+    tokens = [letters(t, lang) for t in pron.tokens]
     phones_of_token: dict[int, Phones] = {}
     for w in pron.words:
         phones_of_token.setdefault(w.token, []).extend(w.phones)
-    targets = [_letters(w, lang) for _, _, w in words]
+    targets = [letters(w, lang) for _, _, w in words]
     owner: dict[int, int] = {}           # token -> index of the file's word
     j, spelled = 0, ""
-    for t, letters in enumerate(tokens):
-        if not letters:
+    for t, spelling in enumerate(tokens):
+        if not spelling:
             if t in phones_of_token and targets:
                 owner[t] = min(j, len(targets) - 1)
             continue
@@ -50,18 +51,18 @@ def word_phones(words: list[tuple[float, float, str]], pron: Pronounced, lang: s
         if j >= len(targets):
             owner[t] = len(targets) - 1
             continue
-        if targets[j].startswith(spelled + letters):
-            spelled += letters
+        if targets[j].startswith(spelled + spelling):
+            spelled += spelling
             owner[t] = j
             if spelled == targets[j]:
                 j, spelled = j + 1, ""
             continue
         # the front end split or changed the word: look ahead for a word this token starts
-        ahead = next((k for k in range(j + 1, min(j + 4, len(targets))) if targets[k].startswith(letters)), None)
+        ahead = next((k for k in range(j + 1, min(j + 4, len(targets))) if targets[k].startswith(spelling)), None)
         if ahead is not None and not spelled:
             j = ahead
         owner[t] = j
-        spelled += letters
+        spelled += spelling
         if j < len(targets) and len(spelled) >= len(targets[j]):
             j, spelled = j + 1, ""
     out: list[Phones] = [[] for _ in words]
