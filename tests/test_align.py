@@ -266,16 +266,96 @@ def test_every_word_format_finds_every_bilabial_without_audio(spoken, tmp_path):
 
 
 @needs_festival
-def test_word_file_with_audio_is_aligned_inside_the_spans(spoken, tmp_path):
-    from animatronic.align import align_word_file
+def test_word_file_with_audio_is_aligned_as_its_text_is(spoken, tmp_path):
+    """A short recording is aligned whole with the file's words as its text: the very phones
+    `align REC --text` gives (a crop around the words moved boundaries, spans.py says why)."""
+    from animatronic.align import align_audio, align_word_file
     wav, truth, words = spoken
     path = bench_align.word_files(words, tmp_path)["CSV"]
     got = align_word_file(path, "en", audio=wav)
+    assert got.phones == align_audio(wav, TEXT, "en").phones
     r = bench_align.score(truth, got.phones)
-    assert r["within40"] >= 0.8, r
-    # every word the aligner placed stays near the span the file gave it
-    for (s, e, w), (gs, ge, gw) in zip(words, got.words):
-        assert gw == w and gs >= s - 0.16 and ge <= e + 0.16, (w, s, e, gs, ge)
+    assert r["within40"] >= 0.8 and r["bilabials_found"] == r["bilabials"], r
+    # the words by the file's spelling, each placed near the span the file gave it
+    assert [w for *_, w in got.words] == [w for *_, w in words]
+    for (s, e, w), (gs, ge, _) in zip(words, got.words):
+        assert s - 0.25 <= gs and ge <= e + 0.25, (w, s, e, gs, ge)
+
+
+@needs_festival
+def test_word_file_with_a_word_the_audio_does_not_say_is_refused(spoken, tmp_path, capsys):
+    """One word of the file replaced: refused as the same text would be, one error line, nothing
+    written; --no-check takes it."""
+    wav, _, words = spoken
+    wrong = [(s, e, "elephant" if k == 5 else w) for k, (s, e, w) in enumerate(words)]
+    path = tmp_path / "wrong.csv"
+    bench_align.write_word_csv(path, wrong)
+    out = tmp_path / "out.csv"
+    code, stdout, err = run_cli("align", str(path), "--audio", str(wav), "--lang", "en", "-o", str(out),
+                                capsys=capsys)
+    assert code == 2 and stdout == "" and not out.exists(), err
+    assert err.startswith("error: ") and "does not match the audio" in err and len(err.splitlines()) == 1, err
+    code, _, err = run_cli("align", str(path), "--audio", str(wav), "--lang", "en", "--no-check",
+                           "-o", str(out), capsys=capsys)
+    assert code == 0 and out.is_file(), err
+
+
+@needs_festival
+def test_word_file_whose_times_are_not_the_recordings_is_refused(spoken, tmp_path, capsys):
+    """The recording starts a second later than the file's timeline (a lead-in the file does not
+    know of): every word is found, a second from where the file puts it: refused, naming it."""
+    wav, _, words = spoken
+    x, rate = soundfile.read(wav, dtype="float32")
+    late = tmp_path / "late.wav"
+    soundfile.write(late, np.concatenate([np.zeros(rate, dtype=np.float32), x]), rate)
+    path = bench_align.word_files(words, tmp_path)["CSV"]
+    code, stdout, err = run_cli("align", str(path), "--audio", str(late), "--lang", "en", capsys=capsys)
+    assert code == 2 and stdout == "", err
+    assert err.startswith(f"error: {path}: its times are not those of {late}: 'Maybe' at "
+                          f"{words[0][0]:.2f}-{words[0][1]:.2f} s in the file, 1.2"), err
+    # the same file with its own recording: taken
+    code, _, err = run_cli("align", str(path), "--audio", str(wav), "--lang", "en", capsys=capsys)
+    assert code == 0, err
+
+
+@needs_festival
+def test_long_word_file_with_audio_is_aligned_a_window_at_a_time(spoken, tmp_path):
+    """50 s of speech (the utterance 14 times) with its words: two windows, cut at a pause of the
+    file's, as exact as the utterance alone."""
+    from animatronic.align import align_word_file
+    from animatronic.segments import Segment
+    wav, truth, words = spoken
+    x, rate = soundfile.read(wav, dtype="float32")
+    n, length = 14, len(x) / rate
+    soundfile.write(tmp_path / "long.wav", np.tile(x, n), rate)
+    tiled = [Segment(s.label, s.start + k * length, s.end + k * length) for k in range(n) for s in truth]
+    path = tmp_path / "long.csv"
+    bench_align.write_word_csv(path, [(s + k * length, e + k * length, w) for k in range(n) for s, e, w in words])
+    fractions = []
+    got = align_word_file(path, "en", audio=tmp_path / "long.wav", progress=fractions.append)
+    assert len(fractions) == 2 and fractions[-1] == 1.0           # one report per window
+    r = bench_align.score(tiled, got.phones)
+    assert r["bilabials_found"] == r["bilabials"] == 16 * n
+    assert r["within40"] >= 0.85 and r["median"] <= 0.025, r
+    assert len(got.words) == len(words) * n
+
+
+def test_long_word_files_are_windowed_at_their_widest_pauses():
+    """Windows of at most spans.WINDOW seconds of words, each cut in the middle of the widest pause
+    in its second half, covering the audio end to end; a recording up to 1.5 windows is one."""
+    from animatronic.align import spans
+    # a word every 0.5 s (0.4 s long), with a 0.6 s pause after the words ending at 21.4 and 50.4 s
+    words, t = [], 0.0
+    while t < 80.0:
+        words.append((t, t + 0.4, "la"))
+        t += 1.0 if round(t + 0.4, 1) in (21.4, 50.4) else 0.5
+    keep = list(range(len(words)))
+    parts = spans.windows(words, keep, 81.0)
+    assert [(round(a, 2), round(b, 2)) for a, b, _ in parts] == [(0.0, 21.7), (21.7, 50.7), (50.7, 81.0)]
+    assert [i for *_, group in parts for i in group] == keep
+    for a, b, group in parts:
+        assert all(a <= words[i][0] and words[i][1] <= b for i in group)
+    assert spans.windows(words[:80], keep[:80], 45.0) == [(0.0, 45.0, keep[:80])]
 
 
 @needs("haskins/F01_B01_S01_R01_N.mat")
@@ -445,3 +525,25 @@ def test_italian_recording_through_the_command(tmp_path, capsys):
     assert found == len(bil) > 5
     code, out, err = run_cli("plan", str(out), capsys=capsys)
     assert code == 0 and "note:" not in err
+
+
+@needs_festival
+def test_italian_word_file_with_audio_is_aligned_as_its_text_is(tmp_path):
+    """The synthesis path takes a word file's words as its text: the same phones as the recording
+    aligned with the text, every bilabial of the voice's own timing found."""
+    pytest.importorskip("animatronic.align.synthesis")
+    from animatronic.align import align_audio, align_word_file
+    from animatronic.tts.festival import synthesize
+    text = "Il papà mangia una mela buona, e la mamma beve."
+    truth = synthesize(text, lang="it", voice="lp_diphone", wav_path=tmp_path / "it.wav")
+    by_text = align_audio(tmp_path / "it.wav", text, "it")
+    path = tmp_path / "it.csv"
+    written = text.split()
+    assert len(by_text.words) == len(written)
+    bench_align.write_word_csv(path, [(s, e, w) for (s, e, _), w in zip(by_text.words, written)])
+    got = align_word_file(path, "it", audio=tmp_path / "it.wav")
+    assert got.phones == by_text.phones
+    assert [w for *_, w in got.words] == written              # the file's spelling
+    bil = [s for s in truth if s.label in ("p", "b", "m")]
+    found = sum(1 for s in bil if bench_align._label_at(got.phones, (s.start + s.end) / 2) in ("p", "b", "m"))
+    assert found == len(bil) > 5

@@ -154,7 +154,7 @@ def align_words(words: list[tuple[float, float, str]], lang: str, name: str, *,
         return assemble(phones, [(s, e, w) for s, e, w in words], SILENCE[lang], end)
     from animatronic.align.audio import load_audio
     samples, rate = load_audio(audio)
-    return _in_spans(words, per_word, lang, samples, rate, os.fspath(audio), progress, check)
+    return _in_spans(words, per_word, lang, samples, rate, os.fspath(audio), progress, check, name)
 
 
 def align_words_samples(path: str | os.PathLike[str], lang: str, samples: np.ndarray, rate: int,
@@ -166,15 +166,16 @@ def align_words_samples(path: str | os.PathLike[str], lang: str, samples: np.nda
     check_lang(lang)
     words = read_words(path)
     per_word = word_phones(words, pronounce(" ".join(w for _, _, w in words), lang), lang)
-    return _in_spans(words, per_word, lang, samples, rate, name, progress, check)
+    return _in_spans(words, per_word, lang, samples, rate, name, progress, check, os.fspath(path))
 
 
 def _in_spans(words, per_word, lang: str, samples: np.ndarray, rate: int, name: str,
-              progress: Progress | None, check: bool = True) -> Alignment:
+              progress: Progress | None, check: bool, words_name: str) -> Alignment:
     from animatronic.align.spans import align_in_spans
     if len(samples) < LONG_AUDIO * rate:
         progress = None
-    return align_in_spans(samples, rate, words, per_word, lang, name, progress=progress, check=check)
+    return align_in_spans(samples, rate, words, per_word, lang, name, progress=progress, check=check,
+                          words_name=words_name)
 
 
 def recognize_audio(audio: str | os.PathLike[str], lang: str = "en", *,

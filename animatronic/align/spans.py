@@ -66,7 +66,11 @@ def windows(words: list[tuple[float, float, str]], keep: list[int], duration: fl
 
 def align_in_spans(samples: np.ndarray, rate: int, words: list[tuple[float, float, str]],
                    per_word: list[Phones], lang: str, name: str, *,
-                   progress: Callable[[float], None] | None = None, check: bool = True) -> Alignment:
+                   progress: Callable[[float], None] | None = None, check: bool = True,
+                   words_name: str | None = None) -> Alignment:
+    """The phones of `words` (each with its phones `per_word`, from the file `words_name`) in the
+    recording `samples` at `rate` (`name`: where it came from); TimingError when the words are not
+    in it or, `check`ed, not where the file says."""
     duration = len(samples) / rate
     keep = [i for i, p in enumerate(per_word) if p]
     if not keep:
@@ -89,7 +93,7 @@ def align_in_spans(samples: np.ndarray, rate: int, words: list[tuple[float, floa
             progress((n + 1) / len(parts))
     spans = named_as_the_file(placed, [words[i] for i in keep], lang)
     if check:
-        check_places(spans, name)
+        check_places(spans, words_name or "the word timing file", name)
     return assemble(phones, [(s, e, w) for s, e, w, _ in spans], SILENCE[lang], duration)
 
 
@@ -113,16 +117,18 @@ def named_as_the_file(placed: list[tuple[float, float, str]], words: list[tuple[
     return out
 
 
-def check_places(spans: list[tuple[float, float, str, tuple[float, float] | None]], name: str) -> None:
-    """TimingError naming the words the audio has more than PLACE_TOLERANCE outside the file's spans."""
+def check_places(spans: list[tuple[float, float, str, tuple[float, float] | None]], words_name: str,
+                 name: str) -> None:
+    """TimingError naming the words the recording `name` has more than PLACE_TOLERANCE outside their
+    spans in the file `words_name`."""
     off = [(w, s, e, span) for s, e, w, span in spans
            if span is not None and not span[0] - PLACE_TOLERANCE <= (s + e) / 2 <= span[1] + PLACE_TOLERANCE]
     if off:
-        listed = ", ".join(f"{w!r} (the file: {a:.2f}-{b:.2f} s, the audio: {s:.2f}-{e:.2f} s)"
+        listed = ", ".join(f"{w!r} at {a:.2f}-{b:.2f} s in the file, {s:.2f}-{e:.2f} s in the audio"
                            for w, s, e, (a, b) in off[:3])
-        raise TimingError(f"{name}: the file's times are not the recording's: {listed}"
-                          f"{' and more' if len(off) > 3 else ''}; more than {PLACE_TOLERANCE} s out "
-                          "of place")
+        raise TimingError(f"{words_name}: its times are not those of {name}: {listed}"
+                          f"{', and more' if len(off) > 3 else ''} (more than {PLACE_TOLERANCE} s out "
+                          "of place)")
 
 
 def _align_piece(piece: np.ndarray, rate: int, words: list[tuple[float, float, str]],
