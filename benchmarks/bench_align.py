@@ -25,7 +25,8 @@ Parts:
   own word labels as a CSV, with and without its audio.
 - `speed`: `animatronic align REC.wav --text ...` from the command line (a new process: imports
   and model load included) on about 10 s of speech (the MOCHA recording repeated), seconds of
-  audio per second of wall clock; beside it, the baseline `python -c "import numpy"` start-up.
+  audio per second of wall clock, and `align WORDS.csv --audio REC.wav` on the same recording with
+  its words (as the aligner places them); beside it, the baseline `python -c "import numpy"` start-up.
 
 - `mismatch`: texts that are not what the recording says, by one word (benchmarks/
   bench_align_mismatch.py, English and Italian; not in the default run: it takes minutes).
@@ -532,10 +533,16 @@ def part_speed(repeat: int = 3) -> list[str]:
     subprocess.run(["ffmpeg", "-v", "error", "-y", "-i", str(wav), "-ar", "44100", str(mp3)], check=True)
     seconds = len(audio) / rate
     env = dict(os.environ, PYTHONPATH=str(ROOT))
+    # the words with their times, as a word timing file would give them (the aligner's own)
+    from animatronic.align import align_audio
+    words = tmp / "words.csv"
+    write_word_csv(words, align_audio(wav, text, "en").words)
     rows = [f"| input ({source}, {seconds:.1f} s) | `align` wall clock, best of {repeat} | real-time factor | "
             "baseline: `python -c 'import numpy'` |", "|---|---|---|---|"]
-    for name, path in ((f"WAV {rate} Hz", wav), ("MP3 44.1 kHz", mp3)):
-        cmd = [sys.executable, "-m", "animatronic", "align", str(path), "--text", text, "--lang", "en",
+    text_args = ["--text", text]
+    for name, path, args in ((f"WAV {rate} Hz", wav, text_args), ("MP3 44.1 kHz", mp3, text_args),
+                             (f"word CSV + WAV {rate} Hz", words, ["--audio", str(wav)])):
+        cmd = [sys.executable, "-m", "animatronic", "align", str(path), *args, "--lang", "en",
                "-o", str(tmp / "o.csv")]
         walls, bases = [], []
         for _ in range(repeat):

@@ -145,37 +145,50 @@ def align_words(words: list[tuple[float, float, str]], lang: str, name: str, *,
                 progress: Progress | None = None, check: bool = True) -> Alignment:
     from animatronic.align.frontend import pronounce
     from animatronic.align.spread import spread, word_phones
-    text = " ".join(w for _, _, w in words)
-    pron = pronounce(text, lang)
-    per_word = word_phones(words, pron, lang)
     if audio is None:
+        per_word = word_phones(words, pronounce(" ".join(w for _, _, w in words), lang), lang)
         phones = spread(words, per_word)
         end = max(e for _, e, _ in words)
         return assemble(phones, [(s, e, w) for s, e, w in words], SILENCE[lang], end)
     from animatronic.align.audio import load_audio
-    samples, rate = load_audio(audio)
-    return _in_spans(words, per_word, lang, samples, rate, os.fspath(audio), progress, check, name)
+    return _in_spans(words, lang, lambda: load_audio(audio), os.fspath(audio), progress, check, name)
 
 
 def align_words_samples(path: str | os.PathLike[str], lang: str, samples: np.ndarray, rate: int,
                         name: str, *, progress: Progress | None = None, check: bool = True) -> Alignment:
     """`align_word_file` with the recording already decoded (`name`: where it came from)."""
-    from animatronic.align.frontend import pronounce
-    from animatronic.align.spread import word_phones
     from animatronic.align.wordfiles import read_words
     check_lang(lang)
     words = read_words(path)
-    per_word = word_phones(words, pronounce(" ".join(w for _, _, w in words), lang), lang)
-    return _in_spans(words, per_word, lang, samples, rate, name, progress, check, os.fspath(path))
+    return _in_spans(words, lang, lambda: (samples, rate), name, progress, check, os.fspath(path))
 
 
-def _in_spans(words, per_word, lang: str, samples: np.ndarray, rate: int, name: str,
-              progress: Progress | None, check: bool, words_name: str) -> Alignment:
+def _in_spans(words: list[tuple[float, float, str]], lang: str,
+              load: Callable[[], tuple[np.ndarray, int]], name: str, progress: Progress | None,
+              check: bool, words_name: str) -> Alignment:
+    """The words aligned to the recording `load()` gives (spans.py); the front end reads the
+    words while the recording is decoded and the acoustic model loads."""
+    import contextlib
+
+    from animatronic.align.frontend import start_pronounce
     from animatronic.align.spans import align_in_spans
+    from animatronic.align.spread import word_phones
+    pending = start_pronounce(" ".join(w for _, _, w in words), lang)
+    try:
+        dec = None
+        if lang == "en":
+            from animatronic.align.sphinx import decoder
+            dec = decoder()
+        samples, rate = load()
+    except BaseException:
+        with contextlib.suppress(Exception):   # Festival's process waited for, its files removed
+            pending.result()
+        raise
+    per_word = word_phones(words, pending.result(), lang)
     if len(samples) < LONG_AUDIO * rate:
         progress = None
     return align_in_spans(samples, rate, words, per_word, lang, name, progress=progress, check=check,
-                          words_name=words_name)
+                          words_name=words_name, dec=dec)
 
 
 def recognize_audio(audio: str | os.PathLike[str], lang: str = "en", *,

@@ -67,17 +67,17 @@ def windows(words: list[tuple[float, float, str]], keep: list[int], duration: fl
 def align_in_spans(samples: np.ndarray, rate: int, words: list[tuple[float, float, str]],
                    per_word: list[Phones], lang: str, name: str, *,
                    progress: Callable[[float], None] | None = None, check: bool = True,
-                   words_name: str | None = None) -> Alignment:
+                   words_name: str | None = None, dec=None) -> Alignment:
     """The phones of `words` (each with its phones `per_word`, from the file `words_name`) in the
     recording `samples` at `rate` (`name`: where it came from); TimingError when the words are not
-    in it or, `check`ed, not where the file says."""
+    in it or, `check`ed, not where the file says. `dec`: English's pocketsphinx decoder, if
+    loaded already."""
     duration = len(samples) / rate
     keep = [i for i, p in enumerate(per_word) if p]
     if not keep:
         raise TimingError(f"{name}: the file's words have no phones to align")
     parts = windows(words, keep, duration)
-    dec = None
-    if lang == "en":          # one model load for every window
+    if lang == "en" and dec is None:          # one model load for every window
         from animatronic.align.sphinx import decoder
         dec = decoder()
     phones: list[tuple[str, float, float]] = []
