@@ -1,6 +1,6 @@
 """Alignment benchmark: phone boundaries of `animatronic align` against reference labels, and its speed.
 
-    python3 benchmarks/bench_align.py [--parts real,tts,words,robot,speed,mismatch] [--verbose]
+    python3 benchmarks/bench_align.py [--parts real,tts,words,words-it,robot,speed,mismatch] [--verbose]
 
 Parts:
 
@@ -23,6 +23,8 @@ Parts:
   JSON and a CSV, each read by `align` (the phones spread over each word by the synthesiser's
   proportions): boundaries against Festival's own, and bilabials found. And the Haskins sample's
   own word labels as a CSV, with and without its audio.
+- `words-it`: Italian word files with their audio, made from bench_align_italian.py's held-out
+  cases (their words' times from the known phone times), beside the same audio with its text.
 - `speed`: `animatronic align REC.wav --text ...` from the command line (a new process: imports
   and model load included) on about 10 s of speech (the MOCHA recording repeated), seconds of
   audio per second of wall clock, and `align WORDS.csv --audio REC.wav` on the same recording with
@@ -378,6 +380,55 @@ def part_words(verbose: bool) -> list[str]:
     return rows
 
 
+def part_words_italian(verbose: bool) -> list[str]:
+    """Italian word files with their audio: bench_align_italian's held-out and second bilabial
+    cases (another Festival voice than the template, pitch-shifted, warped, noisy), each word's
+    times those of its phones in the truth (the template's words over the same phones), written
+    as the text's own words; aligned with `align WORDS --audio` and, beside it, the audio with
+    its text."""
+    import numpy as np
+
+    import bench_align_italian as I
+    from animatronic.align import core
+    from animatronic.align.synth_template import synthesize_template
+    from animatronic.align.synthesis import align_by_synthesis
+    from animatronic.errors import TimingError
+    cases = I.build(I.HELD_OUT_TEXTS + I.BILABIAL_TEXTS_2, 500)
+    results: dict[str, list] = {"audio + text": [], "word file + audio": []}
+    for n, c in enumerate(cases):
+        progress(f"Italian word file {n + 1} of {len(cases)}")
+        template = synthesize_template(c.text, "it")
+        own = [k for k, s in enumerate(template.segments) if s.label != I.SILENCE]
+        truth = [s for s in c.truth if s.label != I.SILENCE]
+        at = {k: i for i, k in enumerate(own)}
+        written = c.text.split()
+        words = []
+        for i, (w, first, last) in enumerate(template.words):
+            inside = [at[k] for k in range(first, last + 1) if k in at]
+            words.append((truth[inside[0]].start, truth[inside[-1]].end,
+                          written[i] if len(written) == len(template.words) else w))
+        tmp = Path(tempfile.mkdtemp(prefix="bench-align-words-it-"))
+        write_word_csv(tmp / "words.csv", words)
+        for name, run in (("audio + text", lambda: align_by_synthesis(c.samples, c.rate, c.text, "it")[0]),
+                          ("word file + audio", lambda: core.align_words_samples(
+                              tmp / "words.csv", "it", c.samples, c.rate, "case").phones)):
+            try:
+                results[name].append(I.score(c.truth, run()))
+            except TimingError as e:
+                results[name].append(None)
+                if verbose:
+                    progress(f"    {name}: refused: {e}")
+    rows = ["| Italian input | cases | refused | boundaries | within 20 ms | within 40 ms | median | /p b m/ found |",
+            "|---|---|---|---|---|---|---|---|"]
+    for name, scored in results.items():
+        kept = [r for r in scored if r is not None]
+        e = np.concatenate([r["errors"] for r in kept])
+        rows.append(f"| {name} | {len(scored)} | {len(scored) - len(kept)} | {len(e)} | "
+                    f"{np.mean(e <= TOLERANCE):.1%} | {np.mean(e <= 0.040):.1%} | {np.median(e) * 1000:.0f} ms | "
+                    f"{sum(r['found'] for r in kept)} of {sum(r['bilabials'] for r in kept)} |")
+    return rows
+
+
 # ---- TTS voices: accepted, accurate, and wrong texts still refused --------------------------------
 TTS_SENTENCES = [
     "The birch canoe slid on the smooth planks.", "Glue the sheet to the dark blue background.",
@@ -573,6 +624,8 @@ def main() -> int:
             print("\n".join(part_real(args.verbose)) + "\n")
     if "words" in parts:
         print("\n".join(part_words(args.verbose)) + "\n")
+    if "words-it" in parts:
+        print("\n".join(part_words_italian(args.verbose)) + "\n")
     if "tts" in parts:
         print("\n".join(part_tts(args.verbose)) + "\n")
     if "robot" in parts:

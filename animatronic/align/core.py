@@ -2,7 +2,8 @@
 
     align_audio(path, text, lang)          forced alignment (English: english.py; others: synthesis.py)
     align_word_file(path, lang, audio=)    words from a timing file, each word's phones spread over
-                                           its span (spread.py), or aligned in it with the audio
+                                           its span (spread.py), or with the audio aligned to it as
+                                           a text is, the file's times checking them (spans.py)
     recognize_audio(path, lang)            no text: English phone recognition
 
 Every result is one timeline from 0: phones touching end to end, silence (the parameter set's
@@ -133,7 +134,7 @@ def align_word_file(path: str | os.PathLike[str], lang: str = "en", *,
                     audio: str | os.PathLike[str] | None = None,
                     progress: Progress | None = None, check: bool = True) -> Alignment:
     """Phones for the words of a timing file (wordfiles.py reads it): spread over each word's span
-    in the synthesiser's proportions; with `audio`, aligned to the recording inside those spans."""
+    in the synthesiser's proportions; with `audio`, aligned to the recording (spans.py)."""
     from animatronic.align.wordfiles import read_words
     check_lang(lang)
     words = read_words(path)

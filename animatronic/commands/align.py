@@ -2,7 +2,7 @@
 
 INPUT is an audio file (with --text / --text-file: forced alignment; without, English phone
 recognition) or a word/character timing file (ElevenLabs, Whisper, WhisperX, CSV start,end,word),
-with --audio to align inside its words' spans. The output (by -o's extension: .TextGrid, .lab,
+with --audio to align its words to that recording. The output (by -o's extension: .TextGrid, .lab,
 .csv; CSV on stdout without -o) is labelled with the parameter set's phones for --lang.
 """
 
@@ -16,7 +16,7 @@ HELP = "phone timings from audio + text, or from word timings (ElevenLabs, Whisp
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("input", metavar="INPUT", help="an audio file (WAV, FLAC, OGG, MP3) or a word timing file")
-    p.add_argument("--audio", metavar="AUDIO", help="with a word timing file: its audio, to align inside the words")
+    p.add_argument("--audio", metavar="AUDIO", help="with a word timing file: its audio, to align the words to")
     text = p.add_mutually_exclusive_group()
     text.add_argument("--text", metavar="TEXT", help="what the audio says")
     text.add_argument("--text-file", metavar="FILE", help="what the audio says, from a UTF-8 file ('-': stdin)")
