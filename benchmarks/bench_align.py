@@ -22,7 +22,8 @@ Parts:
   known): its words as an ElevenLabs REST JSON (characters), a WebSocket message stream, a Whisper
   JSON and a CSV, each read by `align` (the phones spread over each word by the synthesiser's
   proportions): boundaries against Festival's own, and bilabials found. And the Haskins sample's
-  own word labels as a CSV, with and without its audio.
+  own word labels as a CSV, with and without its audio; with the audio also with every time
+  moved by up to JITTER seconds (a rough recogniser's word times).
 - `words-it`: Italian word files with their audio, made from bench_align_italian.py's held-out
   cases (their words' times from the known phone times), beside the same audio with its text.
 - `speed`: `animatronic align REC.wav --text ...` from the command line (a new process: imports
@@ -353,6 +354,23 @@ def write_word_csv(path: Path, words) -> None:
         w.writerows([f"{s:.3f}", f"{e:.3f}", word] for s, e, word in words)
 
 
+#: How far (seconds, either way, uniformly) `jittered` moves each word time: a rough
+#: recogniser's error (Whisper's own word times, with no forced alignment behind them).
+JITTER = 0.3
+
+
+def jittered(words, spread: float, seed: int = 0):
+    """`words` with every start and end moved by up to `spread` seconds (a fixed seed), kept in
+    order and at least 30 ms long."""
+    import random
+    rng = random.Random(seed)
+    out = []
+    for s, e, w in words:
+        a = max(s + rng.uniform(-spread, spread), out[-1][1] if out else 0.0)
+        out.append((a, max(e + rng.uniform(-spread, spread), a + 0.03), w))
+    return out
+
+
 def part_words(verbose: bool) -> list[str]:
     from animatronic.align import align_word_file
     rows = ["| input | audio | boundaries | within 20 ms | within 40 ms | median | /p b m/ found |",
@@ -361,12 +379,17 @@ def part_words(verbose: bool) -> list[str]:
     wav, segments, words = _festival_words(WORDS_TEXT, tmp)
     cases = [(f"Festival utterance, {kind}", path, None, segments) for kind, path in word_files(words, tmp).items()]
     cases.append(("Festival utterance, CSV", tmp / "words.csv", wav, segments))
+    write_word_csv(tmp / "rough.csv", jittered(words, JITTER))
+    cases.append((f"Festival utterance, CSV, times ±{JITTER} s", tmp / "rough.csv", wav, segments))
     for ref in references():
         if ref.words:
             path = tmp / f"{ref.name.replace(' ', '_')}.csv"
             write_word_csv(path, ref.words)
+            rough = tmp / f"{ref.name.replace(' ', '_')}-rough.csv"
+            write_word_csv(rough, jittered(ref.words, JITTER))
             cases += [(f"{ref.name} word labels, CSV", path, None, ref.phones),
-                      (f"{ref.name} word labels, CSV", path, ref.audio, ref.phones)]
+                      (f"{ref.name} word labels, CSV", path, ref.audio, ref.phones),
+                      (f"{ref.name} word labels, CSV, times ±{JITTER} s", rough, ref.audio, ref.phones)]
     for name, path, audio, truth in cases:
         progress(f"{name} {'with' if audio else 'without'} audio")
         produced = align_word_file(path, "en", audio=audio).phones
