@@ -342,7 +342,7 @@ def test_long_word_file_with_audio_is_aligned_a_window_at_a_time(spoken, tmp_pat
 
 def test_long_word_files_are_windowed_at_their_widest_pauses():
     """Windows of at most spans.WINDOW seconds of words, each cut in the middle of the widest pause
-    in its second half, covering the audio end to end; a recording up to 1.5 windows is one."""
+    in its second half; a recording up to 1.5 windows is one; audio far from every word in none."""
     from animatronic.align import spans
     # a word every 0.5 s (0.4 s long), with a 0.6 s pause after the words ending at 21.4 and 50.4 s
     words, t = [], 0.0
@@ -356,6 +356,9 @@ def test_long_word_files_are_windowed_at_their_widest_pauses():
     for a, b, group in parts:
         assert all(a <= words[i][0] and words[i][1] <= b for i in group)
     assert spans.windows(words[:80], keep[:80], 45.0) == [(0.0, 45.0, keep[:80])]
+    # five minutes with words only from 200 s on, for 10 s: one window, 15 s either side of them
+    late = [(200.0 + s, 200.0 + e, w) for s, e, w in words[:20]]
+    assert spans.windows(late, keep[:20], 300.0) == [(185.0, late[-1][1] + 15.0, keep[:20])]
 
 
 @needs("haskins/F01_B01_S01_R01_N.mat")

@@ -14,9 +14,10 @@ whole recording 82 %). So:
   audio, english.align_windows): windows of at most WINDOW seconds of the file's words, cut in
   the middle of the widest pause between words in each window's second half, so every window
   has its own audio around its words and the cuts fall where nobody speaks;
-- each word the alignment placed is checked against the file's span for it: a word placed more
-  than PLACE_TOLERANCE outside it is out of place (the file's times are not this recording's:
-  another take, an offset timeline) and the file is refused rather than one of them believed.
+- each word the alignment placed is checked against the file's span for it: a word whose middle
+  is placed more than PLACE_TOLERANCE outside it is out of place (the file's times are not this
+  recording's: another take, an offset timeline) and the file is refused rather than either
+  believed. The file's times do not move a boundary: the recording places the words.
 """
 
 from __future__ import annotations
@@ -34,33 +35,40 @@ from animatronic.errors import TimingError
 #: Seconds of the file's words per window of a long recording (english.py's window, measured
 #: there: as exact as one pass, a fraction of its time and memory).
 WINDOW = 30.0
-#: How far (seconds) outside its span in the file a word may be placed before the file's times are
-#: taken not to be this recording's. A recogniser's or a synthesiser's word times are off by
-#: tens of ms (the Festival and Haskins word files: at most 0.03 s, docs/performance.md), the
-#: rougher ones (Whisper's own, without a forced alignment) by a few hundred; a file of another
-#: take or timeline is off by more than a word lasts.
+#: How far (seconds) outside its span in the file a word's middle may be placed before the file's
+#: times are taken not to be this recording's. A synthesiser's or a forced aligner's word times
+#: are off by tens of ms (the Festival and Haskins word files: middles at most 0.004 s outside,
+#: docs/performance.md), a recogniser's own (Whisper's, no forced alignment behind them) by a few
+#: hundred; a file of another take or timeline is off by more than a word lasts.
 PLACE_TOLERANCE = 0.5
 
 
 def windows(words: list[tuple[float, float, str]], keep: list[int], duration: float
             ) -> list[tuple[float, float, list[int]]]:
-    """(start, end, indices of `keep`'s words) of each window; together they cover the audio."""
+    """(start, end, indices of `keep`'s words) of each window, in time order, none overlapping.
+    A recording of up to 1.5 WINDOW is one window, all of it; in a longer one, audio more than
+    WINDOW / 2 from every word of the file is in no window (the file says nobody speaks there,
+    and aligning it would cost the time the windows are there to bound)."""
+    if duration <= 1.5 * WINDOW:
+        return [(0.0, duration, list(keep))]
     out: list[tuple[float, float, list[int]]] = []
     t0, k = 0.0, 0
     while k < len(keep):
-        if duration - t0 <= 1.5 * WINDOW or words[keep[-1]][1] - t0 <= 1.5 * WINDOW:
-            out.append((t0, duration, keep[k:]))
+        first = words[keep[k]][0]
+        lo = max(t0, first - WINDOW / 2)
+        if words[keep[-1]][1] - first <= 1.5 * WINDOW:           # the rest is one window
+            out.append((lo, min(duration, words[keep[-1]][1] + WINDOW / 2), keep[k:]))
             break
         j = k
-        while j + 1 < len(keep) and words[keep[j + 1]][1] - t0 <= WINDOW:
+        while j + 1 < len(keep) and words[keep[j + 1]][1] - first <= WINDOW:
             j += 1
         # the widest pause after a word ending in the window's second half (else after word j)
         gaps = [(words[keep[i + 1]][0] - words[keep[i]][1], i) for i in range(k, j + 1)
-                if i + 1 < len(keep) and words[keep[i]][1] - t0 >= WINDOW / 2]
-        gap, cut = max(gaps) if gaps else (0.0, j)
-        t1 = min(duration, max(t0, (words[keep[cut]][1] + words[keep[cut + 1]][0]) / 2))
-        out.append((t0, t1, keep[k:cut + 1]))
-        t0, k = t1, cut + 1
+                if words[keep[i]][1] - first >= WINDOW / 2]
+        _, cut = max(gaps) if gaps else (0.0, j)
+        middle = min(duration, max(lo, (words[keep[cut]][1] + words[keep[cut + 1]][0]) / 2))
+        out.append((lo, min(middle, words[keep[cut]][1] + WINDOW / 2), keep[k:cut + 1]))
+        t0, k = middle, cut + 1
     return out
 
 
