@@ -333,7 +333,7 @@ def test_long_word_file_with_audio_is_aligned_a_window_at_a_time(spoken, tmp_pat
     bench_align.write_word_csv(path, [(s + k * length, e + k * length, w) for k in range(n) for s, e, w in words])
     fractions = []
     got = align_word_file(path, "en", audio=tmp_path / "long.wav", progress=fractions.append)
-    assert len(fractions) == 2 and fractions[-1] == 1.0           # one report per window
+    assert fractions == [0.0, 0.5, 0.5, 1.0]                     # as each window starts and ends
     r = bench_align.score(tiled, got.phones)
     assert r["bilabials_found"] == r["bilabials"] == 16 * n
     assert r["within40"] >= 0.85 and r["median"] <= 0.025, r

@@ -93,6 +93,11 @@ def align_in_spans(samples: np.ndarray, rate: int, words: list[tuple[float, floa
     for n, (lo, hi, group) in enumerate(parts):
         piece = samples[int(lo * rate):int(np.ceil(hi * rate))]
         where = name if len(parts) == 1 else f"{name} ({lo:.2f}-{hi:.2f} s)"
+        # Progress by window only: the window is decoded in one call, as `cmn batch` needs to
+        # normalise over all of it (sphinx.py's decode in pieces, which reports progress as it
+        # goes, placed phones otherwise on the same audio).
+        if progress is not None:
+            progress(n / len(parts))
         ph, sp = _align_piece(piece, rate, [words[i] for i in group], [per_word[i] for i in group],
                               lang, where, check, dec)
         phones += [(label, s + lo, e + lo) for label, s, e in ph if label != SILENCE[lang]]
