@@ -1,6 +1,6 @@
 """Alignment benchmark: phone boundaries of `animatronic align` against reference labels, and its speed.
 
-    python3 benchmarks/bench_align.py [--parts real,tts,words,words-it,robot,speed,mismatch] [--verbose]
+    python3 benchmarks/bench_align.py [--parts real,tts,words,words-long,words-it,robot,speed,mismatch] [--verbose]
 
 Parts:
 
@@ -24,6 +24,8 @@ Parts:
   proportions): boundaries against Festival's own, and bilabials found. And the Haskins sample's
   own word labels as a CSV, with and without its audio; with the audio also with every time
   moved by up to JITTER seconds (a rough recogniser's word times).
+- `words-long`: the MOCHA recording repeated 2-20 times, its words (as the aligner places them)
+  as a CSV with the audio, beside the audio with its text.
 - `words-it`: Italian word files with their audio, made from bench_align_italian.py's held-out
   cases (their words' times from the known phone times), beside the same audio with its text.
 - `speed`: `animatronic align REC.wav --text ...` from the command line (a new process: imports
@@ -403,6 +405,36 @@ def part_words(verbose: bool) -> list[str]:
     return rows
 
 
+def part_words_long(verbose: bool, times: tuple[int, ...] = (2, 5, 10, 20)) -> list[str]:
+    """The MOCHA recording repeated `times` times (sentences with the pauses between them), its
+    words as the aligner places them with the text written as a CSV: the word file with the
+    audio beside the audio with its text, against the repeated reference labels."""
+    import numpy as np
+    import soundfile
+
+    from animatronic.align import align_audio, align_word_file
+    refs = {r.name: r for r in references()}
+    if "mocha fsew0" not in refs:
+        return ["(no MOCHA recording: part words-long skipped)"]
+    ref = refs["mocha fsew0"]
+    x, rate = soundfile.read(ref.audio, dtype="float32")
+    length = len(x) / rate
+    tmp = Path(tempfile.mkdtemp(prefix="bench-align-words-long-"))
+    rows = ["| MOCHA fsew0_001 repeated | seconds | boundaries | audio + text within 20 ms | word file + audio within 20 ms |",
+            "|---|---|---|---|---|"]
+    for n in times:
+        progress(f"MOCHA x{n}")
+        wav = tmp / f"x{n}.wav"
+        soundfile.write(wav, np.tile(x, n), rate)
+        truth = [Segment(s.label, s.start + k * length, s.end + k * length) for k in range(n) for s in ref.phones]
+        by_text = align_audio(wav, " ".join([ref.text] * n), "en")
+        write_word_csv(tmp / f"x{n}.csv", by_text.words)
+        by_words = align_word_file(tmp / f"x{n}.csv", "en", audio=wav)
+        a, b = score(truth, by_text.phones), score(truth, by_words.phones)
+        rows.append(f"| {n} times | {n * length:.1f} | {a['n']} | {a['within20']:.1%} | {b['within20']:.1%} |")
+    return rows
+
+
 def part_words_italian(verbose: bool) -> list[str]:
     """Italian word files with their audio: bench_align_italian's held-out and second bilabial
     cases (another Festival voice than the template, pitch-shifted, warped, noisy), each word's
@@ -647,6 +679,8 @@ def main() -> int:
             print("\n".join(part_real(args.verbose)) + "\n")
     if "words" in parts:
         print("\n".join(part_words(args.verbose)) + "\n")
+    if "words-long" in parts:
+        print("\n".join(part_words_long(args.verbose)) + "\n")
     if "words-it" in parts:
         print("\n".join(part_words_italian(args.verbose)) + "\n")
     if "tts" in parts:
