@@ -279,3 +279,20 @@ def test_a_release_moved_back_leaves_the_pause_and_the_closure_their_minimum() -
         assert moved[2] == pytest.approx(release)
         assert moved[1] == pytest.approx(max(release - 0.08, shortest))
         assert np.all(np.diff(moved) > 0)
+
+
+@pytest.mark.parametrize("rate", [8000, 16000, 22050, 44100])
+@pytest.mark.parametrize("n", [10, 401, 12345])
+def test_mel_power_is_python_speech_features_fbank_to_the_bit(rate: int, n: int) -> None:
+    # mel_power frames the signal with numpy's window view instead of fbank's index matrix (for
+    # speed); the numbers must be fbank's own, or every alignment measured before would move
+    from python_speech_features import fbank
+
+    from animatronic.align import synth_features as F
+    x = np.random.default_rng(n).normal(size=n) * 0.1
+    for top in (rate / 2, 4000.0):
+        nfft = 1 << int(np.ceil(np.log2(F.WINDOW * rate)))
+        step = (max(1, round(F.HOP * rate)) + 0.25) / rate
+        ref = fbank(x, rate, winlen=F.WINDOW, winstep=step, nfilt=F.BANDS, nfft=nfft, lowfreq=0,
+                    highfreq=top)[0]
+        assert np.array_equal(F.mel_power(x, rate, top), np.maximum(ref, F.FLOOR))

@@ -28,6 +28,7 @@ from animatronic.align.audio import SPEECH_IN_PAUSE, loud, resampled
 from animatronic.align.core import Alignment, assemble
 from animatronic.align.frontend import Word, start_pronounce
 from animatronic.align.refine import refine_sibilants
+from animatronic.align.speaker_refine import refine_by_speaker
 from animatronic.align.sphinx import FRAME, RATE, Aligned, align_words, decoder
 from animatronic.errors import TimingError
 
@@ -95,7 +96,9 @@ def align_english_words(x: np.ndarray, words: list[Word], name: str, *,
     duration = len(x) / RATE
     phones = [(label, _shift(start), _shift(end, duration)) for label, start, end in aligned.phones]
     phones = refine_sibilants(closures_from_pauses(phones), x, RATE)
-    spans = [(_shift(s), _shift(e, duration), words[i].name) for s, e, i, _ in aligned.words]
+    phones, moved = refine_by_speaker(phones, x, RATE, SILENCE)
+    spans = [(moved.get(_shift(s), _shift(s)), moved.get(_shift(e, duration), _shift(e, duration)),
+              words[i].name) for s, e, i, _ in aligned.words]
     return phones, spans
 
 

@@ -12,7 +12,8 @@ warping path did no better; 13 cepstra with deltas and delta-deltas for the phon
 from __future__ import annotations
 
 import numpy as np
-from python_speech_features import fbank
+from python_speech_features import sigproc
+from python_speech_features.base import get_filterbanks
 from scipy.fft import dct
 from scipy.ndimage import correlate1d
 from scipy.signal import butter, oaconvolve, sosfiltfilt
@@ -48,9 +49,20 @@ def mel_power(samples: np.ndarray, rate: int, top_hz: float, hop: float = HOP) -
     nfft = 1 << int(np.ceil(np.log2(WINDOW * rate)))
     # the step in samples, as a time psf turns back into exactly that many samples
     step = (max(1, round(hop * rate)) + 0.25) / rate
-    power, _energy = fbank(samples, rate, winlen=WINDOW, winstep=step, nfilt=BANDS, nfft=nfft,
-                           lowfreq=0, highfreq=top_hz)
+    # python_speech_features' fbank, step by step, but for the framing: its framesig builds a
+    # frames x samples index matrix (a third of the time on 10 s of speech); numpy's window view
+    # holds the same frames with no copy (the same numbers: tests/test_align_synthesis.py)
+    frames = _frames(sigproc.preemphasis(np.asarray(samples, dtype=np.float64), 0.97),
+                     int(sigproc.round_half_up(WINDOW * rate)), int(sigproc.round_half_up(step * rate)))
+    power = sigproc.powspec(frames, nfft) @ get_filterbanks(BANDS, nfft, rate, 0, top_hz).T
     return np.maximum(power, FLOOR)
+
+
+def _frames(signal: np.ndarray, length: int, step: int) -> np.ndarray:
+    """python_speech_features.sigproc.framesig's frames (the last zero-padded), as a view."""
+    count = 1 if len(signal) <= length else 1 + int(np.ceil((len(signal) - length) / step))
+    padded = np.concatenate([signal, np.zeros((count - 1) * step + length - len(signal))])
+    return np.lib.stride_tricks.sliding_window_view(padded, length)[::step][:count]
 
 
 def envelope(samples: np.ndarray, rate: int) -> np.ndarray:
