@@ -138,11 +138,9 @@ def state_labels(edges: np.ndarray, kinds: np.ndarray, n_frames: int, hop: float
 
 def fit_models(feats: np.ndarray, labels: np.ndarray, n_models: int) -> tuple[np.ndarray, np.ndarray]:
     """Mean and variance (floored at VAR_FLOOR) of each model's frames; a model with none: 0, 1."""
-    counts = np.bincount(labels, minlength=n_models).astype(float)
-    sums = np.zeros((n_models, feats.shape[1]))
-    squares = np.zeros_like(sums)
-    np.add.at(sums, labels, feats)
-    np.add.at(squares, labels, feats ** 2)
+    member = np.zeros((n_models, len(labels)))
+    member[labels, np.arange(len(labels))] = 1.0       # one matrix product, not np.add.at's loop
+    counts, sums, squares = member.sum(axis=1), member @ feats, member @ feats ** 2
     seen = counts > 0
     mean, var = np.zeros_like(sums), np.ones_like(sums)
     mean[seen] = sums[seen] / counts[seen, None]
@@ -155,34 +153,52 @@ def viterbi_edges(feats: np.ndarray, hop: float, edges: np.ndarray, kinds: np.nd
     """The inner phone edges (s) of the best left-to-right path through the phones `kinds` over
     the frames `feats`: each half-phone a chain of MIN_FRAMES states that must each be visited
     (its minimum length), every step "stay" or "advance one", every state within BAND of where
-    `edges` put its phone (synth_refine.viterbi_edges' search, the same path)."""
+    `edges` put its phone (synth_refine.viterbi_edges' search, the same path).
+
+    A state at a time, not a frame at a time: the best cost of being in state j at frame t is
+    min over its entry frame s <= t of (best in j-1 at s-1) + (j's costs from s to t), a running
+    minimum over s of a cumulative sum (numpy, no loop over frames); ties go to the earliest
+    entry, as "stay" wins a tie frame by frame."""
     n = len(kinds)
     phone_of = np.repeat(np.arange(n), STATES * MIN_FRAMES)
     half = np.tile(np.repeat(np.arange(STATES), MIN_FRAMES), n)
     inv = 1.0 / var
     quad = (feats ** 2) @ inv.T - 2 * feats @ (mean * inv).T + (mean ** 2 * inv).sum(axis=1)
-    cost = 0.5 * (quad + np.log(var).sum(axis=1))[:, kinds[phone_of] * STATES + half]
-    t = frame_time(np.arange(len(feats)), hop)[:, None]
-    cost[(t < edges[phone_of][None, :] - BAND) | (t > edges[phone_of + 1][None, :] + BAND)] = np.inf
-    total = np.full(cost.shape[1], np.inf)
-    total[0] = cost[0, 0]
-    advanced = np.zeros(cost.shape, dtype=bool)
-    came = np.full_like(total, np.inf)
-    for f in range(1, len(cost)):
-        came[1:] = total[:-1]
-        np.less(came, total, out=advanced[f])
-        np.minimum(total, came, out=total)
-        total += cost[f]
-    if not np.isfinite(total[-1]):
-        return edges[1:-1]               # no path keeps every phone in its band: as it was
-    state, firsts = cost.shape[1] - 1, np.zeros(n - 1, dtype=int)
-    for f in range(len(cost) - 1, 0, -1):
-        if advanced[f, state]:
-            if phone_of[state] != phone_of[state - 1]:
-                firsts[phone_of[state] - 1] = f
-            state -= 1
+    model_cost = 0.5 * (quad + np.log(var).sum(axis=1))          # frames x models
+    t = frame_time(np.arange(len(feats)), hop)
+    lo = np.searchsorted(t, edges[:-1] - BAND - 1e-12)               # each phone's band, in frames
+    hi = np.searchsorted(t, edges[1:] + BAND + 1e-12, side="right")  # (exclusive)
+    last = len(feats)
+    if lo[0] > 0 or hi[-1] < last:
+        return edges[1:-1]
+    prev_start, prev = 0, None
+    entries: list[tuple[int, np.ndarray]] = []
+    for j in range(len(phone_of)):
+        a, b = int(lo[phone_of[j]]), int(hi[phone_of[j]])
+        c = np.cumsum(model_cost[a:b, kinds[phone_of[j]] * STATES + half[j]])
+        if prev is None:                         # the path starts in state 0 at frame 0
+            came = np.full(b - a, np.inf)
+            came[0] = 0.0
+        else:                                    # entered at s from state j-1 at s-1
+            k = np.arange(a, b) - 1 - prev_start
+            ok = (k >= 0) & (k < len(prev))
+            came = np.where(ok, prev[np.clip(k, 0, len(prev) - 1)], np.inf)
+        v = came - np.concatenate([[0.0], c[:-1]])
+        best = np.minimum.accumulate(v)
+        record = np.concatenate([[True], v[1:] < best[:-1]])
+        entries.append((a, np.maximum.accumulate(np.where(record, np.arange(b - a), 0)) + a))
+        prev_start, prev = a, c + best
+    if prev_start + len(prev) < last or not np.isfinite(prev[last - 1 - prev_start]):
+        return edges[1:-1]                       # no path keeps every phone in its band: as it was
+    firsts = np.zeros(n, dtype=int)
+    frame = last - 1
+    for j in range(len(phone_of) - 1, -1, -1):
+        a, entry = entries[j]
+        frame = int(entry[frame - a])
+        firsts[phone_of[j]] = frame              # the last written for a phone: its first state's
+        frame -= 1
     # a phone starts half a hop before the centre of its first frame
-    return frame_time(firsts, hop) - hop / 2
+    return frame_time(firsts[1:], hop) - hop / 2
 
 
 def chunks(labels: list[str], silence: str) -> list[tuple[int, int]]:
