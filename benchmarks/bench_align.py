@@ -458,7 +458,7 @@ def part_robot(heads: list[str], verbose: bool) -> list[str]:
     import soundfile
 
     from animatronic.align import align_audio
-    from animatronic.commands.simrun import ENGLISH_TEXT
+    from animatronic.simrun import ENGLISH_TEXT
     from animatronic.engine.params import load_default_params
     from animatronic.shaping.achieved import achieved_motion, closure_report
     from animatronic.tracefile import read_trace_csv
@@ -555,7 +555,7 @@ def part_speed(repeat: int = 3) -> list[str]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--parts", default="real,words,robot,speed")
-    ap.add_argument("--heads", default="dynamixel,maestro,ssc32")
+    ap.add_argument("--heads", default="dynamixel,maestro,ssc32,feetech,pca9685")
     ap.add_argument("--verbose", action="store_true")
     args = ap.parse_args()
     parts = args.parts.split(",")
