@@ -10,6 +10,18 @@ stretch of recording the coarse path (no slope constraint) pairs with it, by add
 its middle or cutting silence out of it (MIN_KEPT always remains). Differences under
 MIN_CHANGE are left to the fine path, which measured better without them edited.
 
+How long a pause is in the recording is measured, where the levels say so, as the stretch of
+silence that holds it, against the same stretch of the template: a pause runs into the closure
+of a voiceless stop after it (or the silent tail of a phone before it), which look alike, and
+the coarse path, pairing silence with silence at 20 ms, can give the template pause's end to
+the closure's or the other way round (the comma pause of "fiume, poi" measured 0.08 s for 0.3 s
+and cut to that, the phones before it then stretched into the silence by the fine path). The
+silent stretch around each side's pause (the pause with whatever silence adjoins it: "not
+speech" as synthesis._check_pauses counts it, the template with the recording's noise added)
+has no such split to get wrong, and the two hold the same closures; the coarse path only says
+which stretch. Where the recording has no silence at the coarse path's pause, its span is the
+measure, as before.
+
 A pause the voice does not make at all (a speaker stopping for breath mid-sentence) has no
 template pause to stretch; the coarse path paired such pauses with stop closures rather than
 word boundaries, so they are not invented here: a comma in the text at that point makes the
@@ -18,11 +30,12 @@ voice pause there, and then the pause is fitted (docs/align.md).
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Callable
 
 import numpy as np
 
+from animatronic.align.synth_features import WINDOW, frame_time
 from animatronic.align.synth_path import Coarse
 from animatronic.align.synth_template import Template
 from animatronic.segments import Segment
@@ -31,18 +44,60 @@ MIN_CHANGE = 0.15     # s: a pause this close to the recording's is left as it i
 MIN_KEPT = 0.04       # s of a template pause never cut
 
 
-def fit_pauses(template: Template, coarse: Coarse, duration: float, silence: str
+#: dB over the recording's noise floor (per mel band, its 5th percentile), on average over the
+#: bands, that a frame must be to be sound rather than silence. The total level would not do:
+#: white noise fills the wide high bands, and at 20 dB SNR a vowel's end was within 6 dB of it.
+QUIET_DB = 6.0
+
+
+@dataclass(frozen=True)
+class Speech:
+    """Which frames of a recording hold sound (not silence), every `hop` s."""
+
+    loud: np.ndarray
+    hop: float
+
+    @classmethod
+    def of(cls, power: np.ndarray, hop: float, floor: np.ndarray) -> "Speech":
+        """From a mel power spectrogram and the noise floor's power per band."""
+        return cls((10 * np.log10(power / floor)).mean(axis=1) > QUIET_DB, hop)
+
+    def silent_run(self, time: float) -> tuple[float, float] | None:
+        """The stretch (s) of frames not speech that holds `time`, or None if `time` is speech."""
+        n = len(self.loud)
+        k = int(np.clip(round((time - WINDOW / 2) / self.hop), 0, n - 1))
+        if self.loud[k]:
+            return None
+        loud = np.nonzero(self.loud)[0]
+        before, after = loud[loud < k], loud[loud > k]
+        first = before[-1] + 1 if len(before) else 0
+        last = after[0] - 1 if len(after) else n - 1
+        # frame edges, the recording's ends where the run reaches them
+        start = 0.0 if first == 0 else frame_time(first, self.hop) - self.hop / 2
+        end = np.inf if last == n - 1 else frame_time(last, self.hop) + self.hop / 2
+        return float(start), float(end)
+
+
+def fit_pauses(template: Template, coarse: Coarse, duration: float, silence: str,
+               speech: tuple[Speech, Speech] | None = None
                ) -> tuple[Template, Callable[[float], float]]:
     """`template` with its pauses edited to the recording's `duration` s (see the module
-    docstring), and the function from a time of the template as it was to the edited one."""
+    docstring), and the function from a time of the template as it was to the edited one.
+    `speech`: the template's (its noise as the recording's) and the recording's speech frames."""
     segs = template.segments
     edits: list[tuple[float, float]] = []     # (template time, seconds added there, or removed)
+    template_duration = len(template.samples) / template.rate
     for k, s in enumerate(segs):
         if s.label != silence:
             continue
         start = 0.0 if k == 0 else coarse.target_of(s.start)
         end = duration if k == len(segs) - 1 else coarse.target_of(s.end)
         change = max(end - start, 0.0) - (s.end - s.start)
+        if speech is not None:
+            ours, theirs = speech[0].silent_run(0.5 * (s.start + s.end)), \
+                speech[1].silent_run(0.5 * (start + end))
+            if ours is not None and theirs is not None:
+                change = (min(theirs[1], duration) - theirs[0]) - (min(ours[1], template_duration) - ours[0])
         if abs(change) >= MIN_CHANGE:
             edits.append((0.5 * (s.start + s.end), max(change, MIN_KEPT - (s.end - s.start))))
 

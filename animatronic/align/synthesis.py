@@ -92,12 +92,17 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
         target_power = F.mel_power(samples, rate, top)
     # The coarse pass pairs pauses with pauses: the template's digital silence made as noisy as
     # the recording's (the fine pass, measured, does better on the spectra as they are).
-    coarse = P.coarse_path(F.with_noise_of(F.mel_power(template.samples, template.rate, top), target_power),
-                           F.effective_hop(F.HOP, template.rate), target_power, target_hop)
+    noisy_template = F.with_noise_of(F.mel_power(template.samples, template.rate, top), target_power)
+    coarse = P.coarse_path(noisy_template, F.effective_hop(F.HOP, template.rate), target_power, target_hop)
     speech = [s for s in template.segments if s.label != silence] or template.segments
     r0, r1 = P.speech_span(coarse, speech[0].start, speech[-1].end)
     pauses = [0.5 * (s.start + s.end) for s in template.segments[1:-1] if s.label == silence]
-    template, moved = synth_pauses.fit_pauses(template, coarse, duration, silence)
+    # each pause measured as the silent stretch holding it, in both (synth_pauses says why)
+    # (the template's noise is the recording's: one floor for both)
+    floor = np.percentile(target_power, 5, axis=0)
+    speech_frames = (synth_pauses.Speech.of(noisy_template, F.effective_hop(F.HOP, template.rate), floor),
+                     synth_pauses.Speech.of(target_power, target_hop, floor))
+    template, moved = synth_pauses.fit_pauses(template, coarse, duration, silence, speech_frames)
     speech = [s for s in template.segments if s.label != silence] or template.segments
     template_speech = speech[-1].end - speech[0].start
     template_hop = F.effective_hop(F.HOP * P.global_rate(template_speech, r1 - r0), template.rate)
