@@ -174,6 +174,46 @@ class Envelope:
         return (k + ahead[0]) * self.step if len(ahead) else near
 
 
+def closures_beside(edges: np.ndarray, labels: list[str], silence: str,
+                    envelope: "Envelope") -> np.ndarray:
+    """A bilabial (not beside a pause or another bilabial) whose span is loud throughout while
+    the phone beside it holds a quiet stretch (MIN_QUIET or longer: the lips closed, no sound
+    above the voice bar) is moved onto that stretch, its length kept: the path left it further
+    off than the refinement's band, in the vowel beside its closure (the /b/ of "di banco" after
+    a click of the test voice's join). Loud and quiet as Envelope counts them."""
+    edges = edges.copy()
+    shortest = STATES * MIN_FRAMES * HOP
+    step = envelope.step
+    for k in range(1, len(labels) - 1):
+        if labels[k] not in BILABIALS or {labels[k - 1], labels[k + 1]} & (BILABIALS | {silence}):
+            continue
+        a, b = edges[k], edges[k + 1]
+        if not envelope.speech[int(a / step):int(np.ceil(b / step))].all():
+            continue      # a quiet frame inside: the closure is (partly) where the phone is
+        runs = []
+        for lo, hi in ((edges[k - 1] + shortest, a), (b, edges[k + 2] - shortest)):
+            q = ~envelope.speech[max(int(np.ceil(lo / step)), 0):max(int(hi / step), 0)]
+            if q.any():
+                i = int(np.ceil(lo / step))
+                idx = np.nonzero(q)[0]
+                # the longest quiet run there
+                splits = np.split(idx, np.nonzero(np.diff(idx) > 1)[0] + 1)
+                best = max(splits, key=len)
+                runs.append(((i + best[0]) * step, (i + best[-1] + 1) * step))
+        runs = [r for r in runs if r[1] - r[0] >= MIN_QUIET]
+        if not runs:
+            continue
+        r0, r1 = max(runs, key=lambda r: r[1] - r[0])
+        length = max(b - a, r1 - r0)
+        mid = 0.5 * (r0 + r1)
+        start = np.clip(mid - length / 2, edges[k - 1] + shortest, edges[k + 2] - shortest - length)
+        edges[k], edges[k + 1] = start, start + length
+    return edges
+
+
+MIN_QUIET = 0.010
+
+
 def bilabial_floors(labels: list[str], template_edges: np.ndarray, rate: float,
                     hop: float) -> np.ndarray:
     """Frames per state of each phone: MIN_FRAMES, and for a bilabial enough that the phone lasts
@@ -207,4 +247,6 @@ def refine(edges: np.ndarray, labels: list[str], target: np.ndarray, target_hop:
     new = viterbi_edges(target, target_hop, edges, phone_types, mean, var, duration, floors)
     new = closures_after_pauses(new, labels, template_edges, target_hop / template_hop, silence,
                                 envelope)
+    if envelope is not None:
+        new = closures_beside(new, labels, silence, envelope)
     return split_geminates(new, labels, template_edges)
