@@ -37,6 +37,7 @@ import numpy as np
 
 from animatronic.align.synth_features import WINDOW, frame_time
 from animatronic.align.synth_path import Coarse
+from animatronic.align.synth_refine import VOICELESS_CLOSURES
 from animatronic.align.synth_template import Template
 from animatronic.segments import Segment
 
@@ -86,18 +87,14 @@ def fit_pauses(template: Template, coarse: Coarse, duration: float, silence: str
     `speech`: the template's (its noise as the recording's) and the recording's speech frames."""
     segs = template.segments
     edits: list[tuple[float, float]] = []     # (template time, seconds added there, or removed)
-    template_duration = len(template.samples) / template.rate
     for k, s in enumerate(segs):
         if s.label != silence:
             continue
         start = 0.0 if k == 0 else coarse.target_of(s.start)
         end = duration if k == len(segs) - 1 else coarse.target_of(s.end)
+        if speech is not None and k + 1 < len(segs) and segs[k + 1].label in VOICELESS_CLOSURES:
+            end = max(_end_in_silence(end, s, segs[k + 1], speech, coarse, duration), start)
         change = max(end - start, 0.0) - (s.end - s.start)
-        if speech is not None:
-            ours, theirs = speech[0].silent_run(0.5 * (s.start + s.end)), \
-                speech[1].silent_run(0.5 * (start + end))
-            if ours is not None and theirs is not None:
-                change = (min(theirs[1], duration) - theirs[0]) - (min(ours[1], template_duration) - ours[0])
         if abs(change) >= MIN_CHANGE:
             edits.append((0.5 * (s.start + s.end), max(change, MIN_KEPT - (s.end - s.start))))
 
@@ -107,6 +104,21 @@ def fit_pauses(template: Template, coarse: Coarse, duration: float, silence: str
         return time + sum(change for t, change in edits if t < time - 1e-9)
 
     return (_apply(template, edits, moved) if edits else template), moved
+
+
+def _end_in_silence(end: float, pause: Segment, stop: Segment, speech: tuple[Speech, Speech],
+                    coarse: Coarse, duration: float) -> float:
+    """The recording's pause `end` as the coarse path placed it before a voiceless `stop` (the
+    template's), moved, if it lies inside a silent stretch of the recording by more than a
+    coarse frame (the path's own resolution), to that stretch's end (the stop's release) less
+    the template's closure (its silence from its pause's end, within the stop)."""
+    ours, theirs = speech[0].silent_run(0.5 * (pause.start + pause.end)), speech[1].silent_run(end)
+    if ours is None or theirs is None:
+        return end
+    release = min(theirs[1], duration)
+    if release - end <= coarse.factor * coarse.target_hop:
+        return end
+    return release - (min(ours[1], stop.end) - pause.end)
 
 
 def _apply(template: Template, edits: list[tuple[float, float]],
