@@ -279,3 +279,79 @@ def test_a_release_moved_back_leaves_the_pause_and_the_closure_their_minimum() -
         assert moved[2] == pytest.approx(release)
         assert moved[1] == pytest.approx(max(release - 0.08, shortest))
         assert np.all(np.diff(moved) > 0)
+
+
+# ---- a pause's end before a voiceless stop: the silent stretch, not the coarse path's split ----
+def test_a_comma_pause_the_coarse_path_split_with_the_closure_keeps_its_length(bench) -> None:
+    """The second bilabial-rich set's case whose comma pause ("fiume, poi", 0.29 s) the coarse
+    path paired with 0.08 s of the recording (the rest with the /p/ closure after it): the
+    template pause was cut to that and the /m e/ before it stretched into the silence, the /m/
+    missed by 55 ms, the pause starting 105 ms late. Measured as the silent stretch up to the
+    release, against the template's pause and closure, the pause keeps its length: the /m/ is
+    found, the pause ends within 20 ms of the known time and starts within 40 ms (20 ms before
+    it: the label's /e/ runs on 30 ms past the sound's end into the silence)."""
+    from animatronic.align.synthesis import align_by_synthesis
+    case = bench.build([bench.BILABIAL_TEXTS_2[4]], 640)[0]
+    phones, _words = align_by_synthesis(case.samples, case.rate, case.text, "it")
+    result = bench.score(case.truth, phones)
+    assert result["found"] == result["bilabials"]
+    comma = next(k for k, s in enumerate(case.truth) if s.label == "#" and 0 < k < len(case.truth) - 1)
+    found = bench._match(case.truth, phones)[comma]
+    assert abs(found.start - case.truth[comma].start) <= 0.040
+    assert abs(found.end - case.truth[comma].end) <= 0.020
+
+
+def test_a_pause_end_inside_the_silence_moves_to_its_release_less_the_template_closure() -> None:
+    from animatronic.align import synth_pauses as S
+    from animatronic.align.synth_path import Coarse
+    from animatronic.segments import Segment
+    hop = 0.005
+
+    def speech(silent: tuple[float, float]) -> S.Speech:
+        t = np.arange(400) * hop + 0.0125
+        return S.Speech(~((t >= silent[0]) & (t < silent[1])), hop)
+
+    template = speech((1.00, 1.38))           # the pause 1.00-1.30, the /p/ closure to 1.38
+    recording = speech((0.90, 1.30))
+    coarse = Coarse(np.arange(10), np.arange(10), 4, hop, hop)     # 20 ms coarse frames
+    pause, stop = Segment("#", 1.00, 1.30), Segment("p", 1.30, 1.45)
+    end = S._end_in_silence(0.98, pause, stop, (template, recording), coarse, 2.0)
+    assert end == pytest.approx(1.30 - 0.08, abs=hop)
+    # an end the coarse path put at the stretch's end (within a coarse frame) stays
+    assert S._end_in_silence(1.29, pause, stop, (template, recording), coarse, 2.0) == 1.29
+    # an end in speech stays
+    assert S._end_in_silence(1.40, pause, stop, (template, recording), coarse, 2.0) == 1.40
+
+
+# ---- a bilabial loud throughout beside its closure -----------------------------------------
+def test_a_bilabial_loud_throughout_moves_onto_the_quiet_stretch_beside_it() -> None:
+    """The refined /b/ of "di banco" lay in the vowel before it, loud throughout, the closure
+    (quiet) inside the vowel after: it goes onto the closure, its length kept; one with a quiet
+    frame, or beside a pause, is left as it is."""
+    from animatronic.align import synth_refine as R
+    step = 0.001
+    level = np.full(1000, -20.0)                     # speech
+    level[:100] = level[900:] = -60.0                # the pauses
+    level[440:470] = -45.0                           # the closure, inside the vowel's span
+    env = R.Envelope(level, step)
+    labels = ["#", "i1", "b", "a1", "#"]
+    edges = np.array([0.0, 0.10, 0.38, 0.42, 0.60, 1.0])
+    moved = R.closures_beside(edges, labels, "#", env)
+    assert moved[2] == pytest.approx(0.435) and moved[3] == pytest.approx(0.475)
+    assert np.array_equal(np.delete(moved, [2, 3]), np.delete(edges, [2, 3]))
+    inside = edges.copy()
+    inside[2:4] = [0.41, 0.45]                       # holds the closure's start: left alone
+    assert np.array_equal(R.closures_beside(inside, labels, "#", env), inside)
+    after_pause = ["#", "b", "a1", "i1", "#"]
+    assert np.array_equal(R.closures_beside(edges, after_pause, "#", env), edges)
+
+
+def test_the_b_of_di_banco_is_found(bench) -> None:
+    """The first bilabial-rich set's case whose /b/ of "di banco" the path left 47 ms early, in
+    the vowel before it (a click of the test voice's join at its start)."""
+    from animatronic.align.synthesis import align_by_synthesis
+    case = bench.build([bench.BILABIAL_TEXTS[4]], 440)[0]
+    phones, _words = align_by_synthesis(case.samples, case.rate, case.text, "it")
+    truth_b = next(s for s in case.truth[10:] if s.label == "b")        # the b of "banco"
+    mid = 0.5 * (truth_b.start + truth_b.end)
+    assert any(p.label in bench.BILABIALS and p.start <= mid < p.end for p in phones)
