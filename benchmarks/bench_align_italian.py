@@ -1,7 +1,7 @@
 """Italian alignment by synthesis, measured on audio with known phone timings it did not make.
 
     python benchmarks/bench_align_italian.py [--quick] [--cases tune|held-out|all|bilabial|bilabial-2] [--no-baseline] [--snr DB]
-    python benchmarks/bench_align_italian.py --steps | --robustness | --mismatch
+    python benchmarks/bench_align_italian.py --steps [--cases ...] | --robustness | --mismatch
 
 No labelled Italian recordings are public, so each case is built here: Festival's `lp_diphone`
 voice (the aligner's template is the other voice, `pc_diphone`, so the two never share a
@@ -296,7 +296,7 @@ def steps(cases: list[Case]) -> None:
 
     import dtw
 
-    from animatronic.align import synth_features, synth_path, synth_refine, synthesis
+    from animatronic.align import synth_features, synth_path, synth_pauses, synth_refine, synthesis
     from animatronic.align.synthesis import align_by_synthesis
 
     def cepstra(power):
@@ -323,6 +323,10 @@ def steps(cases: list[Case]) -> None:
         ("refinement without the bilabial floor",
          [(synth_refine, "bilabial_floors",
            lambda labels, *a, **k: np.full(len(labels), synth_refine.MIN_FRAMES))]),
+        ("refinement without moving a loud bilabial onto its closure",
+         [(synth_refine, "closures_beside", lambda edges, *a, **k: edges)]),
+        ("pause ends before a voiceless stop from the coarse path alone",
+         [(synth_pauses, "_end_in_silence", lambda end, *a, **k: end)]),
         ("no slope constraint (symmetric2 steps)", [(synth_path, "symmetricP2", dtw.symmetric2)]),
         ("slope constraint P=1 (local rate 1/2-2)", [(synth_path, "symmetricP2", dtw.symmetricP1)]),
     ]
@@ -459,7 +463,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quick", action="store_true", help="one text per set")
     p.add_argument("--no-baseline", action="store_true")
     p.add_argument("--steps", action="store_true",
-                   help="what each step gives, on the tuned-on texts")
+                   help="what each step gives, on the tuned-on texts (or those --cases names)")
     p.add_argument("--robustness", action="store_true",
                    help="lead-in, pauses and sample rates, on the tuned-on texts (one case each)")
     p.add_argument("--mismatch", action="store_true",
@@ -472,7 +476,9 @@ def main(argv: list[str] | None = None) -> int:
                 mismatch(build(texts, seed, per_text=1, snr_db=snr))
         return 0
     if args.steps:
-        steps(build(TUNE_TEXTS, 100, snr_db=args.snr))
+        texts, seed = {"held-out": (HELD_OUT_TEXTS, 200), "bilabial": (BILABIAL_TEXTS, 400),
+                       "bilabial-2": (BILABIAL_TEXTS_2, 600)}.get(args.cases, (TUNE_TEXTS, 100))
+        steps(build(texts, seed, snr_db=args.snr))
         return 0
     if args.robustness:
         robustness(build(TUNE_TEXTS, 100, per_text=1))

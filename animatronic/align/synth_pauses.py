@@ -10,17 +10,16 @@ stretch of recording the coarse path (no slope constraint) pairs with it, by add
 its middle or cutting silence out of it (MIN_KEPT always remains). Differences under
 MIN_CHANGE are left to the fine path, which measured better without them edited.
 
-How long a pause is in the recording is measured, where the levels say so, as the stretch of
-silence that holds it, against the same stretch of the template: a pause runs into the closure
-of a voiceless stop after it (or the silent tail of a phone before it), which look alike, and
-the coarse path, pairing silence with silence at 20 ms, can give the template pause's end to
-the closure's or the other way round (the comma pause of "fiume, poi" measured 0.08 s for 0.3 s
-and cut to that, the phones before it then stretched into the silence by the fine path). The
-silent stretch around each side's pause (the pause with whatever silence adjoins it: "not
-speech" as synthesis._check_pauses counts it, the template with the recording's noise added)
-has no such split to get wrong, and the two hold the same closures; the coarse path only says
-which stretch. Where the recording has no silence at the coarse path's pause, its span is the
-measure, as before.
+A pause before a voiceless stop runs into the stop's closure, which looks the same, and the
+coarse path, pairing silence with silence at 20 ms, can give the recording's pause to the
+template's closure (the comma pause of "fiume, poi" measured 0.08 s for 0.29 s: the template
+pause was cut to that, and the fine path, its local rate bounded, stretched the phones before it
+into the silence, 105 ms late). There the pause's end is what the levels say: where the coarse
+path puts it inside a silent stretch of the recording (by more than a coarse frame), it goes to
+that stretch's end, the stop's release, less the closure the template has after its own pause
+(its silent stretch within the stop). Only there: measured as the whole silent stretch around
+every pause, the template's /m/ murmur counted as silence in 10 dB noise (the recording's not)
+and the lead-in of "Mia nonna..." was cut by 0.165 s, its /m/ missed.
 
 A pause the voice does not make at all (a speaker stopping for breath mid-sentence) has no
 template pause to stretch; the coarse path paired such pauses with stop closures rather than
@@ -47,13 +46,14 @@ MIN_KEPT = 0.04       # s of a template pause never cut
 
 #: dB over the recording's noise floor (per mel band, its 5th percentile), on average over the
 #: bands, that a frame must be to be sound rather than silence. The total level would not do:
-#: white noise fills the wide high bands, and at 20 dB SNR a vowel's end was within 6 dB of it.
+#: white noise fills the wide high bands, and at 20 dB SNR whole words of the template ("fiume")
+#: were within 6 dB of its floor.
 QUIET_DB = 6.0
 
 
 @dataclass(frozen=True)
 class Speech:
-    """Which frames of a recording hold sound (not silence), every `hop` s."""
+    """Which frames of a recording hold sound (`loud`; the others silence), every `hop` s."""
 
     loud: np.ndarray
     hop: float
@@ -64,7 +64,8 @@ class Speech:
         return cls((10 * np.log10(power / floor)).mean(axis=1) > QUIET_DB, hop)
 
     def silent_run(self, time: float) -> tuple[float, float] | None:
-        """The stretch (s) of frames not speech that holds `time`, or None if `time` is speech."""
+        """The silent stretch (s) that holds `time` (its end inf if it runs to the recording's
+        end), or None if `time` is sound."""
         n = len(self.loud)
         k = int(np.clip(round((time - WINDOW / 2) / self.hop), 0, n - 1))
         if self.loud[k]:
@@ -84,7 +85,7 @@ def fit_pauses(template: Template, coarse: Coarse, duration: float, silence: str
                ) -> tuple[Template, Callable[[float], float]]:
     """`template` with its pauses edited to the recording's `duration` s (see the module
     docstring), and the function from a time of the template as it was to the edited one.
-    `speech`: the template's (its noise as the recording's) and the recording's speech frames."""
+    `speech`: the template's sound frames (its noise made the recording's) and the recording's."""
     segs = template.segments
     edits: list[tuple[float, float]] = []     # (template time, seconds added there, or removed)
     for k, s in enumerate(segs):

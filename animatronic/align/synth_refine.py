@@ -18,9 +18,10 @@ Two identical phones in a row (Italian geminates: `s s`, `t t`) have no spectral
 between them; their joint span is split in the proportions the template gives them.
 
 Bilabials, which the lips must close for (docs/align.md, "The steps" 6): a /p b m/ never comes out
-shorter than BILABIAL_SHARE of its template duration at the global rate (bilabial_floors), and a
+shorter than BILABIAL_SHARE of its template duration at the global rate (bilabial_floors), a
 voiceless stop after a pause is released where the recording's speech starts (Envelope), not
-where the path left it in a silence no spectrum can divide.
+where the path left it in a silence no spectrum can divide, and a bilabial left loud throughout
+beside a quiet stretch goes onto it (closures_beside).
 """
 
 from __future__ import annotations

@@ -8,15 +8,17 @@ the text and knows exactly where each of its phones is. So (docs/align.md says w
 1. Festival speaks the text (synth_template): the template, with its phones and words.
 2. Both are framed every 5 ms into normalised log-mel spectra with deltas (synth_features).
 3. A coarse path (synth_path, 20 ms, unconstrained) says where the recording's speech and pauses
-   are: the template's pauses are made as long as the recording's (synth_pauses) and its frames
-   spaced so its speech lasts as long as the recording's (one global rate).
+   are: the template's pauses are made as long as the recording's (synth_pauses; a pause's end
+   before a voiceless stop where the recording's silence ends) and its frames spaced so its
+   speech lasts as long as the recording's (one global rate).
 4. The fine path (dynamic time warping, Sakoe-Chiba slope constraint P=2: locally at most 3:2
    faster or slower than the global rate, so it cannot slide across a stretch of similar
    syllables) carries each template boundary to the recording.
 5. The boundaries are refined on the recording's own spectra (synth_refine): phone models
    learnt from the recording as the path cut it, plus the template, and a Viterbi pass in
    which no bilabial is shorter than 2/3 of its template length at the global rate; a
-   voiceless stop after a pause is released where the recording's level says speech starts.
+   voiceless stop after a pause is released where the recording's level says speech starts,
+   and a bilabial loud throughout goes onto the quiet stretch (its closure) beside it.
 
 A text the recording does not say has no good path: the path's mean frame distance, relative to
 the mean distance between any two frames of the pair, is then far above what a match gives, and
@@ -97,8 +99,8 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
     speech = [s for s in template.segments if s.label != silence] or template.segments
     r0, r1 = P.speech_span(coarse, speech[0].start, speech[-1].end)
     pauses = [0.5 * (s.start + s.end) for s in template.segments[1:-1] if s.label == silence]
-    # each pause measured as the silent stretch holding it, in both (synth_pauses says why)
-    # (the template's noise is the recording's: one floor for both)
+    # where each side's silence is: a pause's end before a voiceless stop is taken from it
+    # (synth_pauses says why); the template's noise is the recording's, so one floor for both
     floor = np.percentile(target_power, 5, axis=0)
     speech_frames = (synth_pauses.Speech.of(noisy_template, F.effective_hop(F.HOP, template.rate), floor),
                      synth_pauses.Speech.of(target_power, target_hop, floor))
