@@ -323,8 +323,6 @@ def steps(cases: list[Case]) -> None:
         ("refinement without the bilabial floor",
          [(synth_refine, "bilabial_floors",
            lambda labels, *a, **k: np.full(len(labels), synth_refine.MIN_FRAMES))]),
-        ("refinement without moving a loud bilabial onto its closure",
-         [(synth_refine, "closures_beside", lambda edges, *a, **k: edges)]),
         ("pause ends before a voiceless stop from the coarse path alone",
          [(synth_pauses, "_end_in_silence", lambda end, *a, **k: end)]),
         ("no slope constraint (symmetric2 steps)", [(synth_path, "symmetricP2", dtw.symmetric2)]),

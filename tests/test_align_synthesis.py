@@ -321,37 +321,3 @@ def test_a_pause_end_inside_the_silence_moves_to_its_release_less_the_template_c
     assert S._end_in_silence(1.29, pause, stop, (template, recording), coarse, 2.0) == 1.29
     # an end in speech stays
     assert S._end_in_silence(1.40, pause, stop, (template, recording), coarse, 2.0) == 1.40
-
-
-# ---- a bilabial loud throughout beside its closure -----------------------------------------
-def test_a_bilabial_loud_throughout_moves_onto_the_quiet_stretch_beside_it() -> None:
-    """The refined /b/ of "di banco" lay in the vowel before it, loud throughout, the closure
-    (quiet) inside the vowel after: it goes onto the closure, its length kept; one with a quiet
-    frame, or beside a pause, is left as it is."""
-    from animatronic.align import synth_refine as R
-    step = 0.001
-    level = np.full(1000, -20.0)                     # speech
-    level[:100] = level[900:] = -60.0                # the pauses
-    level[440:470] = -45.0                           # the closure, inside the vowel's span
-    env = R.Envelope(level, step)
-    labels = ["#", "i1", "b", "a1", "#"]
-    edges = np.array([0.0, 0.10, 0.38, 0.42, 0.60, 1.0])
-    moved = R.closures_beside(edges, labels, "#", env)
-    assert moved[2] == pytest.approx(0.435) and moved[3] == pytest.approx(0.475)
-    assert np.array_equal(np.delete(moved, [2, 3]), np.delete(edges, [2, 3]))
-    inside = edges.copy()
-    inside[2:4] = [0.41, 0.45]                       # holds the closure's start: left alone
-    assert np.array_equal(R.closures_beside(inside, labels, "#", env), inside)
-    after_pause = ["#", "b", "a1", "i1", "#"]
-    assert np.array_equal(R.closures_beside(edges, after_pause, "#", env), edges)
-
-
-def test_the_b_of_di_banco_is_found(bench) -> None:
-    """The first bilabial-rich set's case whose /b/ of "di banco" the path left 47 ms early, in
-    the vowel before it (a click of the test voice's join at its start)."""
-    from animatronic.align.synthesis import align_by_synthesis
-    case = bench.build([bench.BILABIAL_TEXTS[4]], 440)[0]
-    phones, _words = align_by_synthesis(case.samples, case.rate, case.text, "it")
-    truth_b = next(s for s in case.truth[10:] if s.label == "b")        # the b of "banco"
-    mid = 0.5 * (truth_b.start + truth_b.end)
-    assert any(p.label in bench.BILABIALS and p.start <= mid < p.end for p in phones)

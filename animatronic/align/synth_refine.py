@@ -18,10 +18,9 @@ Two identical phones in a row (Italian geminates: `s s`, `t t`) have no spectral
 between them; their joint span is split in the proportions the template gives them.
 
 Bilabials, which the lips must close for (docs/align.md, "The steps" 6): a /p b m/ never comes out
-shorter than BILABIAL_SHARE of its template duration at the global rate (bilabial_floors), a
+shorter than BILABIAL_SHARE of its template duration at the global rate (bilabial_floors), and a
 voiceless stop after a pause is released where the recording's speech starts (Envelope), not
-where the path left it in a silence no spectrum can divide, and a bilabial left loud throughout
-beside a quiet stretch goes onto it (closures_beside).
+where the path left it in a silence no spectrum can divide.
 """
 
 from __future__ import annotations
@@ -160,19 +159,6 @@ class Envelope:
         floor, loud = np.percentile(level, [5, 95])
         self.speech = level > 0.5 * (floor + loud)
 
-    def index(self, time: float) -> int:
-        """The envelope value at or after `time`."""
-        return int(np.clip(np.ceil(time / self.step - 1e-9), 0, len(self.level)))
-
-    def longest_run(self, mask: np.ndarray, start: float, end: float) -> tuple[float, float] | None:
-        """The longest stretch (s) of `mask` (one value per envelope step) within `start`-`end`."""
-        lo, hi = self.index(start), self.index(end)
-        idx = np.nonzero(mask[lo:hi])[0]
-        if not len(idx):
-            return None
-        best = max(np.split(idx, np.nonzero(np.diff(idx) > 1)[0] + 1), key=len)
-        return (lo + best[0]) * self.step, (lo + best[-1] + 1) * self.step
-
     def speech_onset(self, near: float, earliest: float, latest: float) -> float:
         """Where the stretch of speech that holds `near` starts (no earlier than `earliest`), or
         if `near` is in silence, where the next speech starts (no later than `latest`); `near`
@@ -186,44 +172,6 @@ class Envelope:
             return k * self.step if k > lo else near
         ahead = np.nonzero(self.speech[k:hi + 1])[0]
         return (k + ahead[0]) * self.step if len(ahead) else near
-
-
-#: s of quiet a neighbour of a bilabial must hold for closures_beside to move it there: two
-#: voice periods at 100 Hz, more than a dip between them.
-MIN_QUIET = 0.010
-
-
-def closures_beside(edges: np.ndarray, labels: list[str], silence: str,
-                    envelope: "Envelope") -> np.ndarray:
-    """A bilabial (not beside a pause or another bilabial) that is loud throughout (speech, as
-    Envelope counts it) is moved, its length kept (or made as long as the stretch), onto a
-    quiet stretch of MIN_QUIET or longer in the phone beside it: the lips closed, no sound above
-    the voice bar, where the refined bilabial has none. The path left it beyond the
-    refinement's band, in the vowel beside its closure (the /b/ of "di banco", after a click of
-    the test voice's join, 47 ms early). Only loud throughout: a bilabial with any quiet frame
-    is left as refined (moved onto a quieter stretch beside it, in 10 dB noise two /m/ of the
-    tuned-on and bilabial-rich texts went into the weak /i/ next to them and were missed)."""
-    edges = edges.copy()
-    shortest = STATES * MIN_FRAMES * HOP
-    for k in range(1, len(labels) - 1):
-        if labels[k] not in BILABIALS or {labels[k - 1], labels[k + 1]} & (BILABIALS | {silence}):
-            continue
-        a, b = edges[k], edges[k + 1]
-        if not envelope.speech[envelope.index(a):envelope.index(b)].all():
-            continue
-        quiet = ~envelope.speech
-        # each neighbour's span, less the minimum it keeps
-        runs = [envelope.longest_run(quiet, lo, hi)
-                for lo, hi in ((edges[k - 1] + shortest, a), (b, edges[k + 2] - shortest))]
-        runs = [r for r in runs if r is not None and r[1] - r[0] >= MIN_QUIET]
-        if not runs:
-            continue
-        r0, r1 = max(runs, key=lambda r: r[1] - r[0])
-        length = max(b - a, r1 - r0)
-        start = np.clip(0.5 * (r0 + r1) - length / 2, edges[k - 1] + shortest,
-                        edges[k + 2] - shortest - length)
-        edges[k], edges[k + 1] = start, start + length
-    return edges
 
 
 def bilabial_floors(labels: list[str], template_edges: np.ndarray, rate: float,
@@ -259,6 +207,4 @@ def refine(edges: np.ndarray, labels: list[str], target: np.ndarray, target_hop:
     new = viterbi_edges(target, target_hop, edges, phone_types, mean, var, duration, floors)
     new = closures_after_pauses(new, labels, template_edges, target_hop / template_hop, silence,
                                 envelope)
-    if envelope is not None:
-        new = closures_beside(new, labels, silence, envelope)
     return split_geminates(new, labels, template_edges)

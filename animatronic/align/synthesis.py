@@ -17,8 +17,7 @@ the text and knows exactly where each of its phones is. So (docs/align.md says w
 5. The boundaries are refined on the recording's own spectra (synth_refine): phone models
    learnt from the recording as the path cut it, plus the template, and a Viterbi pass in
    which no bilabial is shorter than 2/3 of its template length at the global rate; a
-   voiceless stop after a pause is released where the recording's level says speech starts,
-   and a bilabial loud throughout goes onto the quiet stretch (its closure) beside it.
+   voiceless stop after a pause is released where the recording's level says speech starts.
 
 A text the recording does not say has no good path: the path's mean frame distance, relative to
 the mean distance between any two frames of the pair, is then far above what a match gives, and
