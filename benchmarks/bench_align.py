@@ -144,14 +144,17 @@ def references(root: Path | None = None) -> list[Reference]:
 def _units(segments: list[Segment]) -> list[Segment]:
     """Runs of silence merged into one; gaps are silence."""
     out: list[Segment] = []
-    for s in sorted(segments, key=lambda s: s.start):
-        label = SILENCE if s.label in (SILENCE, "h#", "brth", "sil") else s.label
-        if out and out[-1].end < s.start - 1e-6:
-            out.append(Segment(SILENCE, out[-1].end, s.start))
+
+    def add(label: str, start: float, end: float) -> None:
         if out and label == SILENCE and out[-1].label == SILENCE:
-            out[-1] = Segment(SILENCE, out[-1].start, s.end)
+            out[-1] = Segment(SILENCE, out[-1].start, end)
         else:
-            out.append(Segment(label, s.start, s.end))
+            out.append(Segment(label, start, end))
+
+    for s in sorted(segments, key=lambda s: s.start):
+        if out and out[-1].end < s.start - 1e-6:
+            add(SILENCE, out[-1].end, s.start)      # a gap: one silence with any beside it
+        add(SILENCE if s.label in (SILENCE, "h#", "brth", "sil") else s.label, s.start, s.end)
     return out
 
 

@@ -474,7 +474,9 @@ def test_long_audio_reports_progress(spoken, tmp_path, capsys):
                              "--lang", "en", capsys=capsys)
     assert code == 0
     lines = [ln for ln in err.splitlines() if ln.startswith("align: ")]
-    assert len(lines) >= 5 and lines[-1].endswith("100 %")
+    # a line as each of the aligner's two passes starts and ends (each pass in one call: fed in
+    # pieces, pocketsphinx aligns worse, sphinx._decode); windows, past 45 s, report each
+    assert [ln.rsplit(" ", 2)[-2] for ln in lines] == ["0", "50", "100"], lines
 
 
 @needs_festival

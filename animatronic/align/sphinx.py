@@ -131,20 +131,22 @@ def align_words(samples: np.ndarray, words: list[Word], name: str,
     return _read(alignment, keys, dec.n_frames(), name)
 
 
-#: Bytes of 16-bit audio fed per call when progress is reported (10 s): the decoder's result does
-#: not depend on how the audio is cut (it buffers frames), only the progress reports do.
-CHUNK = 2 * RATE * 10
-
-
 def _decode(dec, pcm: bytes, progress: Callable[[float], None] | None, base: float) -> None:
+    """One pass over the whole utterance, in one call: `progress(base)` as it starts,
+    `progress(base + 0.5)` when it is done.
+
+    Fed in pieces (to report progress as it goes), pocketsphinx places other phones: its
+    cepstral mean is the whole utterance's only when the utterance comes in one call (measured,
+    docs/performance.md: the MOCHA recording repeated ten times, 76.1 % of boundaries within
+    20 ms in one call, 72.3 % in 10 s pieces). Recordings long enough to want finer progress
+    are aligned a window at a time (english.align_windows), which reports each window."""
+    if progress is not None:
+        progress(base)
     dec.start_utt()
-    if progress is None:
-        dec.process_raw(pcm, full_utt=True)
-    else:
-        for i in range(0, len(pcm), CHUNK):
-            dec.process_raw(pcm[i:i + CHUNK], full_utt=False)
-            progress(base + 0.5 * min(1.0, (i + CHUNK) / max(len(pcm), 1)))
+    dec.process_raw(pcm, full_utt=True)
     dec.end_utt()
+    if progress is not None:
+        progress(base + 0.5)
 
 
 def _read(alignment, keys: list[tuple[str, int]], frames: int, name: str) -> Aligned:
