@@ -1,6 +1,6 @@
 """Alignment benchmark: phone boundaries of `animatronic align` against reference labels, and its speed.
 
-    python3 benchmarks/bench_align.py [--parts real,tts,words,robot,speed,mismatch] [--verbose]
+    python3 benchmarks/bench_align.py [--parts real,tts,words,words-long,words-it,robot,speed,mismatch] [--verbose]
 
 Parts:
 
@@ -22,10 +22,16 @@ Parts:
   known): its words as an ElevenLabs REST JSON (characters), a WebSocket message stream, a Whisper
   JSON and a CSV, each read by `align` (the phones spread over each word by the synthesiser's
   proportions): boundaries against Festival's own, and bilabials found. And the Haskins sample's
-  own word labels as a CSV, with and without its audio.
+  own word labels as a CSV, with and without its audio; with the audio also with every time
+  moved by up to JITTER seconds (a rough recogniser's word times).
+- `words-long`: the MOCHA recording repeated 2-20 times, its words (as the aligner places them)
+  as a CSV with the audio, beside the audio with its text.
+- `words-it`: Italian word files with their audio, made from bench_align_italian.py's held-out
+  cases (their words' times from the known phone times), beside the same audio with its text.
 - `speed`: `animatronic align REC.wav --text ...` from the command line (a new process: imports
   and model load included) on about 10 s of speech (the MOCHA recording repeated), seconds of
-  audio per second of wall clock; beside it, the baseline `python -c "import numpy"` start-up.
+  audio per second of wall clock, and `align WORDS.csv --audio REC.wav` on the same recording with
+  its words (as the aligner places them); beside it, the baseline `python -c "import numpy"` start-up.
 
 - `mismatch`: texts that are not what the recording says, by one word (benchmarks/
   bench_align_mismatch.py, English and Italian; not in the default run: it takes minutes).
@@ -138,14 +144,17 @@ def references(root: Path | None = None) -> list[Reference]:
 def _units(segments: list[Segment]) -> list[Segment]:
     """Runs of silence merged into one; gaps are silence."""
     out: list[Segment] = []
-    for s in sorted(segments, key=lambda s: s.start):
-        label = SILENCE if s.label in (SILENCE, "h#", "brth", "sil") else s.label
-        if out and out[-1].end < s.start - 1e-6:
-            out.append(Segment(SILENCE, out[-1].end, s.start))
+
+    def add(label: str, start: float, end: float) -> None:
         if out and label == SILENCE and out[-1].label == SILENCE:
-            out[-1] = Segment(SILENCE, out[-1].start, s.end)
+            out[-1] = Segment(SILENCE, out[-1].start, end)
         else:
-            out.append(Segment(label, s.start, s.end))
+            out.append(Segment(label, start, end))
+
+    for s in sorted(segments, key=lambda s: s.start):
+        if out and out[-1].end < s.start - 1e-6:
+            add(SILENCE, out[-1].end, s.start)      # a gap: one silence with any beside it
+        add(SILENCE if s.label in (SILENCE, "h#", "brth", "sil") else s.label, s.start, s.end)
     return out
 
 
@@ -350,6 +359,23 @@ def write_word_csv(path: Path, words) -> None:
         w.writerows([f"{s:.3f}", f"{e:.3f}", word] for s, e, word in words)
 
 
+#: How far (seconds, either way, uniformly) `jittered` moves each word time: a rough
+#: recogniser's error (Whisper's own word times, with no forced alignment behind them).
+JITTER = 0.3
+
+
+def jittered(words, spread: float, seed: int = 0):
+    """`words` with every start and end moved by up to `spread` seconds (a fixed seed), kept in
+    order and at least 30 ms long."""
+    import random
+    rng = random.Random(seed)
+    out = []
+    for s, e, w in words:
+        a = max(s + rng.uniform(-spread, spread), out[-1][1] if out else 0.0)
+        out.append((a, max(e + rng.uniform(-spread, spread), a + 0.03), w))
+    return out
+
+
 def part_words(verbose: bool) -> list[str]:
     from animatronic.align import align_word_file
     rows = ["| input | audio | boundaries | within 20 ms | within 40 ms | median | /p b m/ found |",
@@ -358,12 +384,17 @@ def part_words(verbose: bool) -> list[str]:
     wav, segments, words = _festival_words(WORDS_TEXT, tmp)
     cases = [(f"Festival utterance, {kind}", path, None, segments) for kind, path in word_files(words, tmp).items()]
     cases.append(("Festival utterance, CSV", tmp / "words.csv", wav, segments))
+    write_word_csv(tmp / "rough.csv", jittered(words, JITTER))
+    cases.append((f"Festival utterance, CSV, times ±{JITTER} s", tmp / "rough.csv", wav, segments))
     for ref in references():
         if ref.words:
             path = tmp / f"{ref.name.replace(' ', '_')}.csv"
             write_word_csv(path, ref.words)
+            rough = tmp / f"{ref.name.replace(' ', '_')}-rough.csv"
+            write_word_csv(rough, jittered(ref.words, JITTER))
             cases += [(f"{ref.name} word labels, CSV", path, None, ref.phones),
-                      (f"{ref.name} word labels, CSV", path, ref.audio, ref.phones)]
+                      (f"{ref.name} word labels, CSV", path, ref.audio, ref.phones),
+                      (f"{ref.name} word labels, CSV, times ±{JITTER} s", rough, ref.audio, ref.phones)]
     for name, path, audio, truth in cases:
         progress(f"{name} {'with' if audio else 'without'} audio")
         produced = align_word_file(path, "en", audio=audio).phones
@@ -374,6 +405,85 @@ def part_words(verbose: bool) -> list[str]:
             for label, t, got in r["errors"]:
                 if got is None or abs(got - t) > TOLERANCE:
                     progress(f"    {label:8s} {t:6.3f} " + ("missed" if got is None else f"{got:6.3f}"))
+    return rows
+
+
+def part_words_long(verbose: bool, times: tuple[int, ...] = (2, 5, 10, 20)) -> list[str]:
+    """The MOCHA recording repeated `times` times (sentences with the pauses between them), its
+    words as the aligner places them with the text written as a CSV: the word file with the
+    audio beside the audio with its text, against the repeated reference labels."""
+    import numpy as np
+    import soundfile
+
+    from animatronic.align import align_audio, align_word_file
+    refs = {r.name: r for r in references()}
+    if "mocha fsew0" not in refs:
+        return ["(no MOCHA recording: part words-long skipped)"]
+    ref = refs["mocha fsew0"]
+    x, rate = soundfile.read(ref.audio, dtype="float32")
+    length = len(x) / rate
+    tmp = Path(tempfile.mkdtemp(prefix="bench-align-words-long-"))
+    rows = ["| MOCHA fsew0_001 repeated | seconds | boundaries | audio + text within 20 ms | word file + audio within 20 ms |",
+            "|---|---|---|---|---|"]
+    for n in times:
+        progress(f"MOCHA x{n}")
+        wav = tmp / f"x{n}.wav"
+        soundfile.write(wav, np.tile(x, n), rate)
+        truth = [Segment(s.label, s.start + k * length, s.end + k * length) for k in range(n) for s in ref.phones]
+        by_text = align_audio(wav, " ".join([ref.text] * n), "en")
+        write_word_csv(tmp / f"x{n}.csv", by_text.words)
+        by_words = align_word_file(tmp / f"x{n}.csv", "en", audio=wav)
+        a, b = score(truth, by_text.phones), score(truth, by_words.phones)
+        rows.append(f"| {n} times | {n * length:.1f} | {a['n']} | {a['within20']:.1%} | {b['within20']:.1%} |")
+    return rows
+
+
+def part_words_italian(verbose: bool) -> list[str]:
+    """Italian word files with their audio: bench_align_italian's held-out and second bilabial
+    cases (another Festival voice than the template, pitch-shifted, warped, noisy), each word's
+    times those of its phones in the truth (the template's words over the same phones), written
+    as the text's own words; aligned with `align WORDS --audio` and, beside it, the audio with
+    its text."""
+    import numpy as np
+
+    import bench_align_italian as I
+    from animatronic.align import core
+    from animatronic.align.synth_template import synthesize_template
+    from animatronic.align.synthesis import align_by_synthesis
+    from animatronic.errors import TimingError
+    cases = I.build(I.HELD_OUT_TEXTS + I.BILABIAL_TEXTS_2, 500)
+    results: dict[str, list] = {"audio + text": [], "word file + audio": []}
+    for n, c in enumerate(cases):
+        progress(f"Italian word file {n + 1} of {len(cases)}")
+        template = synthesize_template(c.text, "it")
+        own = [k for k, s in enumerate(template.segments) if s.label != I.SILENCE]
+        truth = [s for s in c.truth if s.label != I.SILENCE]
+        at = {k: i for i, k in enumerate(own)}
+        written = c.text.split()
+        words = []
+        for i, (w, first, last) in enumerate(template.words):
+            inside = [at[k] for k in range(first, last + 1) if k in at]
+            words.append((truth[inside[0]].start, truth[inside[-1]].end,
+                          written[i] if len(written) == len(template.words) else w))
+        tmp = Path(tempfile.mkdtemp(prefix="bench-align-words-it-"))
+        write_word_csv(tmp / "words.csv", words)
+        for name, run in (("audio + text", lambda: align_by_synthesis(c.samples, c.rate, c.text, "it")[0]),
+                          ("word file + audio", lambda: core.align_words_samples(
+                              tmp / "words.csv", "it", c.samples, c.rate, "case").phones)):
+            try:
+                results[name].append(I.score(c.truth, run()))
+            except TimingError as e:
+                results[name].append(None)
+                if verbose:
+                    progress(f"    {name}: refused: {e}")
+    rows = ["| Italian input | cases | refused | boundaries | within 20 ms | within 40 ms | median | /p b m/ found |",
+            "|---|---|---|---|---|---|---|---|"]
+    for name, scored in results.items():
+        kept = [r for r in scored if r is not None]
+        e = np.concatenate([r["errors"] for r in kept])
+        rows.append(f"| {name} | {len(scored)} | {len(scored) - len(kept)} | {len(e)} | "
+                    f"{np.mean(e <= TOLERANCE):.1%} | {np.mean(e <= 0.040):.1%} | {np.median(e) * 1000:.0f} ms | "
+                    f"{sum(r['found'] for r in kept)} of {sum(r['bilabials'] for r in kept)} |")
     return rows
 
 
@@ -477,7 +587,7 @@ def part_robot(heads: list[str], verbose: bool) -> list[str]:
     import soundfile
 
     from animatronic.align import align_audio
-    from animatronic.commands.simrun import ENGLISH_TEXT
+    from animatronic.simrun import ENGLISH_TEXT
     from animatronic.engine.params import load_default_params
     from animatronic.shaping.achieved import achieved_motion, closure_report
     from animatronic.tracefile import read_trace_csv
@@ -551,10 +661,16 @@ def part_speed(repeat: int = 3) -> list[str]:
     subprocess.run(["ffmpeg", "-v", "error", "-y", "-i", str(wav), "-ar", "44100", str(mp3)], check=True)
     seconds = len(audio) / rate
     env = dict(os.environ, PYTHONPATH=str(ROOT))
+    # the words with their times, as a word timing file would give them (the aligner's own)
+    from animatronic.align import align_audio
+    words = tmp / "words.csv"
+    write_word_csv(words, align_audio(wav, text, "en").words)
     rows = [f"| input ({source}, {seconds:.1f} s) | `align` wall clock, best of {repeat} | real-time factor | "
             "baseline: `python -c 'import numpy'` |", "|---|---|---|---|"]
-    for name, path in ((f"WAV {rate} Hz", wav), ("MP3 44.1 kHz", mp3)):
-        cmd = [sys.executable, "-m", "animatronic", "align", str(path), "--text", text, "--lang", "en",
+    text_args = ["--text", text]
+    for name, path, args in ((f"WAV {rate} Hz", wav, text_args), ("MP3 44.1 kHz", mp3, text_args),
+                             (f"word CSV + WAV {rate} Hz", words, ["--audio", str(wav)])):
+        cmd = [sys.executable, "-m", "animatronic", "align", str(path), *args, "--lang", "en",
                "-o", str(tmp / "o.csv")]
         walls, bases = [], []
         for _ in range(repeat):
@@ -574,7 +690,7 @@ def part_speed(repeat: int = 3) -> list[str]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--parts", default="real,words,robot,speed")
-    ap.add_argument("--heads", default="dynamixel,maestro,ssc32")
+    ap.add_argument("--heads", default="dynamixel,maestro,ssc32,feetech,pca9685")
     ap.add_argument("--verbose", action="store_true")
     args = ap.parse_args()
     parts = args.parts.split(",")
@@ -585,6 +701,10 @@ def main() -> int:
             print("\n".join(part_real(args.verbose)) + "\n")
     if "words" in parts:
         print("\n".join(part_words(args.verbose)) + "\n")
+    if "words-long" in parts:
+        print("\n".join(part_words_long(args.verbose)) + "\n")
+    if "words-it" in parts:
+        print("\n".join(part_words_italian(args.verbose)) + "\n")
     if "tts" in parts:
         print("\n".join(part_tts(args.verbose)) + "\n")
     if "robot" in parts:

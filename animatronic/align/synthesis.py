@@ -8,8 +8,9 @@ the text and knows exactly where each of its phones is. So (docs/align.md says w
 1. Festival speaks the text (synth_template): the template, with its phones and words.
 2. Both are framed every 5 ms into normalised log-mel spectra with deltas (synth_features).
 3. A coarse path (synth_path, 20 ms, unconstrained) says where the recording's speech and pauses
-   are: the template's pauses are made as long as the recording's (synth_pauses) and its frames
-   spaced so its speech lasts as long as the recording's (one global rate).
+   are: the template's pauses are made as long as the recording's (synth_pauses; a pause's end
+   before a voiceless stop where the recording's silence ends) and its frames spaced so its
+   speech lasts as long as the recording's (one global rate).
 4. The fine path (dynamic time warping, Sakoe-Chiba slope constraint P=2: locally at most 3:2
    faster or slower than the global rate, so it cannot slide across a stretch of similar
    syllables) carries each template boundary to the recording.
@@ -92,12 +93,17 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
         target_power = F.mel_power(samples, rate, top)
     # The coarse pass pairs pauses with pauses: the template's digital silence made as noisy as
     # the recording's (the fine pass, measured, does better on the spectra as they are).
-    coarse = P.coarse_path(F.with_noise_of(F.mel_power(template.samples, template.rate, top), target_power),
-                           F.effective_hop(F.HOP, template.rate), target_power, target_hop)
+    noisy_template = F.with_noise_of(F.mel_power(template.samples, template.rate, top), target_power)
+    coarse = P.coarse_path(noisy_template, F.effective_hop(F.HOP, template.rate), target_power, target_hop)
     speech = [s for s in template.segments if s.label != silence] or template.segments
     r0, r1 = P.speech_span(coarse, speech[0].start, speech[-1].end)
     pauses = [0.5 * (s.start + s.end) for s in template.segments[1:-1] if s.label == silence]
-    template, moved = synth_pauses.fit_pauses(template, coarse, duration, silence)
+    # where each side's silence is: a pause's end before a voiceless stop is taken from it
+    # (synth_pauses says why); the template's noise is the recording's, so one floor for both
+    floor = np.percentile(target_power, 5, axis=0)
+    speech_frames = (synth_pauses.Speech.of(noisy_template, F.effective_hop(F.HOP, template.rate), floor),
+                     synth_pauses.Speech.of(target_power, target_hop, floor))
+    template, moved = synth_pauses.fit_pauses(template, coarse, duration, silence, speech_frames)
     speech = [s for s in template.segments if s.label != silence] or template.segments
     template_speech = speech[-1].end - speech[0].start
     template_hop = F.effective_hop(F.HOP * P.global_rate(template_speech, r1 - r0), template.rate)
