@@ -146,6 +146,28 @@ def wrong_texts(text: str, near: tuple[int, str] | None, rng: random.Random) -> 
     return out
 
 
+#: Short words added at a text's edge (the hardest added word: the aligner can squeeze it in).
+SHORT = "the a and so oh it now too then".split()
+EDGE_KINDS = ("first deleted", "last deleted", "short word added first", "short word added last")
+
+
+def edge_texts(text: str, rng: random.Random) -> list[tuple[str, str, str]]:
+    """The text with its first word left out, its last left out, and a short word added before
+    its first and after its last, each as (kind, text, the word changed)."""
+    words = text.rstrip(".").split()
+    end = text[len(text.rstrip(".")):]
+    out = []
+    if len(words) > 2:
+        out.append(("first deleted", " ".join([words[1][0].upper() + words[1][1:]] + words[2:]) + end, words[0]))
+        out.append(("last deleted", " ".join(words[:-1]) + end, words[-1]))
+    first = rng.choice(SHORT)
+    out.append(("short word added first", " ".join([first.capitalize(), words[0][0].lower() + words[0][1:]]
+                                                   + words[1:]) + end, first))
+    last = rng.choice(SHORT)
+    out.append(("short word added last", " ".join(words + [last]) + end, last))
+    return out
+
+
 def english_cases(quick: bool) -> list[Case]:
     tmp = Path(tempfile.mkdtemp(prefix="bench-mismatch-"))
     rng = random.Random(1)
@@ -154,14 +176,21 @@ def english_cases(quick: bool) -> list[Case]:
                             ("substitution", "This was hard for us.", "hard"),
                             ("near-homophone", "This is easy for us.", "is"),
                             ("deletion", "This easy for us.", "was"),
-                            ("insertion", "This was very easy for us.", "very")],
+                            ("insertion", "This was very easy for us.", "very"),
+                            ("first deleted", "Was easy for us.", "this"),
+                            ("last deleted", "This was easy for.", "us"),
+                            ("short word added first", "So this was easy for us.", "so"),
+                            ("short word added last", "This was easy for us too.", "too")],
             "xrmb jw11": [("substitution", None, "ma"), ("deletion", None, "sa"),
-                          ("insertion", None, "sa")]}
+                          ("insertion", None, "sa"), ("short word added first", "the", "the"),
+                          ("short word added last", "too", "too")]}
     for ref in bench_align.references():
         x = _read16k(ref.audio)
         if ref.name in real:
             wrong = []
             for kind, text, word in real[ref.name]:
+                if kind.startswith("short word"):
+                    text = f"{word} {ref.text}" if kind.endswith("first") else f"{ref.text} {word}"
                 if text is None:            # the /sa/ series: one syllable changed, dropped, added
                     n = ref.text.split()
                     text = " ".join(n[:4] + ["ma"] + n[5:] if kind == "substitution" else
@@ -169,7 +198,7 @@ def english_cases(quick: bool) -> list[Case]:
                 wrong.append((kind, text, word))
         else:
             near = next((n for t, n in SENTENCES if t.lower() == ref.text.lower()), None)
-            wrong = wrong_texts(ref.text, near, rng)
+            wrong = wrong_texts(ref.text, near, rng) + edge_texts(ref.text, rng)
         conditions = [("", x), (", 20 dB SNR", with_noise(x, 20, 1))]
         if shutil.which("sox") and not quick:
             conditions += [(", tempo 0.8", sox(x, tmp, "tempo", "-s", "0.8")),
@@ -181,7 +210,7 @@ def english_cases(quick: bool) -> list[Case]:
         (list(ESPEAK_VOICES[:2] if quick else ESPEAK_VOICES) if shutil.which("espeak-ng") else [])
     for k, (text, near) in enumerate(sentences):
         group = "tuning" if SENTENCES.index((text, near)) < TUNING else "held out"
-        wrong = wrong_texts(text, near, rng)
+        wrong = wrong_texts(text, near, rng) + edge_texts(text, rng)
         for voice in voices:
             if voice.startswith("festival"):
                 x = festival(text, tmp)
@@ -205,6 +234,11 @@ class Result:
     llrs: list[tuple[str, int, float, float]]   # (word, frames, ratio, forced score) per frame, every word placed
     named: list[str]               # the words the word check names
     older: bool = False            # refused by the older checks alone (no path, or english.py's floors)
+    edges: list = field(default_factory=list)   # confidence.Edge of the first and last word
+    poor_fit: bool = False         # the model fits the voice badly (the second opinion decides)
+    second: bool | None = None     # the second opinion, when asked
+    before: bool = False           # refused without the edge rules (unsaid_edges)
+    case: str = ""                 # the recording's name
 
 
 _PRONOUNCED: dict[str, list] = {}
@@ -223,7 +257,7 @@ def measure_english(x: np.ndarray, text: str, min_llr: float | None = None) -> R
     try:
         aligned = english.align_windows(x, words, "case", dec)
     except TimingError:
-        return Result("no path", [], [], True)
+        return Result("no path", [], [], True, before=True)
     scores = confidence.word_llr(dec, x, aligned.words)
     llrs = []
     for w, s in zip(aligned.words, scores):
@@ -233,6 +267,11 @@ def measure_english(x: np.ndarray, text: str, min_llr: float | None = None) -> R
     # voice the model fits badly, the synthesis path's second opinion)
     named = [words[aligned.words[k][2]].name
              for k, _ in confidence.unsaid_words(dec, x, aligned.words, min_llr=min_llr)]
+    edges = confidence.edge_evidence(dec, x, aligned, words)
+    named_before = list(named)
+    at_edges = confidence.unsaid_edges(edges)
+    named += [words[aligned.words[e.k][2]].name for e, _ in at_edges]
+    level = any(rule in confidence.LEVEL_RULES for _, rule in at_edges)
     second: list[bool] = []
 
     def matches() -> bool:
@@ -240,13 +279,17 @@ def measure_english(x: np.ndarray, text: str, min_llr: float | None = None) -> R
             second.append(english.matches_by_synthesis(x, words))
         return second[0]
 
-    if named and confidence.fits_badly(aligned.words) and matches():
+    poor = confidence.fits_badly(aligned.words)
+    if named and poor and not level and matches():
         named = []
+    if named_before and poor and matches():
+        named_before = []
     # the older checks as align makes them (english.py): the score floors, with the synthesis
     # path's second opinion when the low scores do not stand out from the recording's own
     refusal, singled_out = english.score_check(aligned, words, "case", x)
     floors = refusal is not None and (singled_out or not matches())
-    return Result("words" if named else "floors" if floors else None, llrs, named, floors)
+    return Result("words" if named else "floors" if floors else None, llrs, named, floors, edges, poor,
+                  second[0] if second else None, bool(named_before) or floors)
 
 
 def judged_min(r: Result) -> float:
@@ -255,26 +298,31 @@ def judged_min(r: Result) -> float:
     return min(vals) if vals else float("inf")
 
 
-def part_english(quick: bool, verbose: bool) -> list[str]:
+def part_english(quick: bool, verbose: bool, kinds: set[str] | None = None) -> list[str]:
     from animatronic.align.confidence import MIN_LLR
     cases = english_cases(quick)
     right: dict[str, list[Result]] = {}
     wrong: dict[tuple[str, str], list[tuple[Result, str]]] = {}
     for c in cases:
         progress(f"{c.name}")
+        if kinds is not None:
+            c.wrong = [w for w in c.wrong if w[0] in kinds]
         r = measure_english(c.samples, c.text)
+        r.case = c.name
         right.setdefault(c.group, []).append(r)
         if verbose:
-            progress(f"    right: min {judged_min(r):6.1f} " + " ".join(f"{w}:{s:.0f}" for w, n, s, _ in r.llrs))
+            progress(f"    right: min {judged_min(r):6.1f} " + " ".join(f"{w}:{s:.0f}" for w, n, s, _ in r.llrs)
+                     + " " + _edges_text(r))
         for kind, text, word in c.wrong:
             rw = measure_english(c.samples, text)
+            rw.case = c.name
             wrong.setdefault((c.group, kind), []).append((rw, word))
             if verbose:
                 progress(f"    {kind:14s} {text!r}: {rw.refused or 'TAKEN'} min {judged_min(rw):6.1f} "
-                         f"named {rw.named}")
+                         f"named {rw.named} " + _edges_text(rw))
     rows = [f"Right texts (the bound: {MIN_LLR:g} per frame, words of {_min_frames()} frames or more):", "",
-            "| recordings | cases | words judged | lowest word ratio | 1st percentile | refused by the older checks | by the word check | by any |",
-            "|---|---|---|---|---|---|---|---|"]
+            "| recordings | cases | words judged | lowest word ratio | 1st percentile | refused by the older checks | by the word check | by any, without the edge rules | by any |",
+            "|---|---|---|---|---|---|---|---|---|"]
     for group in ("tuning", "held out", "real"):
         rs = right.get(group, [])
         if not rs:
@@ -282,12 +330,12 @@ def part_english(quick: bool, verbose: bool) -> list[str]:
         judged = [s for r in rs for _, n, s, _ in r.llrs if n >= _min_frames()]
         rows.append(f"| {_group_name(group)} | {len(rs)} | {len(judged)} | "
                     f"{min(judged):.1f} | {np.percentile(judged, 1):.1f} | {sum(r.older for r in rs)} | "
-                    f"{sum(bool(r.named) for r in rs)} | {sum(r.refused is not None for r in rs)} |")
+                    f"{sum(bool(r.named) for r in rs)} | {sum(r.before for r in rs)} | {sum(r.refused is not None for r in rs)} |")
     rows += ["", "Wrong texts:", "",
-             "| recordings | change | cases | refused by the older checks | by the word check | ... naming the changed word | by any | lowest word ratio, median |",
-             "|---|---|---|---|---|---|---|---|"]
+             "| recordings | change | cases | refused by the older checks | by the word check | ... naming the changed word | by any, without the edge rules | by any | lowest word ratio, median |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for group in ("tuning", "held out", "real"):
-        for kind in ("substitution", "near-homophone", "deletion", "insertion"):
+        for kind in ("substitution", "near-homophone", "deletion", "insertion") + EDGE_KINDS:
             rs = wrong.get((group, kind), [])
             if not rs:
                 continue
@@ -295,10 +343,45 @@ def part_english(quick: bool, verbose: bool) -> list[str]:
             by_words = sum(bool(r.named) for r, _ in rs)
             naming = sum(any(n.lower() == w.lower() for n in r.named) for r, w in rs)
             anyc = sum(r.refused is not None for r, _ in rs)
+            before = sum(r.before for r, _ in rs)
             mins = [judged_min(r) for r, _ in rs if r.llrs]
             rows.append(f"| {_group_name(group)} | {kind} | {len(rs)} | {older} ({older / len(rs):.0%}) | "
-                        f"{by_words} ({by_words / len(rs):.0%}) | {naming} | {anyc} ({anyc / len(rs):.0%}) | "
+                        f"{by_words} ({by_words / len(rs):.0%}) | {naming} | {before} ({before / len(rs):.0%}) | {anyc} ({anyc / len(rs):.0%}) | "
                         f"{statistics.median(mins) if mins else float('nan'):.1f} |")
+    if DUMP:
+        import dataclasses
+        import json
+        dump = {"right": [[g, dataclasses.asdict(r)] for g, rs in right.items() for r in rs],
+                "wrong": [[g, k, w, dataclasses.asdict(r)] for (g, k), v in wrong.items() for r, w in v]}
+        Path(DUMP).write_text(json.dumps(dump, default=float))
+    return rows + edge_rows(right, wrong)
+
+
+DUMP: str | None = None
+
+
+def _edges_text(r: Result) -> str:
+    return " ".join(f"[{e.side}{' squeezed' if e.squeezed else ''} {e.llr:.0f} phone {e.phone_llr:.0f}/{e.phone_frames}f"
+                    f" exp {e.phone_expected:.0f}f loud {e.loud_run}]"
+                    for e in r.edges) + (" poor-fit" if r.poor_fit else "") + (f" second={r.second}" if r.second is not None else "")
+
+
+def edge_rows(right: dict, wrong: dict) -> list[str]:
+    """Each edge rule alone (before any second opinion): right texts it refuses and the edge
+    changes it catches."""
+    from animatronic.align.confidence import edge_rule
+    rules = ("squeezed word", "squeezed phone", "loud", "stretched")
+    rows = ["", "Edge rules, each alone (before the second opinion):", "",
+            "| rule | right texts refused (tuning / held out / real) | " + " | ".join(EDGE_KINDS) + " |",
+            "|---|---|" + "---|" * len(EDGE_KINDS)]
+    for rule in rules:
+        def hit(r: Result) -> bool:
+            return any(edge_rule(e) == rule for e in r.edges)
+        cells = [" / ".join(str(sum(hit(r) for r in right.get(g, []))) for g in ("tuning", "held out", "real"))]
+        for kind in EDGE_KINDS:
+            rs = [r for (g, k), v in wrong.items() if k == kind for r, _ in v]
+            cells.append(f"{sum(hit(r) for r in rs)} of {len(rs)}")
+        rows.append(f"| {rule} | " + " | ".join(cells) + " |")
     return rows
 
 
@@ -317,13 +400,18 @@ def main() -> int:
     ap.add_argument("--lang", default="en,it")
     ap.add_argument("--quick", action="store_true", help="a few voices and sentences (development)")
     ap.add_argument("--verbose", action="store_true")
+    ap.add_argument("--edges", action="store_true", help="only the right texts and the edge changes")
+    ap.add_argument("--dump", help="write every case's measures to this JSON file")
     args = ap.parse_args()
+    global DUMP
+    DUMP = args.dump
     langs = args.lang.split(",")
     if "en" in langs:
-        print("\n".join(part_english(args.quick, args.verbose)) + "\n")
+        print("\n".join(part_english(args.quick, args.verbose, set(EDGE_KINDS) if args.edges else None)) + "\n")
     if "it" in langs:
         import bench_align_mismatch_it
-        print("\n".join(bench_align_mismatch_it.part_italian(args.quick, args.verbose)) + "\n")
+        bench_align_mismatch_it.DUMP = args.dump and args.dump.replace(".json", "-it.json")
+        print("\n".join(bench_align_mismatch_it.part_italian(args.quick, args.verbose, edges_only=args.edges)) + "\n")
     return 0
 
 

@@ -10,6 +10,7 @@ is recorded with the bound lifted, so the distribution is seen whole.
 
 from __future__ import annotations
 
+import dataclasses
 import random
 import statistics
 import sys
@@ -62,6 +63,28 @@ def wrong_texts(text: str, rng: random.Random) -> list[tuple[str, str, str]]:
     return out
 
 
+#: Short words added at a text's edge ("Ciao," before it; after it, a word the sentence could end on).
+SHORT_FIRST = ("Ciao,", "Sì,", "Allora", "E")
+SHORT_LAST = ("poi", "qui", "già", "no")
+EDGE_KINDS = ("first deleted", "last deleted", "short word added first", "short word added last")
+
+
+def edge_texts(text: str, rng: random.Random) -> list[tuple[str, str, str]]:
+    """The text with its first word left out, its last left out, a short word added before its
+    first and after its last: (kind, text, the word changed)."""
+    words = text.split()
+    last = words[-1]
+    punct = last[len(last.rstrip(",.?!")):]
+    second = words[1]
+    first_word = rng.choice(SHORT_FIRST)
+    last_word = rng.choice(SHORT_LAST)
+    return [("first deleted", " ".join([second[0].upper() + second[1:]] + words[2:]), words[0].strip(",.?!")),
+            ("last deleted", " ".join(words[:-2] + [words[-2].rstrip(",.?!") + punct]), last.strip(",.?!")),
+            ("short word added first", " ".join([first_word, words[0][0].lower() + words[0][1:]] + words[1:]),
+             first_word.strip(",")),
+            ("short word added last", " ".join(words[:-1] + [last.rstrip(",.?!"), last_word + punct]), last_word)]
+
+
 def measure(case, text: str) -> tuple[str | None, list[float | None], list[str], bool]:
     """(which refusal fired or None, every word's score, the words the word check names, whether
     the older checks alone refuse). The older checks are recorded, not let to stop the run, so
@@ -73,8 +96,17 @@ def measure(case, text: str) -> tuple[str | None, list[float | None], list[str],
     paused: list[bool] = []
     real_scores, real_fine, real_pauses = synth_confidence.word_scores, synth_path.fine_path, synthesis._check_pauses
 
-    def scores(*args):
-        seen.append(real_scores(*args))
+    seen_args: list[tuple] = []
+    evidence: list[list] = []
+    real_edges = synth_confidence.edge_evidence
+
+    def edge_evidence(*args):
+        evidence.append(real_edges(*args))
+        return evidence[-1]
+
+    def scores(*args, **kw):
+        seen.append(real_scores(*args, **kw))
+        seen_args.append(args)
         return seen[-1]
 
     def fine(*args):
@@ -92,6 +124,8 @@ def measure(case, text: str) -> tuple[str | None, list[float | None], list[str],
     words: list[str] = []
     older = False
     with mock.patch.object(synth_confidence, "word_scores", scores), \
+            mock.patch.object(synth_confidence, "edge_evidence", edge_evidence), \
+            mock.patch.object(synth_confidence, "unsaid_edges", lambda ev, **kw: []), \
             mock.patch.object(synth_confidence, "MAX_RATIO", np.inf), \
             mock.patch.object(synth_path, "fine_path", fine), \
             mock.patch.object(synthesis, "_check_pauses", pauses), \
@@ -103,13 +137,25 @@ def measure(case, text: str) -> tuple[str | None, list[float | None], list[str],
             older = True          # the rate limits, or no path at all
     older = older or bool(paused) or (bool(gains) and gains[-1] < min_gain)
     if not seen:
-        return ("other checks", [], [], older)
-    named = [words[k] for k in synth_confidence.unsaid(seen[-1])] if len(words) == len(seen[-1]) else []
+        return ("other checks", [], [], older, [], older, [])
+    a = seen_args[-1]
+    durations = synth_confidence.duration_ratios(a[1], a[3], a[5], a[6], a[7])
+    ok = len(words) == len(seen[-1])
+    named_before = [words[k] for k in synth_confidence.unsaid(seen[-1])] if ok else []
+    edges = [dataclasses.asdict(e) for e in evidence[-1]] if evidence else []
+    at_edges = synth_confidence.unsaid_edges(evidence[-1]) if evidence else []
+    named = sorted(set(named_before) | {words[e.k] for e, _ in at_edges}) if ok else []
     refused = "words" if named else "other checks" if older else None
-    return (refused, seen[-1], named, older)
+    return (refused, seen[-1], named, older, durations, bool(named_before) or older, edges)
 
 
-def part_italian(quick: bool, verbose: bool) -> list[str]:
+def _edges_text(r) -> str:
+    return " ".join(f"[{e['side']} {e['duration_ratio']:.2f} loud {e['loud_share']:.2f} beyond {e['loud_run']:.3f} "
+                    f"ratio {e['ratio']:.2f} level {e['level']:.2f}]"
+                    for e in r[6])
+
+
+def part_italian(quick: bool, verbose: bool, edges_only: bool = False) -> list[str]:
     from animatronic.align.synth_confidence import MAX_RATIO
     rng = random.Random(2)
     sets = [("tuning", I.TUNE_TEXTS[:3] if quick else I.TUNE_TEXTS, 100),
@@ -119,7 +165,9 @@ def part_italian(quick: bool, verbose: bool) -> list[str]:
     wrong: dict[tuple[str, str], list] = {}
     for group, texts, seed0 in sets:
         for i, text in enumerate(texts):
-            bad = wrong_texts(text, rng)
+            bad = wrong_texts(text, rng) + edge_texts(text, rng)
+            if edges_only:
+                bad = [b for b in bad if b[0] in EDGE_KINDS]
             for k, snr in enumerate(snrs):
                 seed = seed0 + 10 * i + k
                 cents = (1 if k % 2 == 0 else -1) * float(np.random.default_rng(seed).uniform(200, 400))
@@ -128,16 +176,18 @@ def part_italian(quick: bool, verbose: bool) -> list[str]:
                 r = measure(case, text)
                 right.setdefault((group, snr), []).append(r)
                 if verbose:
-                    progress("    right: " + " ".join(f"{s:.2f}" if s else "-" for s in r[1]))
+                    progress("    right: " + " ".join(f"{s:.2f}" if s else "-" for s in r[1])
+                             + " durations " + " ".join(f"{d:.2f}" for d in r[4]) + " " + _edges_text(r))
                 for kind, t, w in bad:
                     rw = measure(case, t)
                     wrong.setdefault((group, snr, kind), []).append((rw, w))
                     if verbose:
                         progress(f"    {kind:14s} {t!r}: {rw[0] or 'TAKEN'} max "
-                                 f"{max([s for s in rw[1] if s] or [0]):.2f} named {rw[2]}")
+                                 f"{max([s for s in rw[1] if s] or [0]):.2f} named {rw[2]} durations "
+                                 + " ".join(f"{d:.2f}" for d in rw[4]) + " " + _edges_text(rw))
     rows = [f"Right texts (the bound: forced over free distance {MAX_RATIO:g}):", "",
-            "| texts | SNR | cases | words judged | highest word ratio | 99th percentile | refused by the older checks | by the word check | by any |",
-            "|---|---|---|---|---|---|---|---|---|"]
+            "| texts | SNR | cases | words judged | highest word ratio | 99th percentile | refused by the older checks | by the word check | by any, before the edge rules | by any | shortest edge word (of its template length) |",
+            "|---|---|---|---|---|---|---|---|---|---|---|"]
     for group, snr in sorted(right, key=lambda k: (k[0] != "tuning", -k[1])):
         rs = right[(group, snr)]
         judged = [s for r in rs for s in r[1] if s is not None]
@@ -145,11 +195,12 @@ def part_italian(quick: bool, verbose: bool) -> list[str]:
             continue
         rows.append(f"| {group} | {snr:g} dB | {len(rs)} | {len(judged)} | {max(judged):.2f} | "
                     f"{np.percentile(judged, 99):.2f} | {sum(r[3] for r in rs)} | {sum(r[0] == 'words' for r in rs)} | "
-                    f"{sum(r[0] is not None for r in rs)} |")
-    rows += ["", "| texts | SNR | change | cases | refused by the older checks | by the word check | ... naming the changed word | by any | highest word ratio, median |",
-             "|---|---|---|---|---|---|---|---|---|"]
+                    f"{sum(r[5] for r in rs)} | {sum(r[0] is not None for r in rs)} | "
+                    f"{min([min(r[4][0], r[4][-1]) for r in rs if r[4]] or [np.nan]):.2f} |")
+    rows += ["", "| texts | SNR | change | cases | refused by the older checks | by the word check | ... naming the changed word | by any, before the edge rules | by any | highest word ratio, median |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for group, snr in sorted(right, key=lambda k: (k[0] != "tuning", -k[1])):
-        for kind in ("substitution", "near-homophone", "deletion", "insertion"):
+        for kind in ("substitution", "near-homophone", "deletion", "insertion") + EDGE_KINDS:
             rs = wrong.get((group, snr, kind), [])
             if not rs:
                 continue
@@ -158,8 +209,9 @@ def part_italian(quick: bool, verbose: bool) -> list[str]:
             anyc = sum(r[0] is not None for r, _ in rs)
             tops = [max([s for s in r[1] if s is not None] or [np.nan]) for r, _ in rs if r[1]]
             older = sum(r[3] for r, _ in rs)
+            before = sum(r[5] for r, _ in rs)
             rows.append(f"| {group} | {snr:g} dB | {kind} | {len(rs)} | {older} ({older / len(rs):.0%}) | "
-                        f"{by_words} ({by_words / len(rs):.0%}) | {naming} | "
+                        f"{by_words} ({by_words / len(rs):.0%}) | {naming} | {before} ({before / len(rs):.0%}) | "
                         f"{anyc} ({anyc / len(rs):.0%}) | {statistics.median(tops) if tops else float('nan'):.2f} |")
     # the bound swept: right texts refused and texts one word off refused, by the word check alone
     from animatronic.align.synth_confidence import unsaid
@@ -170,13 +222,36 @@ def part_italian(quick: bool, verbose: bool) -> list[str]:
                  f"{sum(len(rs) for rs in right.values())}"]
         for kind in ("substitution", "deletion", "insertion"):
             rs = [r for key, v in wrong.items() if key[2] == kind for r, _ in v]
+            if not rs:
+                cells.append("–")
+                continue
             cells.append(f"{sum(bool(unsaid(r[1], bound)) for r in rs)} of {len(rs)}")
         rows.append(f"| {bound:g} | " + " | ".join(cells) + " |")
+    # each edge rule alone: right texts it refuses and the edge changes it catches
+    from animatronic.align.synth_confidence import Edge, edge_rule
+    rows += ["", "| edge rule, alone | right texts refused by it | " + " | ".join(EDGE_KINDS) + " |",
+             "|---|---|" + "---|" * len(EDGE_KINDS)]
+    for rule in ("ratio", "silent", "squeezed", "loud"):
+        def hit(r) -> bool:
+            return any(edge_rule(Edge(**e)) == rule for e in r[6])
+        cells = [f"{sum(hit(r) for rs in right.values() for r in rs)} of {sum(len(rs) for rs in right.values())}"]
+        for kind in EDGE_KINDS:
+            rs = [r for key, v in wrong.items() if key[2] == kind for r, _ in v]
+            cells.append(f"{sum(hit(r) for r in rs)} of {len(rs)}")
+        rows.append(f"| {rule} | " + " | ".join(cells) + " |")
+    if DUMP:
+        import json
+        Path(DUMP).write_text(json.dumps({"right": [[list(k), r] for k, rs in right.items() for r in rs],
+                                          "wrong": [[list(k), w, r] for k, v in wrong.items() for r, w in v]},
+                                         default=float))
     return rows
 
 
+DUMP: str | None = None
 SWEEP = (1.55, 1.7, 1.9, 2.0, 2.2, 2.3, 2.5)
 
 
 if __name__ == "__main__":
-    print("\n".join(part_italian("--quick" in sys.argv, "--verbose" in sys.argv)))
+    if "--dump" in sys.argv:
+        DUMP = sys.argv[sys.argv.index("--dump") + 1]
+    print("\n".join(part_italian("--quick" in sys.argv, "--verbose" in sys.argv, "--edges" in sys.argv)))

@@ -26,6 +26,7 @@ does not say", which also has the distributions the bounds were chosen from).
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -135,19 +136,176 @@ def fits_badly(placed: Sequence[Placed]) -> bool:
     return bool(scored) and float(np.median(scored)) < POOR_FIT
 
 
+#: Frames a phone lasts at the least: the model's phones are three HMM states with no skip, each
+#: holding at least one 10 ms frame. A word of the text that the audio does not say, at the
+#: text's edge, is squeezed to this: the aligner puts it where it costs least, in the pause or
+#: in a sliver of its neighbour.
+MIN_PHONE_FRAMES = 3
+#: The edge rules' bounds, set on the tuning set's right texts (docs/performance.md, "A text the
+#: recording does not say", the edge rows):
+#: - a word of the text that the audio does not say, at its edge: the text's first or last
+#:   word squeezed to the minimum (every phone MIN_PHONE_FRAMES long) with a ratio below
+#:   SQUEEZED_MIN_LLR; or its outer phone held to the minimum where the front end expects
+#:   FAR_LONGER times as long (a last phone, lengthened before the pause) with a ratio below
+#:   SQUEEZED_PHONE_MIN_LLR;
+#: - speech the text leaves out at its edge, too short for the pause checks (english.py's
+#:   SPEECH_IN_PAUSE): a loud run (audio.loud) of EDGE_LOUD_FRAMES or more in the pause,
+#:   touching the edge word; or the outer phone STRETCHED times as long as the front end
+#:   expects (and MIN_STRETCHED_FRAMES or more) with a ratio below STRETCHED_MIN_LLR: it has
+#:   taken the left-out word's audio.
+SQUEEZED_MIN_LLR = -20.0
+FAR_LONGER = 4.0
+SQUEEZED_PHONE_MIN_LLR = -30.0
+EDGE_LOUD_FRAMES = 10
+STRETCHED = 2.0
+MIN_STRETCHED_FRAMES = 10
+STRETCHED_MIN_LLR = -12.0
+
+
+@dataclass(frozen=True)
+class Edge:
+    """The evidence at one edge of the text: its first or last word (`k`, its position in the
+    placed words), whether it is squeezed to the minimum, its ratio; its outer phone's (the
+    first phone of the first word, the last of the last) ratio, frames and the frames the front
+    end expects of it at the recording's speech rate; and the loud frames (audio.loud) in the
+    pause beyond that phone, in one run that touches it (up to GAP quiet frames between)."""
+
+    k: int
+    side: str                   # "first" or "last"
+    squeezed: bool
+    llr: float
+    phone_llr: float
+    phone_frames: int
+    phone_expected: float
+    loud_run: int
+
+
+#: Quiet frames allowed between an edge word and the loud run beyond it that is counted as
+#: touching it (a stop's closure, a short gap between two words said together).
+GAP = 3
+
+
+def edge_evidence(dec: Decoder, x: np.ndarray, aligned, words: Sequence | None = None) -> list[Edge]:
+    """The Edge of the first and the last word of `aligned` (sphinx.Aligned, with its phones'
+    scores), `words` the front end's words it was aligned to (their phones' durations; without
+    them nothing is expected); none when the phones' scores were not recorded."""
+    from animatronic.align.audio import loud
+    placed, phones, scores = aligned.words, aligned.phones, aligned.phone_scores
+    if not placed or len(scores) != len(phones):
+        return []
+    rate = 1.0
+    if words is not None:
+        said = sum(frames_of(w)[1] - frames_of(w)[0] for w in placed)
+        expected = sum(d for w in placed for _, d in words[w[2]].phones) * 100
+        rate = said / expected if expected > 0 else 1.0
+    frames = x[: len(x) // HOP * HOP].reshape(-1, HOP).astype(np.float64)
+    is_loud = loud(10 * np.log10(np.maximum((frames ** 2).mean(axis=1), 1e-10))) if len(frames) else np.zeros(0, bool)
+    found = []
+    for side, k in (("first", 0), ("last", len(placed) - 1)):
+        w = placed[k]
+        inside = [i for i, (label, s, e) in enumerate(phones)
+                  if s >= w[0] - 1e-6 and e <= w[1] + 1e-6 and not np.isnan(scores[i])]
+        if not inside:
+            continue
+        i = inside[0] if side == "first" else inside[-1]
+        lengths = [int(round((phones[j][2] - phones[j][1]) * 100)) for j in inside]
+        exp = 0.0
+        if words is not None and words[w[2]].phones:
+            exp = words[w[2]].phones[0 if side == "first" else -1][1] * 100 * rate
+        f0, f1 = frames_of(w)
+        beyond = is_loud[:f0][::-1] if side == "first" else is_loud[f1:]
+        found.append((side, k, all(n <= MIN_PHONE_FRAMES for n in lengths),
+                      (phones[i][1], phones[i][2], w[2], scores[i]), lengths[0 if side == "first" else -1],
+                      exp, _run(beyond)))
+    if not found:
+        return []
+    ratios = word_llr(dec, x, [placed[f[1]] for f in found] + [f[3] for f in found])
+    n = len(found)
+    return [Edge(k, side, squeezed, ratios[j], ratios[n + j], nf, exp, run)
+            for j, (side, k, squeezed, _p, nf, exp, run) in enumerate(found)]
+
+
+def _run(flags: np.ndarray) -> int:
+    """The length of the first run of True in `flags` that starts within GAP of its start."""
+    start = next((i for i in range(min(GAP + 1, len(flags))) if flags[i]), None)
+    if start is None:
+        return 0
+    rest = flags[start:]
+    ends = np.flatnonzero(~rest)
+    return int(ends[0]) if len(ends) else len(rest)
+
+
+@dataclass(frozen=True)
+class EdgeBounds:
+    """The edge rules' bounds (the module's constants by default; the benchmark sweeps them)."""
+
+    squeezed_min_llr: float = SQUEEZED_MIN_LLR
+    far_longer: float = FAR_LONGER
+    squeezed_phone_min_llr: float = SQUEEZED_PHONE_MIN_LLR
+    edge_loud_frames: int = EDGE_LOUD_FRAMES
+    stretched: float = STRETCHED
+    min_stretched_frames: int = MIN_STRETCHED_FRAMES
+    stretched_min_llr: float = STRETCHED_MIN_LLR
+
+
+def edge_rule(e: Edge, b: EdgeBounds | None = None) -> str | None:
+    """Which edge rule `e` breaks: "squeezed word", "squeezed phone" (the text's word is not in
+    the audio), "loud" or "stretched" (the audio says more there than the text); None."""
+    b = b or EdgeBounds()
+    if e.squeezed and e.llr < b.squeezed_min_llr:
+        return "squeezed word"
+    if (e.phone_frames <= MIN_PHONE_FRAMES and e.phone_expected >= b.far_longer * e.phone_frames
+            and e.phone_llr < b.squeezed_phone_min_llr):
+        return "squeezed phone"
+    if e.loud_run >= b.edge_loud_frames:
+        return "loud"
+    if (e.phone_frames >= max(b.min_stretched_frames, b.stretched * e.phone_expected)
+            and e.phone_llr < b.stretched_min_llr):
+        return "stretched"
+    return None
+
+
+#: The rules whose evidence is the audio's level, not the acoustic model's fit: a voice the model
+#: fits badly does not make them fire, so they take no second opinion.
+LEVEL_RULES = frozenset({"loud"})
+
+
+def unsaid_edges(edges: Sequence[Edge], bounds: EdgeBounds | None = None) -> list[tuple[Edge, str]]:
+    """The edges whose evidence says the text and the audio differ there, with the rule broken."""
+    return [(e, rule) for e in edges if (rule := edge_rule(e, bounds)) is not None]
+
+
 def check_words(dec: Decoder, x: np.ndarray, placed: Sequence[Placed], names: Sequence[str], name: str,
-                second_opinion: Callable[[], bool] | None = None) -> None:
+                second_opinion: Callable[[], bool] | None = None, aligned=None,
+                words: Sequence | None = None) -> None:
     """TimingError naming the recording `name` and the words of `placed` (their text in `names`,
     by the index each carries) that the audio does not say. When the model fits the voice badly
     (POOR_FIT), `second_opinion()` returning True (the recording matches the text another way)
     takes the text."""
     from animatronic.errors import TimingError
     unsaid = unsaid_words(dec, x, placed)
-    if not unsaid:
+    edges = unsaid_edges(edge_evidence(dec, x, aligned, words)) if aligned is not None else []
+    if not unsaid and not edges:
         return
-    if fits_badly(placed) and second_opinion is not None and second_opinion():
+    if fits_badly(placed) and second_opinion is not None and not any(r in LEVEL_RULES for _, r in edges) \
+            and second_opinion():
         return
-    listed = ", ".join(f'"{names[placed[k][2]]}" (word {placed[k][2] + 1} of {len(names)})'
-                       for k, _ in unsaid[:5])
-    raise TimingError(f"{name}: the audio does not seem to say {listed}: the text does not "
-                      "match the audio")
+
+    def named(k: int) -> str:
+        return f'"{names[placed[k][2]]}" (word {placed[k][2] + 1} of {len(names)})'
+
+    if unsaid:
+        listed = ", ".join(named(k) for k, _ in unsaid[:5])
+        raise TimingError(f"{name}: the audio does not seem to say {listed}: the text does not "
+                          "match the audio")
+    edge, rule = edges[0]
+    if rule.startswith("squeezed"):
+        raise TimingError(f"{name}: the audio does not seem to say {named(edge.k)} (it fits only squeezed "
+                          f"to the shortest its phones can be, at the {'start' if edge.side == 'first' else 'end'}): "
+                          "the text does not match the audio")
+    where = "before" if edge.side == "first" else "after"
+    how = (f"{edge.loud_run * 10} ms of speech in the pause {where} it" if rule == "loud" else
+           f"its {'first' if edge.side == 'first' else 'last'} phone stretched to {edge.phone_frames * 10} ms "
+           "over sounds that are not it")
+    raise TimingError(f"{name}: the audio seems to say more {where} {named(edge.k)} than the text does "
+                      f"({how}): the text does not match the audio")

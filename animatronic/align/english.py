@@ -88,7 +88,8 @@ def align_english_words(x: np.ndarray, words: list[Word], name: str, *,
         from animatronic.align.confidence import check_words
         # both checks may ask; it is an alignment by synthesis of its own (0.3-0.9 s): asked once
         second_opinion = functools.cache(lambda: matches_by_synthesis(x, words))
-        check_words(dec, x, aligned.words, [w.name for w in words], name, second_opinion=second_opinion)
+        check_words(dec, x, aligned.words, [w.name for w in words], name, second_opinion=second_opinion,
+                    aligned=aligned, words=words)
         refusal, singled_out = score_check(aligned, words, name, x)
         if refusal is not None and (singled_out or not second_opinion()):
             raise TimingError(refusal)
@@ -176,6 +177,7 @@ def align_windows(x: np.ndarray, words: list[Word], name: str, dec,
     phones: list[tuple[str, float, float]] = []
     placed: list[tuple[float, float, int, float]] = []
     pauses: list[tuple[float, float, float]] = []
+    phone_scores: list[float] = []
     t0, i0 = 0.0, 0
     while i0 < len(words):
         scale = max(duration - t0, 0.01) / sum(expected[i0:])
@@ -191,6 +193,7 @@ def align_windows(x: np.ndarray, words: list[Word], name: str, dec,
         keep = a.words if last else a.words[:max(1, len(a.words) - KEEP_BACK)]
         end = keep[-1][1] if not last else duration - t0
         phones += [(label, t0 + s, t0 + min(e, end)) for label, s, e in a.phones if s < end]
+        phone_scores += [v for (_, s, _), v in zip(a.phones, a.phone_scores) if s < end]
         placed += [(t0 + s, t0 + e, i0 + i, score) for s, e, i, score in keep]
         pauses += [(t0 + s, t0 + min(e, end), score) for s, e, score in a.silences if s < end]
         i0 += keep[-1][2] + 1 if not last else len(words)
@@ -199,7 +202,7 @@ def align_windows(x: np.ndarray, words: list[Word], name: str, dec,
             progress(min(t0 / duration, 1.0))
     frames = sum(e - s for s, e, _, _ in placed) or 1.0
     mean = sum(score * (e - s) for s, e, _, score in placed) / frames
-    return Aligned(phones, placed, mean, int(round(duration * 100)), pauses)
+    return Aligned(phones, placed, mean, int(round(duration * 100)), pauses, tuple(phone_scores))
 
 
 def _window(x: np.ndarray, words: list[Word], t0: float, t1: float, last: bool, name: str, dec) -> Aligned:

@@ -43,6 +43,9 @@ class Aligned:
     score_per_frame: float
     frames: int
     silences: list[tuple[float, float, float]]   # (start, end, score per frame) of each pause
+    #: The forced score per frame of each phone of `phones` (nan for a pause): confidence.py's
+    #: edge checks judge a text's first and last phones (empty when not recorded).
+    phone_scores: tuple[float, ...] = ()
 
 
 def decoder(**options: object):
@@ -149,6 +152,7 @@ def _decode(dec, pcm: bytes, progress: Callable[[float], None] | None, base: flo
 
 def _read(alignment, keys: list[tuple[str, int]], frames: int, name: str) -> Aligned:
     phones: list[tuple[str, float, float]] = []
+    phone_scores: list[float] = []
     words: list[tuple[float, float, int]] = []
     k = 0
     score = 0
@@ -163,15 +167,17 @@ def _read(alignment, keys: list[tuple[str, int]], frames: int, name: str) -> Ali
             for p in w:
                 label = "pau" if p.name == "SIL" else p.name.lower()
                 phones.append((label, p.start * FRAME, (p.start + p.duration) * FRAME))
+                phone_scores.append(p.score / max(p.duration, 1) if label != SILENCE else float("nan"))
             score += w.score
             speech_frames += w.duration
         else:   # silence or a filler the aligner inserted between words
             phones.append((SILENCE, start, end))
+            phone_scores.append(float("nan"))
             silences.append((start, end, w.score / max(w.duration, 1)))
     if k != len(keys):
         raise TimingError(f"{name}: the alignment ended before the text did "
                           f"({k} of {len(keys)} words placed): the text does not match the audio")
-    return Aligned(phones, words, score / max(speech_frames, 1), frames, silences)
+    return Aligned(phones, words, score / max(speech_frames, 1), frames, silences, tuple(phone_scores))
 
 
 #: The phone loop's settings beyond pocketsphinx's own: none (its defaults measured best,

@@ -18,6 +18,8 @@ noise or the voice adds to every frame is in both.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from animatronic.align.synth_features import WINDOW, distances
@@ -45,10 +47,12 @@ BLOCK = 512      # recording frames per distance block (memory: BLOCK x template
 
 def word_scores(template_feats: np.ndarray, template_hop: float, target_feats: np.ndarray,
                 target_hop: float, mapped: np.ndarray, template_edges: np.ndarray,
-                edges: np.ndarray, words: list[tuple[str, int, int]]) -> list[float | None]:
+                edges: np.ndarray, words: list[tuple[str, int, int]],
+                distances_out: dict | None = None) -> list[float | None]:
     """Each word's forced/free distance ratio (None: shorter than MIN_WORD). `mapped`: each
     template frame's recording frame (the fine path); `template_edges`, `edges`: the phone
-    edges (s) in the template and in the recording; `words`: (text, first phone, last phone)."""
+    edges (s) in the template and in the recording; `words`: (text, first phone, last phone).
+    `distances_out` (a dict) is given the per-frame distances, "forced" and "free"."""
     n = len(target_feats)
     frames = np.arange(n)
     # the template frame the path pairs with each recording frame (the path is monotone)
@@ -82,15 +86,12 @@ def word_scores(template_feats: np.ndarray, template_hop: float, target_feats: n
             d = [np.sqrt(((target_feats[rows] - template_feats[np.minimum(2 * cols + k, len(template_feats) - 1)]) ** 2)
                          .sum(axis=1)) for k in (0, 1)]
             free[rows] = np.minimum(d[0], d[1])
+    if distances_out is not None:
+        distances_out.update(forced=forced, free=free)
     in_words = {k for _w, first, last in words for k in range(first, last + 1)}
     out: list[float | None] = []
     for k, (_word, first, last) in enumerate(words):
         t0, t1 = edges[first], edges[last + 1]
-        if k == len(words) - 1:
-            # the text's last word is not judged: its end meets the final pause, and the right
-            # one scored 1.6-1.7 in clean audio ("Bologna?"), above a replaced one there
-            out.append(None)
-            continue
         # a side that meets a pause (a phone of no word) is judged from PAUSE_TRIM inside it: the
         # template's pause and the recording's meet there unevenly, and right words next to
         # pauses (the first, the last, one after a comma) scored 1.6-1.7 on their edge frames
@@ -108,6 +109,110 @@ def word_scores(template_feats: np.ndarray, template_hop: float, target_feats: n
             continue
         out.append(float(forced[f0:f1].mean() / max(free[f0:f1].mean(), 1e-9)))
     return out
+
+
+#: The edge rules' bounds, set on the tuned-on texts' right cases (docs/performance.md, "A text
+#: the recording does not say", the edge rows). At the text's first or last word:
+#: - its forced over free distance over its whole span (not trimmed at the pause, however short:
+#:   the word the recording lacks is pushed into a sliver beside the pause) above
+#:   EDGE_MAX_RATIO;
+#: - its mean level below MIN_LEVEL of the way from the recording's floor to its loud frames:
+#:   the path put it on the pause (right edge words are vowels and voiced consonants);
+#: - shorter than SQUEEZE of its template length at the global rate: the fine path's slope
+#:   constraint lets a stretch of the template go at most 3:2 faster than the global rate
+#:   (2/3 of its length), and a word the recording lacks is pressed to that limit;
+#: - a loud run (audio.loud) of EDGE_LOUD s or more in the pause beyond it, touching it (within
+#:   GAP): speech the text leaves out there, a short word ("Il") the pause check (synthesis.py,
+#:   0.3 s of loud frames) is too coarse for.
+EDGE_MAX_RATIO = 1.9
+MIN_LEVEL = 0.25
+SQUEEZE = 2 / 3
+EDGE_LOUD = 0.08
+GAP = 0.015
+
+
+@dataclass(frozen=True)
+class Edge:
+    """The evidence at one end of the text: the word (`k`, its position), its length in the
+    recording over its template length at the global rate, the share of its frames that are
+    loud, and the loud run (s) in the pause beyond it that touches it."""
+
+    k: int
+    side: str
+    duration_ratio: float
+    loud_share: float
+    loud_run: float
+    ratio: float                # forced over free distance over the word's whole span
+    level: float                # its mean level, 0 at the recording's floor, 1 at its loud frames
+
+
+def edge_evidence(level_db: np.ndarray, hop: float, template_hop: float, template_edges: np.ndarray,
+                  edges: np.ndarray, words: list[tuple[str, int, int]], forced: np.ndarray,
+                  free: np.ndarray) -> list[Edge]:
+    """The Edge of the text's first and last word; `level_db`: each recording frame's level
+    (every `hop` s); `forced`, `free`: each frame's distances (word_scores' distances_out)."""
+    from animatronic.align.audio import loud
+    speech = loud(level_db)
+    floor, top = np.percentile(level_db, [5, 95])
+    if not words:
+        return []
+    ratios = duration_ratios(template_hop, hop, template_edges, edges, words)
+    gap = int(round(GAP / hop))
+    out = []
+    for side, k in (("first", 0), ("last", len(words) - 1)):
+        _w, first, last = words[k]
+        f0, f1 = (min(max(int(round((t - WINDOW / 2) / hop)), 0), len(speech)) for t in (edges[first], edges[last + 1]))
+        share = float(speech[f0:f1].mean()) if f1 > f0 else 0.0
+        beyond = speech[:f0][::-1] if side == "first" else speech[f1:]
+        start = next((i for i in range(min(gap + 1, len(beyond))) if beyond[i]), None)
+        run = 0
+        if start is not None:
+            quiet = np.flatnonzero(~beyond[start:])
+            run = int(quiet[0]) if len(quiet) else len(beyond) - start
+        span = slice(f0, max(f1, f0 + 1))
+        ratio = float(forced[span].mean() / max(free[span].mean(), 1e-9)) if f0 < len(forced) else np.inf
+        level = float((level_db[span].mean() - floor) / max(top - floor, 1e-9)) if f0 < len(level_db) else 0.0
+        out.append(Edge(k, side, ratios[k], share, run * hop, ratio, level))
+    return out
+
+
+@dataclass(frozen=True)
+class EdgeBounds:
+    """The edge rules' bounds (the module's constants by default; the benchmark sweeps them)."""
+
+    max_ratio: float = EDGE_MAX_RATIO
+    min_level: float = MIN_LEVEL
+    squeeze: float = SQUEEZE
+    loud: float = EDGE_LOUD
+
+
+def edge_rule(e: Edge, b: EdgeBounds | None = None) -> str | None:
+    """Which edge rule `e` breaks: "ratio", "silent", "squeezed" (the word is not in the
+    recording), "loud" (the recording says more beyond it); None."""
+    b = b or EdgeBounds()
+    if e.ratio > b.max_ratio:
+        return "ratio"
+    if e.level < b.min_level:
+        return "silent"
+    if e.duration_ratio < b.squeeze:
+        return "squeezed"
+    if e.loud_run >= b.loud:
+        return "loud"
+    return None
+
+
+def unsaid_edges(evidence: list[Edge], bounds: EdgeBounds | None = None) -> list[tuple[Edge, str]]:
+    """The ends of the text that do not fit the recording, with the rule each breaks."""
+    return [(e, rule) for e in evidence if (rule := edge_rule(e, bounds)) is not None]
+
+
+def duration_ratios(template_hop: float, target_hop: float, template_edges: np.ndarray,
+                    edges: np.ndarray, words: list[tuple[str, int, int]]) -> list[float]:
+    """Each word's length in the recording over its template length at the global rate
+    (`template_hop` / `target_hop`: template seconds per recording second)."""
+    rate = template_hop / target_hop
+    return [float((edges[last + 1] - edges[first]) / max((template_edges[last + 1] - template_edges[first]) / rate, 1e-9))
+            for _w, first, last in words]
 
 
 def _pairs(feats: np.ndarray) -> np.ndarray:

@@ -133,7 +133,7 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
     if check:
         _check_pauses(edges, labels, silence, target_power, target_hop)
         _check_words(F.path_features(template_power), template_hop, F.path_features(target_power),
-                     target_hop, fine.mapped, template_edges, edges, template.words)
+                     target_hop, fine.mapped, template_edges, edges, template.words, target_power)
     report(1.0)
     phones = [Segment(label, float(edges[i]), float(edges[i + 1])) for i, label in enumerate(labels)]
     words = [(float(edges[first]), float(edges[last + 1]), word) for word, first, last in template.words]
@@ -150,16 +150,36 @@ def _recording_time(template_times: np.ndarray, template_hop: float, mapped: np.
 
 def _check_words(template_feats: np.ndarray, template_hop: float, target_feats: np.ndarray,
                  target_hop: float, mapped: np.ndarray, template_edges: np.ndarray, edges: np.ndarray,
-                 words: list[tuple[str, int, int]]) -> None:
+                 words: list[tuple[str, int, int]], target_power: np.ndarray) -> None:
     """TimingError naming the words of the text the recording does not seem to say: their
-    frames far nearer other sounds of the template than the path's (synth_confidence.py)."""
+    frames far nearer other sounds of the template than the path's; or, at the text's first or
+    last word, the word on the recording's silence or speech beyond it in the pause
+    (synth_confidence.py's edge rules; `target_power`: the recording's mel power, its level)."""
     from animatronic.align import synth_confidence as C
+    distances: dict = {}
     scores = C.word_scores(template_feats, template_hop, target_feats, target_hop, mapped,
-                           template_edges, edges, words)
+                           template_edges, edges, words, distances_out=distances)
     bad = C.unsaid(scores)
+
+    def named(k: int) -> str:
+        return f'"{words[k][0]}" (word {k + 1} of {len(words)})'
+
     if bad:
-        listed = ", ".join(f'"{words[k][0]}" (word {k + 1} of {len(words)})' for k in bad[:5])
+        listed = ", ".join(named(k) for k in bad[:5])
         raise TimingError(f"the audio does not seem to say {listed}: the text does not match the audio")
+    level = 10 * np.log10(target_power.sum(axis=1))
+    evidence = C.edge_evidence(level, target_hop, template_hop, template_edges, edges, words,
+                               distances["forced"], distances["free"])
+    for edge, rule in C.unsaid_edges(evidence)[:1]:
+        if rule != "loud":
+            why = {"ratio": "its sounds are not there", "silent": "its place in the recording is silent",
+                   "squeezed": "it fits only squeezed past what the path allows"}[rule]
+            raise TimingError(f"the audio does not seem to say {named(edge.k)} ({why}, at the "
+                              f"{'start' if edge.side == 'first' else 'end'}): the text does not match the audio")
+        where = "before" if edge.side == "first" else "after"
+        raise TimingError(f"the audio seems to say more {where} {named(edge.k)} than the text does "
+                          f"({edge.loud_run:.2f} s of speech in the pause {where} it): the text does not "
+                          "match the audio")
 
 
 def _check_pauses(edges: np.ndarray, labels: list[str], silence: str, power: np.ndarray,

@@ -1,0 +1,133 @@
+"""A text one word off at its edge: a word the recording does not say added before the text's
+first word or after its last, or a word it says left out there. Refused with one `error:` line
+naming the word, nothing written (English: confidence.py's edge rules; Italian:
+synth_confidence.py's last word judged and its squeeze rule), and the right texts of the same
+recordings taken. Audio is made here with Festival; docs/performance.md ("A text the recording
+does not say", the edge rows) has the rates these cases are instances of."""
+
+from __future__ import annotations
+
+import importlib.util
+import shutil
+import sys
+from pathlib import Path
+
+import pytest
+
+from animatronic.cli import main
+from animatronic.errors import TimingError
+
+ROOT = Path(__file__).resolve().parents[1]
+
+pytest.importorskip("pocketsphinx")
+pytest.importorskip("soundfile")
+needs_festival = pytest.mark.skipif(shutil.which("festival") is None, reason="festival not installed")
+needs_sox = pytest.mark.skipif(shutil.which("sox") is None, reason="sox not installed (./dev installs it)")
+
+BIRCH = "The birch canoe slid on the smooth planks."
+
+
+def run_cli(capsys, *argv: str) -> tuple[int, str, str]:
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.fixture(scope="module")
+def festival_wav(tmp_path_factory):
+    """Festival saying a text, as a WAV file (one per text, made once)."""
+    if shutil.which("festival") is None:
+        pytest.skip("festival not installed")
+    from animatronic.tts.festival import synthesize
+    folder = tmp_path_factory.mktemp("edges")
+    made: dict[str, Path] = {}
+
+    def make(text: str) -> Path:
+        if text not in made:
+            made[text] = folder / f"said{len(made)}.wav"
+            synthesize(text, lang="en", wav_path=made[text])
+        return made[text]
+    return make
+
+
+def refused(capsys, tmp_path, wav: Path, text: str) -> str:
+    """The one error line `align` gives for `text` against `wav` (asserting exit 2, nothing on
+    stdout and no output file)."""
+    out = tmp_path / "out.csv"
+    code, stdout, err = run_cli(capsys, "align", str(wav), "--text", text, "--lang", "en", "-o", str(out))
+    assert code == 2 and stdout == "" and not out.exists(), err
+    assert err.count("\n") == 1 and err.startswith(f"error: {wav}: "), err
+    assert err.rstrip().endswith("the text does not match the audio") or "does not match the audio" in err
+    return err
+
+
+def taken(capsys, tmp_path, wav: Path, text: str) -> None:
+    out = tmp_path / "right.csv"
+    code, _, err = run_cli(capsys, "align", str(wav), "--text", text, "--lang", "en", "-o", str(out))
+    assert code == 0 and err == "" and out.is_file(), err
+
+
+# ---- English -------------------------------------------------------------------------------------
+@needs_festival
+def test_the_added_before_a_recording_that_lacks_it_is_refused(festival_wav, tmp_path, capsys):
+    """The recording says "Birch canoe ...", the text "The birch canoe ...": the aligner can only
+    squeeze "The" into 60 ms (its two phones at the model's 3-frame minimum) at the start, where
+    the audio says something else."""
+    wav = festival_wav("Birch canoe slid on the smooth planks.")
+    taken(capsys, tmp_path, wav, "Birch canoe slid on the smooth planks.")
+    err = refused(capsys, tmp_path, wav, BIRCH)
+    assert 'does not seem to say "The" (word 1 of 8)' in err
+
+
+@needs_festival
+def test_a_short_word_added_after_the_last_is_refused(festival_wav, tmp_path, capsys):
+    wav = festival_wav(BIRCH)
+    taken(capsys, tmp_path, wav, BIRCH)
+    err = refused(capsys, tmp_path, wav, "The birch canoe slid on the smooth planks it.")
+    assert 'does not seem to say "it" (word 9 of 9)' in err
+
+
+@needs_festival
+def test_edge_evidence_of_a_right_text_and_a_squeezed_word(festival_wav):
+    """The measure itself: a right text's edge words are neither squeezed nor far below the
+    loop; the added "it" is squeezed to 3 frames a phone and below SQUEEZED_MIN_LLR."""
+    from animatronic.align import confidence, sphinx
+    from animatronic.align.audio import load_audio
+    from animatronic.align.english import align_windows
+    from animatronic.align.frontend import pronounce
+    x, _ = load_audio(festival_wav(BIRCH))
+    evidence = {}
+    for text in (BIRCH, "The birch canoe slid on the smooth planks it."):
+        words = list(pronounce(text, "en").words)
+        dec = sphinx.decoder()
+        evidence[text] = confidence.edge_evidence(dec, x, align_windows(x, words, "birch", dec), words)
+    right = evidence[BIRCH]
+    assert [e.side for e in right] == ["first", "last"]
+    assert confidence.unsaid_edges(right) == []
+    last = evidence["The birch canoe slid on the smooth planks it."][-1]
+    assert last.squeezed and last.phone_frames == confidence.MIN_PHONE_FRAMES
+    assert last.llr < confidence.SQUEEZED_MIN_LLR
+
+
+# ---- Italian (alignment by synthesis) -------------------------------------------------------------
+@pytest.fixture(scope="module")
+def italian_bench():
+    spec = importlib.util.spec_from_file_location("bench_align_italian", ROOT / "benchmarks" / "bench_align_italian.py")
+    bench = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = bench
+    spec.loader.exec_module(bench)
+    return bench
+
+
+ITALIAN = "Il papà mangia una mela rossa, mentre la bambina beve il latte."
+
+
+@needs_festival
+@needs_sox
+def test_italian_word_added_after_the_last_is_refused(italian_bench):
+    from animatronic.align.core import align_samples
+    case = italian_bench.make_case(ITALIAN, 100, pitch_cents=300, snr_db=20)
+    assert align_samples(case.samples, case.rate, ITALIAN, "it", "rec.wav").phones
+    with pytest.raises(TimingError, match=r'^rec\.wav: the audio does not seem to say .*"poi" \(word 13 of 13\)'
+                                          r'.*: the text does not match the audio$'):
+        align_samples(case.samples, case.rate, ITALIAN[:-1] + " poi.", "it", "rec.wav")
