@@ -370,7 +370,7 @@ def edge_rows(right: dict, wrong: dict) -> list[str]:
     """Each edge rule alone (before any second opinion): right texts it refuses and the edge
     changes it catches."""
     from animatronic.align.confidence import edge_rule
-    rules = ("squeezed word", "squeezed phone", "loud", "stretched")
+    rules = ("squeezed", "loud", "stretched")
     rows = ["", "Edge rules, each alone (before the second opinion):", "",
             "| rule | right texts refused (tuning / held out / real) | " + " | ".join(EDGE_KINDS) + " |",
             "|---|---|" + "---|" * len(EDGE_KINDS)]

@@ -88,6 +88,27 @@ def test_a_short_word_added_after_the_last_is_refused(festival_wav, tmp_path, ca
 
 
 @needs_festival
+def test_the_last_word_left_out_is_refused(festival_wav, tmp_path, capsys):
+    """The recording says "... of a well.", the text ends at "a": the aligner stretches the
+    text's last phone over "well" (almost half a second, far from what the front end expects of
+    it), where the free phone loop finds other sounds."""
+    text = "It's easy to tell the depth of a well."
+    wav = festival_wav(text)
+    taken(capsys, tmp_path, wav, text)
+    err = refused(capsys, tmp_path, wav, "It's easy to tell the depth of a.")
+    assert 'seems to say more after "a" (word 8 of 8) than the text does (its last phone stretched' in err
+
+
+@needs_festival
+def test_the_first_word_left_out_is_refused(festival_wav, tmp_path, capsys):
+    """The recording says "Glue the sheet ...", the text starts at "The sheet": "Glue" is
+    taken into the first phone of "The", stretched over it."""
+    wav = festival_wav("Glue the sheet to the dark blue background.")
+    err = refused(capsys, tmp_path, wav, "The sheet to the dark blue background.")
+    assert 'seems to say more before "The" (word 1 of 7) than the text does' in err
+
+
+@needs_festival
 def test_edge_evidence_of_a_right_text_and_a_squeezed_word(festival_wav):
     """The measure itself: a right text's edge words are neither squeezed nor far below the
     loop; the added "it" is squeezed to 3 frames a phone and below SQUEEZED_MIN_LLR."""

@@ -141,21 +141,19 @@ def fits_badly(placed: Sequence[Placed]) -> bool:
 #: text's edge, is squeezed to this: the aligner puts it where it costs least, in the pause or
 #: in a sliver of its neighbour.
 MIN_PHONE_FRAMES = 3
-#: The edge rules' bounds, set on the tuning set's right texts (docs/performance.md, "A text the
-#: recording does not say", the edge rows):
+#: The edge rules, their bounds set on the tuning set's right texts (docs/performance.md, "A text
+#: the recording does not say", the edge rows):
 #: - a word of the text that the audio does not say, at its edge: the text's first or last
 #:   word squeezed to the minimum (every phone MIN_PHONE_FRAMES long) with a ratio below
-#:   SQUEEZED_MIN_LLR; or its outer phone held to the minimum where the front end expects
-#:   FAR_LONGER times as long (a last phone, lengthened before the pause) with a ratio below
-#:   SQUEEZED_PHONE_MIN_LLR;
+#:   SQUEEZED_MIN_LLR (no right edge word of the tuning set was squeezed; on the held-out ones
+#:   two were, at +6 and +11; a short word added at an edge, squeezed, scored -4 to -114);
 #: - speech the text leaves out at its edge, too short for the pause checks (english.py's
 #:   SPEECH_IN_PAUSE): a loud run (audio.loud) of EDGE_LOUD_FRAMES or more in the pause,
-#:   touching the edge word; or the outer phone STRETCHED times as long as the front end
-#:   expects (and MIN_STRETCHED_FRAMES or more) with a ratio below STRETCHED_MIN_LLR: it has
-#:   taken the left-out word's audio.
+#:   touching the edge word (right texts: 7 frames at the most; a word left out: most 10-60);
+#:   or the outer phone STRETCHED times as long as the front end expects (and
+#:   MIN_STRETCHED_FRAMES or more) with a ratio below STRETCHED_MIN_LLR: it has taken the
+#:   left-out word's audio (right phones that long scored +2 and above on the tuning set).
 SQUEEZED_MIN_LLR = -20.0
-FAR_LONGER = 4.0
-SQUEEZED_PHONE_MIN_LLR = -30.0
 EDGE_LOUD_FRAMES = 10
 STRETCHED = 2.0
 MIN_STRETCHED_FRAMES = 10
@@ -240,8 +238,6 @@ class EdgeBounds:
     """The edge rules' bounds (the module's constants by default; the benchmark sweeps them)."""
 
     squeezed_min_llr: float = SQUEEZED_MIN_LLR
-    far_longer: float = FAR_LONGER
-    squeezed_phone_min_llr: float = SQUEEZED_PHONE_MIN_LLR
     edge_loud_frames: int = EDGE_LOUD_FRAMES
     stretched: float = STRETCHED
     min_stretched_frames: int = MIN_STRETCHED_FRAMES
@@ -249,14 +245,13 @@ class EdgeBounds:
 
 
 def edge_rule(e: Edge, b: EdgeBounds | None = None) -> str | None:
-    """Which edge rule `e` breaks: "squeezed word", "squeezed phone" (the text's word is not in
-    the audio), "loud" or "stretched" (the audio says more there than the text); None."""
+    """Which edge rule `e` breaks: "squeezed" (the text's word is not in the audio), "loud" or
+    "stretched" (the audio says more there than the text); None. (A last phone held to the
+    minimum where the front end expects 4-6 times as long, with a low ratio, caught a short
+    word added last too, but espeak-ng's right texts in noise end that way: not used.)"""
     b = b or EdgeBounds()
     if e.squeezed and e.llr < b.squeezed_min_llr:
-        return "squeezed word"
-    if (e.phone_frames <= MIN_PHONE_FRAMES and e.phone_expected >= b.far_longer * e.phone_frames
-            and e.phone_llr < b.squeezed_phone_min_llr):
-        return "squeezed phone"
+        return "squeezed"
     if e.loud_run >= b.edge_loud_frames:
         return "loud"
     if (e.phone_frames >= max(b.min_stretched_frames, b.stretched * e.phone_expected)
@@ -299,7 +294,7 @@ def check_words(dec: Decoder, x: np.ndarray, placed: Sequence[Placed], names: Se
         raise TimingError(f"{name}: the audio does not seem to say {listed}: the text does not "
                           "match the audio")
     edge, rule = edges[0]
-    if rule.startswith("squeezed"):
+    if rule == "squeezed":
         raise TimingError(f"{name}: the audio does not seem to say {named(edge.k)} (it fits only squeezed "
                           f"to the shortest its phones can be, at the {'start' if edge.side == 'first' else 'end'}): "
                           "the text does not match the audio")
