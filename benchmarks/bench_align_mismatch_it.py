@@ -231,7 +231,7 @@ def part_italian(quick: bool, verbose: bool, edges_only: bool = False) -> list[s
     from animatronic.align.synth_confidence import Edge, edge_rule
     rows += ["", "| edge rule, alone | right texts refused by it | " + " | ".join(EDGE_KINDS) + " |",
              "|---|---|" + "---|" * len(EDGE_KINDS)]
-    for rule in ("ratio", "silent", "squeezed", "loud"):
+    for rule in ("ratio", "squeezed", "loud"):
         def hit(r) -> bool:
             return any(edge_rule(Edge(**e)) == rule for e in r[6])
         cells = [f"{sum(hit(r) for rs in right.values() for r in rs)} of {sum(len(rs) for rs in right.values())}"]

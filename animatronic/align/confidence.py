@@ -21,6 +21,13 @@ its cepstral mean, saved and put back), over each such word's stretch of audio. 
 matches its text that is a word or two, if any (3 of 25 on the speed benchmark's 11 s: 0.07-0.16 s
 beside the alignment's 0.5-0.7 s, under load), not a second decode of the recording (docs/performance.md, "A text the recording
 does not say", which also has the distributions the bounds were chosen from).
+
+At the text's edges a word that does not match has somewhere else to go, and the ratio alone
+misses it (edge_evidence, unsaid_edges): a word the audio does not say is squeezed into the
+pause beside it at the model's minimum, 3 frames a phone; a word the text leaves out before its
+first word or after its last goes into the pause (loud frames there, too few for english.py's
+pause check) or into the edge word's outer phone, stretched far past what the front end expects
+of it and scoring below the loop.
 """
 
 from __future__ import annotations

@@ -13,7 +13,13 @@ somewhere in the template (another word's vowel, consonant, pause) far nearer. T
 word's mean forced distance over its mean free distance: about 1 for a word that is there.
 
 Both distances are on the path's features (normalised log-mel spectra with deltas), so what the
-noise or the voice adds to every frame is in both.
+noise or the voice adds to every frame is in both. Every word is judged, the text's last too
+(its side at the final pause, like any side at a pause, from PAUSE_TRIM inside it).
+
+At the text's first and last word (edge_evidence, unsaid_edges) a word the recording does not
+say, or one it says that the text leaves out, has the pause beside it to go to: the edge word is
+judged over its whole span however short, and its level, its length against the template's and
+the loud frames in the pause beyond it are looked at (EDGE_MAX_RATIO and the bounds after it).
 """
 
 from __future__ import annotations
@@ -111,23 +117,23 @@ def word_scores(template_feats: np.ndarray, template_hop: float, target_feats: n
     return out
 
 
-#: The edge rules' bounds, set on the tuned-on texts' right cases (docs/performance.md, "A text
-#: the recording does not say", the edge rows). At the text's first or last word:
+#: The edge rules, their bounds set on the tuned-on texts' right cases (docs/performance.md, "A
+#: text the recording does not say", the edge rows). At the text's first or last word:
 #: - its forced over free distance over its whole span (not trimmed at the pause, however short:
-#:   the word the recording lacks is pushed into a sliver beside the pause) above
-#:   EDGE_MAX_RATIO;
-#: - its mean level below MIN_LEVEL of the way from the recording's floor to its loud frames:
-#:   the path put it on the pause (right edge words are vowels and voiced consonants);
+#:   a word the recording lacks is pushed into a sliver beside the pause) above EDGE_MAX_RATIO
+#:   (right edge words: 1.62 at the most, clean to 10 dB SNR);
 #: - shorter than SQUEEZE of its template length at the global rate: the fine path's slope
 #:   constraint lets a stretch of the template go at most 3:2 faster than the global rate
-#:   (2/3 of its length), and a word the recording lacks is pressed to that limit;
+#:   (2/3 of its length), and a word the recording lacks is pressed to that limit (right edge
+#:   words: 0.75 of it at the least);
 #: - a loud run (audio.loud) of EDGE_LOUD s or more in the pause beyond it, touching it (within
 #:   GAP): speech the text leaves out there, a short word ("Il") the pause check (synthesis.py,
-#:   0.3 s of loud frames) is too coarse for.
+#:   0.3 s of loud frames) is too coarse for (right texts: 0.01 s at the most).
+#: The edge word's mean level (on the pause: near the floor) was measured too and is not used:
+#: right words at 10 dB SNR came as low as words the path had put on the pause.
 EDGE_MAX_RATIO = 1.9
-MIN_LEVEL = 0.25
 SQUEEZE = 2 / 3
-EDGE_LOUD = 0.08
+EDGE_LOUD = 0.05
 GAP = 0.015
 
 
@@ -181,19 +187,16 @@ class EdgeBounds:
     """The edge rules' bounds (the module's constants by default; the benchmark sweeps them)."""
 
     max_ratio: float = EDGE_MAX_RATIO
-    min_level: float = MIN_LEVEL
     squeeze: float = SQUEEZE
     loud: float = EDGE_LOUD
 
 
 def edge_rule(e: Edge, b: EdgeBounds | None = None) -> str | None:
-    """Which edge rule `e` breaks: "ratio", "silent", "squeezed" (the word is not in the
-    recording), "loud" (the recording says more beyond it); None."""
+    """Which edge rule `e` breaks: "ratio", "squeezed" (the word is not in the recording),
+    "loud" (the recording says more beyond it); None."""
     b = b or EdgeBounds()
     if e.ratio > b.max_ratio:
         return "ratio"
-    if e.level < b.min_level:
-        return "silent"
     if e.duration_ratio < b.squeeze:
         return "squeezed"
     if e.loud_run >= b.loud:

@@ -172,7 +172,7 @@ def _check_words(template_feats: np.ndarray, template_hop: float, target_feats: 
                                distances["forced"], distances["free"])
     for edge, rule in C.unsaid_edges(evidence)[:1]:
         if rule != "loud":
-            why = {"ratio": "its sounds are not there", "silent": "its place in the recording is silent",
+            why = {"ratio": "its sounds are not there",
                    "squeezed": "it fits only squeezed past what the path allows"}[rule]
             raise TimingError(f"the audio does not seem to say {named(edge.k)} ({why}, at the "
                               f"{'start' if edge.side == 'first' else 'end'}): the text does not match the audio")
