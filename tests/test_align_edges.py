@@ -140,15 +140,38 @@ def italian_bench():
     return bench
 
 
-ITALIAN = "Il papà mangia una mela rossa, mentre la bambina beve il latte."
+def italian_case(bench, text: str, seed: int, snr_db: float):
+    """A case as benchmarks/bench_align_mismatch_it.py makes it (Festival's other voice,
+    pitch-shifted by the seed's 200-400 cents, time-warped per stretch, with noise)."""
+    import numpy as np
+    cents = float(np.random.default_rng(seed).uniform(200, 400))
+    return bench.make_case(text, seed, pitch_cents=cents, snr_db=snr_db)
 
 
 @needs_festival
 @needs_sox
-def test_italian_word_added_after_the_last_is_refused(italian_bench):
+def test_italian_short_word_added_before_the_first_is_refused(italian_bench):
+    """"Ciao," the recording does not say: the path puts it in a sliver of the leading pause and
+    the first word's onset (0.56 of its template length), nearer other sounds of the template."""
     from animatronic.align.core import align_samples
-    case = italian_bench.make_case(ITALIAN, 100, pitch_cents=300, snr_db=20)
-    assert align_samples(case.samples, case.rate, ITALIAN, "it", "rec.wav").phones
-    with pytest.raises(TimingError, match=r'^rec\.wav: the audio does not seem to say .*"poi" \(word 13 of 13\)'
-                                          r'.*: the text does not match the audio$'):
-        align_samples(case.samples, case.rate, ITALIAN[:-1] + " poi.", "it", "rec.wav")
+    text = "Per cena abbiamo preparato una zuppa di pomodoro e basilico."
+    case = italian_case(italian_bench, text, 212, 20.0)
+    assert align_samples(case.samples, case.rate, text, "it", "rec.wav").phones
+    with pytest.raises(TimingError, match=r'^rec\.wav: the audio does not seem to say "ciao" \(word 1 of 11\) '
+                                          r'\(.*, at the start\): the text does not match the audio$'):
+        align_samples(case.samples, case.rate, "Ciao, per cena abbiamo preparato una zuppa di pomodoro e basilico.",
+                      "it", "rec.wav")
+
+
+@needs_festival
+@needs_sox
+def test_italian_short_word_added_after_the_last_is_refused(italian_bench):
+    """The text's last word is judged like any other, and over its whole span however short."""
+    from animatronic.align.core import align_samples
+    text = "Bisogna bere molta acqua quando fa caldo, soprattutto in montagna."
+    case = italian_case(italian_bench, text, 162, 20.0)
+    assert align_samples(case.samples, case.rate, text, "it", "rec.wav").phones
+    with pytest.raises(TimingError, match=r'^rec\.wav: the audio does not seem to say "già" \(word 11 of 11\) '
+                                          r'\(.*, at the end\): the text does not match the audio$'):
+        align_samples(case.samples, case.rate, text[:-1] + " già.", "it", "rec.wav")
+    assert align_samples(case.samples, case.rate, text[:-1] + " già.", "it", "rec.wav", check=False).phones
