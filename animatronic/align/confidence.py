@@ -38,6 +38,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from animatronic.align.audio import SPEECH_IN_PAUSE
+
 if TYPE_CHECKING:
     from pocketsphinx import Decoder
 
@@ -165,6 +167,9 @@ EDGE_LOUD_FRAMES = 10
 STRETCHED = 2.0
 MIN_STRETCHED_FRAMES = 10
 STRETCHED_MIN_LLR = -12.0
+#: A loud run this long (audio.SPEECH_IN_PAUSE) is left to english.py's pause check, which
+#: refuses it with the stretch's times.
+PAUSE_CHECK_FRAMES = int(round(SPEECH_IN_PAUSE * 100))
 
 
 @dataclass(frozen=True)
@@ -259,7 +264,7 @@ def edge_rule(e: Edge, b: EdgeBounds | None = None) -> str | None:
     b = b or EdgeBounds()
     if e.squeezed and e.llr < b.squeezed_min_llr:
         return "squeezed"
-    if e.loud_run >= b.edge_loud_frames:
+    if b.edge_loud_frames <= e.loud_run < PAUSE_CHECK_FRAMES:
         return "loud"
     if (e.phone_frames >= max(b.min_stretched_frames, b.stretched * e.phone_expected)
             and e.phone_llr < b.stretched_min_llr):
