@@ -156,7 +156,9 @@ def matches_by_synthesis(x: np.ndarray, words: list[Word]) -> bool:
     except ImportError:
         return False
     try:
-        align_by_synthesis(x, RATE, " ".join(w.name for w in words), "en")
+        # the whole-text test as measured for it (docs/performance.md): the edge rules, set on
+        # Italian, refused espeak-ng's right texts here
+        align_by_synthesis(x, RATE, " ".join(w.name for w in words), "en", edges_checked=False)
     except TimingError:
         return False
     return True

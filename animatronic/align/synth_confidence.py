@@ -54,11 +54,12 @@ BLOCK = 512      # recording frames per distance block (memory: BLOCK x template
 def word_scores(template_feats: np.ndarray, template_hop: float, target_feats: np.ndarray,
                 target_hop: float, mapped: np.ndarray, template_edges: np.ndarray,
                 edges: np.ndarray, words: list[tuple[str, int, int]],
-                distances_out: dict | None = None) -> list[float | None]:
+                distances_out: dict | None = None, judge_last: bool = True) -> list[float | None]:
     """Each word's forced/free distance ratio (None: shorter than MIN_WORD). `mapped`: each
     template frame's recording frame (the fine path); `template_edges`, `edges`: the phone
     edges (s) in the template and in the recording; `words`: (text, first phone, last phone).
-    `distances_out` (a dict) is given the per-frame distances, "forced" and "free"."""
+    `distances_out` (a dict) is given the per-frame distances, "forced" and "free". Not
+    `judge_last`: the text's last word is not judged (None), as before the edge rules."""
     n = len(target_feats)
     frames = np.arange(n)
     # the template frame the path pairs with each recording frame (the path is monotone)
@@ -98,6 +99,9 @@ def word_scores(template_feats: np.ndarray, template_hop: float, target_feats: n
     out: list[float | None] = []
     for k, (_word, first, last) in enumerate(words):
         t0, t1 = edges[first], edges[last + 1]
+        if k == len(words) - 1 and not judge_last:
+            out.append(None)
+            continue
         # a side that meets a pause (a phone of no word) is judged from PAUSE_TRIM inside it: the
         # template's pause and the recording's meet there unevenly, and right words next to
         # pauses (the first, the last, one after a comma) scored 1.6-1.7 on their edge frames

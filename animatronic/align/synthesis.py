@@ -64,11 +64,14 @@ Progress = Callable[[float], None]
 
 
 def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
-                       progress: Progress | None = None, check: bool = True
+                       progress: Progress | None = None, check: bool = True, edges_checked: bool = True
                        ) -> tuple[list[Segment], list[tuple[float, float, str]]]:
     """Phone segments (labels: the `lang` parameter set's phones) and word intervals
     (start, end, word) of the recording `samples` (mono) at `rate` Hz that says `text`. Not
-    `check`: the match scores are not looked at (only a text no path can fit is refused)."""
+    `check`: the match scores are not looked at (only a text no path can fit is refused). Not
+    `edges_checked`: the text's first and last words are not looked at apart (synth_confidence's edge
+    rules, the last word's score): English's second opinion (english.matches_by_synthesis),
+    a whole-text match test, on voices the acoustic model fits badly."""
     report = progress or (lambda _fraction: None)
     samples = np.asarray(samples, dtype=np.float64).reshape(-1)
     duration = len(samples) / rate
@@ -133,7 +136,8 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
     if check:
         _check_pauses(edges, labels, silence, target_power, target_hop)
         _check_words(F.path_features(template_power), template_hop, F.path_features(target_power),
-                     target_hop, fine.mapped, template_edges, edges, template.words, target_power)
+                     target_hop, fine.mapped, template_edges, edges, template.words, target_power,
+                     at_edges=edges_checked)
     report(1.0)
     phones = [Segment(label, float(edges[i]), float(edges[i + 1])) for i, label in enumerate(labels)]
     words = [(float(edges[first]), float(edges[last + 1]), word) for word, first, last in template.words]
@@ -150,7 +154,7 @@ def _recording_time(template_times: np.ndarray, template_hop: float, mapped: np.
 
 def _check_words(template_feats: np.ndarray, template_hop: float, target_feats: np.ndarray,
                  target_hop: float, mapped: np.ndarray, template_edges: np.ndarray, edges: np.ndarray,
-                 words: list[tuple[str, int, int]], target_power: np.ndarray) -> None:
+                 words: list[tuple[str, int, int]], target_power: np.ndarray, at_edges: bool = True) -> None:
     """TimingError naming the words of the text the recording does not seem to say: their
     frames far nearer other sounds of the template than the path's; or, at the text's first or
     last word, the word on the recording's silence or speech beyond it in the pause
@@ -158,7 +162,7 @@ def _check_words(template_feats: np.ndarray, template_hop: float, target_feats: 
     from animatronic.align import synth_confidence as C
     distances: dict = {}
     scores = C.word_scores(template_feats, template_hop, target_feats, target_hop, mapped,
-                           template_edges, edges, words, distances_out=distances)
+                           template_edges, edges, words, distances_out=distances, judge_last=at_edges)
     bad = C.unsaid(scores)
 
     def named(k: int) -> str:
@@ -167,6 +171,8 @@ def _check_words(template_feats: np.ndarray, template_hop: float, target_feats: 
     if bad:
         listed = ", ".join(named(k) for k in bad[:5])
         raise TimingError(f"the audio does not seem to say {listed}: the text does not match the audio")
+    if not at_edges:
+        return
     level = 10 * np.log10(target_power.sum(axis=1))
     evidence = C.edge_evidence(level, target_hop, template_hop, template_edges, edges, words,
                                distances["forced"], distances["free"])
