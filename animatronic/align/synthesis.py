@@ -157,8 +157,9 @@ def _check_words(template_feats: np.ndarray, template_hop: float, target_feats: 
                  words: list[tuple[str, int, int]], target_power: np.ndarray, at_edges: bool = True) -> None:
     """TimingError naming the words of the text the recording does not seem to say: their
     frames far nearer other sounds of the template than the path's; or, at the text's first or
-    last word, the word on the recording's silence or speech beyond it in the pause
-    (synth_confidence.py's edge rules; `target_power`: the recording's mel power, its level)."""
+    last word (not `at_edges`: not looked at), its whole span so, its length squeezed past the
+    slope constraint, or speech beyond it in the pause (synth_confidence.py's edge rules;
+    `target_power`: the recording's mel power, for its level)."""
     from animatronic.align import synth_confidence as C
     distances: dict = {}
     scores = C.word_scores(template_feats, template_hop, target_feats, target_hop, mapped,
