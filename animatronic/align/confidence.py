@@ -167,8 +167,8 @@ EDGE_LOUD_FRAMES = 10
 STRETCHED = 2.0
 MIN_STRETCHED_FRAMES = 10
 STRETCHED_MIN_LLR = -12.0
-#: A loud run this long (audio.SPEECH_IN_PAUSE) is left to english.py's pause check, which
-#: refuses it with the stretch's times.
+#: Loud frames beyond the edge word that add up to this (audio.SPEECH_IN_PAUSE) are refused as
+#: english.py's pause check refuses speech in a pause, naming the stretch's times.
 PAUSE_CHECK_FRAMES = int(round(SPEECH_IN_PAUSE * 100))
 
 
@@ -188,6 +188,9 @@ class Edge:
     phone_frames: int
     phone_expected: float
     loud_run: int
+    loud_beyond: int = 0        # all the loud frames between the word and the recording's edge
+    start: float = 0.0          # the word's start and end (s)
+    end: float = 0.0
 
 
 #: Quiet frames allowed between an edge word and the loud run beyond it that is counted as
@@ -226,13 +229,13 @@ def edge_evidence(dec: Decoder, x: np.ndarray, aligned, words: Sequence | None =
         beyond = is_loud[:f0][::-1] if side == "first" else is_loud[f1:]
         found.append((side, k, all(n <= MIN_PHONE_FRAMES for n in lengths),
                       (phones[i][1], phones[i][2], w[2], scores[i]), lengths[0 if side == "first" else -1],
-                      exp, _run(beyond)))
+                      exp, _run(beyond), int(beyond.sum())))
     if not found:
         return []
     ratios = word_llr(dec, x, [placed[f[1]] for f in found] + [f[3] for f in found])
     n = len(found)
-    return [Edge(k, side, squeezed, ratios[j], ratios[n + j], nf, exp, run)
-            for j, (side, k, squeezed, _p, nf, exp, run) in enumerate(found)]
+    return [Edge(k, side, squeezed, ratios[j], ratios[n + j], nf, exp, run, total, placed[k][0], placed[k][1])
+            for j, (side, k, squeezed, _p, nf, exp, run, total) in enumerate(found)]
 
 
 def _run(flags: np.ndarray) -> int:
@@ -264,7 +267,7 @@ def edge_rule(e: Edge, b: EdgeBounds | None = None) -> str | None:
     b = b or EdgeBounds()
     if e.squeezed and e.llr < b.squeezed_min_llr:
         return "squeezed"
-    if b.edge_loud_frames <= e.loud_run < PAUSE_CHECK_FRAMES:
+    if e.loud_run >= b.edge_loud_frames:
         return "loud"
     if (e.phone_frames >= max(b.min_stretched_frames, b.stretched * e.phone_expected)
             and e.phone_llr < b.stretched_min_llr):
@@ -310,6 +313,11 @@ def check_words(dec: Decoder, x: np.ndarray, placed: Sequence[Placed], names: Se
         raise TimingError(f"{name}: the audio does not seem to say {named(edge.k)} (it fits only squeezed "
                           f"to the shortest its phones can be, at the {'start' if edge.side == 'first' else 'end'}): "
                           "the text does not match the audio")
+    if rule == "loud" and edge.loud_beyond >= PAUSE_CHECK_FRAMES:
+        # as english.py's pause check words it (the pause before the first word, or after the last)
+        t0, t1 = (0.0, edge.start) if edge.side == "first" else (edge.end, len(x) / (HOP * 100))
+        raise TimingError(f"{name}: the text does not match the audio: it has speech the text does "
+                          f"not say ({t0:.2f}-{t1:.2f} s)")
     where = "before" if edge.side == "first" else "after"
     how = (f"{edge.loud_run * 10} ms of speech in the pause {where} it" if rule == "loud" else
            f"its {'first' if edge.side == 'first' else 'last'} phone stretched to {edge.phone_frames * 10} ms "
