@@ -423,8 +423,9 @@ def part_words_long(verbose: bool, times: tuple[int, ...] = (2, 5, 10, 20)) -> l
     x, rate = soundfile.read(ref.audio, dtype="float32")
     length = len(x) / rate
     tmp = Path(tempfile.mkdtemp(prefix="bench-align-words-long-"))
-    rows = ["| MOCHA fsew0_001 repeated | seconds | boundaries | audio + text within 20 ms | word file + audio within 20 ms |",
-            "|---|---|---|---|---|"]
+    rows = ["| MOCHA fsew0_001 repeated | seconds | boundaries | audio + text within 20 ms | within 40 ms | "
+            "largest error | word file + audio within 20 ms |",
+            "|---|---|---|---|---|---|---|"]
     for n in times:
         progress(f"MOCHA x{n}")
         wav = tmp / f"x{n}.wav"
@@ -434,7 +435,9 @@ def part_words_long(verbose: bool, times: tuple[int, ...] = (2, 5, 10, 20)) -> l
         write_word_csv(tmp / f"x{n}.csv", by_text.words)
         by_words = align_word_file(tmp / f"x{n}.csv", "en", audio=wav)
         a, b = score(truth, by_text.phones), score(truth, by_words.phones)
-        rows.append(f"| {n} times | {n * length:.1f} | {a['n']} | {a['within20']:.1%} | {b['within20']:.1%} |")
+        worst = max(abs(g - t) if g is not None else float("inf") for _, t, g in a["errors"])
+        rows.append(f"| {n} times | {n * length:.1f} | {a['n']} | {a['within20']:.1%} | {a['within40']:.1%} | "
+                    f"{worst * 1000:.0f} ms | {b['within20']:.1%} |")
     return rows
 
 

@@ -27,6 +27,7 @@ import numpy as np
 from animatronic.align.audio import SPEECH_IN_PAUSE, loud, resampled
 from animatronic.align.core import Alignment, assemble
 from animatronic.align.frontend import Word, start_pronounce
+from animatronic.align.pause_edges import give_back
 from animatronic.align.refine import refine_sibilants
 from animatronic.align.speaker_refine import refine_by_speaker
 from animatronic.align.sphinx import FRAME, RATE, Aligned, align_words, decoder
@@ -95,6 +96,9 @@ def align_english_words(x: np.ndarray, words: list[Word], name: str, *,
             raise TimingError(refusal)
     duration = len(x) / RATE
     phones = [(label, _shift(start), _shift(end, duration)) for label, start, end in aligned.phones]
+    phones = give_back(phones, [(_shift(s), _shift(e, duration), sum(d for _, d in words[i].phones),
+                                 words[i].phones[0][1], words[i].phones[-1][1])
+                                for s, e, i, _ in aligned.words if words[i].phones], x, RATE, SILENCE)
     phones = refine_sibilants(closures_from_pauses(phones), x, RATE)
     phones, moved = refine_by_speaker(phones, x, RATE, SILENCE)
     spans = [(moved.get(_shift(s), _shift(s)), moved.get(_shift(e, duration), _shift(e, duration)),
