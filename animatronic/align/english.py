@@ -96,13 +96,18 @@ def align_english_words(x: np.ndarray, words: list[Word], name: str, *,
             raise TimingError(refusal)
     duration = len(x) / RATE
     phones = [(label, _shift(start), _shift(end, duration)) for label, start, end in aligned.phones]
-    phones = give_back(phones, [(_shift(s), _shift(e, duration), sum(d for _, d in words[i].phones),
-                                 words[i].phones[0][1], words[i].phones[-1][1])
-                                for s, e, i, _ in aligned.words if words[i].phones], x, RATE, SILENCE)
+    phones, given_back = give_back(phones, [(_shift(s), _shift(e, duration), sum(d for _, d in words[i].phones),
+                                             words[i].phones[0][1], words[i].phones[-1][1])
+                                            for s, e, i, _ in aligned.words if words[i].phones],
+                                   x, RATE, SILENCE)
     phones = refine_sibilants(closures_from_pauses(phones), x, RATE)
-    phones, moved = refine_by_speaker(phones, x, RATE, SILENCE)
-    spans = [(moved.get(_shift(s), _shift(s)), moved.get(_shift(e, duration), _shift(e, duration)),
-              words[i].name) for s, e, i, _ in aligned.words]
+    phones, refined = refine_by_speaker(phones, x, RATE, SILENCE)
+
+    def follow(t: float) -> float:
+        """A word edge where the steps that moved its phone edge put it."""
+        t = given_back.get(t, t)
+        return refined.get(t, t)
+    spans = [(follow(_shift(s)), follow(_shift(e, duration)), words[i].name) for s, e, i, _ in aligned.words]
     return phones, spans
 
 

@@ -28,20 +28,22 @@ Phones = list[tuple[str, float, float]]
 
 
 def give_back(phones: Phones, spans: list[tuple[float, float, float, float, float]], x: np.ndarray,
-              rate: int, silence: str) -> Phones:
+              rate: int, silence: str) -> tuple[Phones, dict[float, float]]:
     """`phones` (touching end to end) with the edge phones of words beside a pause shortened as
-    the module docstring says. `spans`: each placed word's (start, end, its expected seconds, its
-    first phone's, its last phone's), at the front end's pace; word and phone edges are the same
-    times (pocketsphinx's)."""
+    the module docstring says, and where each edge moved went (for the word spans that share
+    them). `spans`: each placed word's (start, end, its expected seconds, its first phone's, its
+    last phone's), at the front end's pace; word and phone edges are the same times
+    (pocketsphinx's)."""
     placed = sum(w[1] - w[0] for w in spans)
     expected_total = sum(w[2] for w in spans)
     if not spans or placed <= 0 or expected_total <= 0 or len(phones) < 2:
-        return phones
+        return phones, {}
     pace = placed / expected_total                  # recording seconds per front-end second
     firsts = {w[0]: w[3] * pace for w in spans}
     lasts = {w[1]: w[4] * pace for w in spans}
     level = _level(x, rate)
     out = [list(p) for p in phones]
+    moved: dict[float, float] = {}
     for i in range(len(out)):
         label, start, end = out[i]
         if label == silence or label in CLOSURES:
@@ -50,16 +52,16 @@ def give_back(phones: Phones, spans: list[tuple[float, float, float, float, floa
             expected = firsts[start]
             if end - start > max(STRETCH * expected, expected + EXCESS):
                 t = _rise(level, _median(level, out[i - 1][1], start), start, end - expected, forward=True)
-                if t is not None:
-                    out[i - 1][2] = out[i][1] = t
+                if t is not None and t != start:
+                    moved[start] = out[i - 1][2] = out[i][1] = t
         if i + 1 < len(out) and out[i + 1][0] == silence and out[i + 1][1] == end and end in lasts:
             start = out[i][1]
             expected = lasts[end]
             if end - start > max(STRETCH * expected, expected + EXCESS):
                 t = _rise(level, _median(level, end, out[i + 1][2]), start + expected, end, forward=False)
-                if t is not None:
-                    out[i][2] = out[i + 1][1] = t
-    return [(str(label), float(s), float(e)) for label, s, e in out]
+                if t is not None and t != end:
+                    moved[end] = out[i][2] = out[i + 1][1] = t
+    return [(str(label), float(s), float(e)) for label, s, e in out], moved
 
 
 def _level(x: np.ndarray, rate: int) -> np.ndarray:
