@@ -151,15 +151,15 @@ def italian_case(bench, text: str, seed: int, snr_db: float):
 @needs_festival
 @needs_sox
 def test_italian_short_word_added_before_the_first_is_refused(italian_bench):
-    """"Ciao," the recording does not say: the path puts it in a sliver of the leading pause and
-    the first word's onset (0.56 of its template length), nearer other sounds of the template."""
+    """"Sì," the recording does not say: the path puts it in a sliver of the leading pause and
+    the first word's onset (under half its template length), nearer other sounds of the template."""
     from animatronic.align.core import align_samples
-    text = "Per cena abbiamo preparato una zuppa di pomodoro e basilico."
-    case = italian_case(italian_bench, text, 212, 20.0)
+    text = "Mamma, posso comprare un biglietto per il museo di Bologna?"
+    case = italian_case(italian_bench, text, 122, 20.0)
     assert align_samples(case.samples, case.rate, text, "it", "rec.wav").phones
-    with pytest.raises(TimingError, match=r'^rec\.wav: the audio does not seem to say "ciao" \(word 1 of 11\) '
+    with pytest.raises(TimingError, match=r'^rec\.wav: the audio does not seem to say "s[^"]{0,3}" \(word 1 of 11\) '
                                           r'\(.*, at the start\): the text does not match the audio$'):
-        align_samples(case.samples, case.rate, "Ciao, per cena abbiamo preparato una zuppa di pomodoro e basilico.",
+        align_samples(case.samples, case.rate, "Sì, mamma, posso comprare un biglietto per il museo di Bologna?",
                       "it", "rec.wav")
 
 
