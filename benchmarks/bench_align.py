@@ -649,13 +649,14 @@ def part_speed(repeat: int = 3) -> list[str]:
     from animatronic.align import align_audio
     words = tmp / "words.csv"
     write_word_csv(words, align_audio(wav, text, "en").words)
-    rows = [f"| input ({source}, {seconds:.1f} s) | `align` wall clock, best of {repeat} | real-time factor | "
-            "baseline: `python -c 'import numpy'` |", "|---|---|---|---|"]
-    text_args = ["--text", text]
-    for name, path, args in ((f"WAV {rate} Hz", wav, text_args), ("MP3 44.1 kHz", mp3, text_args),
-                             (f"word CSV + WAV {rate} Hz", words, ["--audio", str(wav)])):
-        cmd = [sys.executable, "-m", "animatronic", "align", str(path), *args, "--lang", "en",
-               "-o", str(tmp / "o.csv")]
+    rows = [f"| input ({source}, {seconds:.1f} s; Italian: {ITALIAN_SPEED_SOURCE}) | `align` wall clock, "
+            f"best of {repeat} | real-time factor | baseline: `python -c 'import numpy'` |", "|---|---|---|---|"]
+    text_args = ["--text", text, "--lang", "en"]
+    cases = [(f"WAV {rate} Hz", wav, text_args, seconds), ("MP3 44.1 kHz", mp3, text_args, seconds),
+             (f"word CSV + WAV {rate} Hz", words, ["--audio", str(wav), "--lang", "en"], seconds)]
+    cases.append(_italian_speed_case(tmp))
+    for name, path, args, length in cases:
+        cmd = [sys.executable, "-m", "animatronic", "align", str(path), *args, "-o", str(tmp / "o.csv")]
         walls, bases = [], []
         for _ in range(repeat):
             t = time.perf_counter()
@@ -667,8 +668,24 @@ def part_speed(repeat: int = 3) -> list[str]:
             subprocess.run([sys.executable, "-c", "import numpy"], check=True, env=env)
             bases.append(time.perf_counter() - t)
         wall, base = min(walls), min(bases)
-        rows.append(f"| {name} | {wall:.2f} s | {seconds / wall:.1f}x | {base:.2f} s |")
+        rows.append(f"| {name} | {wall:.2f} s | {length / wall:.1f}x | {base:.2f} s |")
     return rows
+
+
+ITALIAN_SPEED_SOURCE = "bench_align_italian.py's speed case"
+
+
+def _italian_speed_case(tmp: Path) -> tuple[str, Path, list[str], float]:
+    """The Italian path's speed case (two texts as one recording, another voice than the
+    template, pitch-shifted, warped, noise), from the command line as a user runs it."""
+    import soundfile
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import bench_align_italian as italian
+    case = italian.make_case(" ".join(italian.TUNE_TEXTS[4:6]), 300, pitch_cents=-250)
+    wav = tmp / "italian.wav"
+    soundfile.write(wav, case.samples, case.rate)
+    return (f"Italian WAV {case.rate} Hz (alignment by synthesis)", wav, ["--text", case.text, "--lang", "it"],
+            len(case.samples) / case.rate)
 
 
 def main() -> int:
