@@ -65,11 +65,14 @@ Progress = Callable[[float], None]
 
 
 def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
-                       progress: Progress | None = None, check: bool = True
+                       progress: Progress | None = None, check: bool = True, edges_checked: bool = True
                        ) -> tuple[list[Segment], list[tuple[float, float, str]]]:
     """Phone segments (labels: the `lang` parameter set's phones) and word intervals
     (start, end, word) of the recording `samples` (mono) at `rate` Hz that says `text`. Not
-    `check`: the match scores are not looked at (only a text no path can fit is refused)."""
+    `check`: the match scores are not looked at (only a text no path can fit is refused). Not
+    `edges_checked`: the text's first and last words are not looked at apart (synth_confidence's edge
+    rules, the last word's score): English's second opinion (english.matches_by_synthesis),
+    a whole-text match test, on voices the acoustic model fits badly."""
     report = progress or (lambda _fraction: None)
     samples = np.asarray(samples, dtype=np.float64).reshape(-1)
     duration = len(samples) / rate
@@ -139,7 +142,8 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
     if check:
         _check_pauses(edges, labels, silence, target_power, target_hop)
         _check_words(F.path_features(template_power), template_hop, F.path_features(target_power),
-                     target_hop, fine.mapped, template_edges, edges, template.words)
+                     target_hop, fine.mapped, template_edges, edges, template.words, target_power,
+                     at_edges=edges_checked)
     report(1.0)
     phones = [Segment(label, float(edges[i]), float(edges[i + 1])) for i, label in enumerate(labels)]
     words = [(float(edges[first]), float(edges[last + 1]), word) for word, first, last in template.words]
@@ -156,16 +160,39 @@ def _recording_time(template_times: np.ndarray, template_hop: float, mapped: np.
 
 def _check_words(template_feats: np.ndarray, template_hop: float, target_feats: np.ndarray,
                  target_hop: float, mapped: np.ndarray, template_edges: np.ndarray, edges: np.ndarray,
-                 words: list[tuple[str, int, int]]) -> None:
+                 words: list[tuple[str, int, int]], target_power: np.ndarray, at_edges: bool = True) -> None:
     """TimingError naming the words of the text the recording does not seem to say: their
-    frames far nearer other sounds of the template than the path's (synth_confidence.py)."""
+    frames far nearer other sounds of the template than the path's; or, at the text's first or
+    last word (not `at_edges`: not looked at), its whole span so, its length squeezed past the
+    slope constraint, or speech beyond it in the pause (synth_confidence.py's edge rules;
+    `target_power`: the recording's mel power, for its level)."""
     from animatronic.align import synth_confidence as C
+    distances: dict = {}
     scores = C.word_scores(template_feats, template_hop, target_feats, target_hop, mapped,
-                           template_edges, edges, words)
+                           template_edges, edges, words, distances_out=distances, judge_last=at_edges)
     bad = C.unsaid(scores)
+
+    def named(k: int) -> str:
+        return f'"{words[k][0]}" (word {k + 1} of {len(words)})'
+
     if bad:
-        listed = ", ".join(f'"{words[k][0]}" (word {k + 1} of {len(words)})' for k in bad[:5])
+        listed = ", ".join(named(k) for k in bad[:5])
         raise TimingError(f"the audio does not seem to say {listed}: the text does not match the audio")
+    if not at_edges:
+        return
+    level = 10 * np.log10(target_power.sum(axis=1))
+    evidence = C.edge_evidence(level, target_hop, template_hop, template_edges, edges, words,
+                               distances["forced"], distances["free"])
+    for edge, rule in C.unsaid_edges(evidence)[:1]:
+        if rule != "loud":
+            why = {"ratio": "its sounds are not there",
+                   "squeezed": "it fits only squeezed past what the path allows"}[rule]
+            raise TimingError(f"the audio does not seem to say {named(edge.k)} ({why}, at the "
+                              f"{'start' if edge.side == 'first' else 'end'}): the text does not match the audio")
+        where = "before" if edge.side == "first" else "after"
+        raise TimingError(f"the audio seems to say more {where} {named(edge.k)} than the text does "
+                          f"({edge.loud_run:.2f} s of speech in the pause {where} it): the text does not "
+                          "match the audio")
 
 
 def _check_pauses(edges: np.ndarray, labels: list[str], silence: str, power: np.ndarray,
