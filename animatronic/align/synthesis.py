@@ -134,6 +134,7 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
         _check_pauses(edges, labels, silence, target_power, target_hop)
         _check_words(F.path_features(template_power), template_hop, F.path_features(target_power),
                      target_hop, fine.mapped, template_edges, edges, template.words)
+        _check_mapped(samples, rate, labels, edges, template.words)
     report(1.0)
     phones = [Segment(label, float(edges[i]), float(edges[i + 1])) for i, label in enumerate(labels)]
     words = [(float(edges[first]), float(edges[last + 1]), word) for word, first, last in template.words]
@@ -157,6 +158,17 @@ def _check_words(template_feats: np.ndarray, template_hop: float, target_feats: 
     scores = C.word_scores(template_feats, template_hop, target_feats, target_hop, mapped,
                            template_edges, edges, words)
     bad = C.unsaid(scores)
+    if bad:
+        listed = ", ".join(f'"{words[k][0]}" (word {k + 1} of {len(words)})' for k in bad[:5])
+        raise TimingError(f"the audio does not seem to say {listed}: the text does not match the audio")
+
+
+def _check_mapped(samples: np.ndarray, rate: int, labels: list[str], edges: np.ndarray,
+                  words: list[tuple[str, int, int]]) -> None:
+    """TimingError naming the words the English acoustic model, on the phones mapped to its
+    own, scores far below the recording's other words (mapped_confidence.py)."""
+    from animatronic.align import mapped_confidence as M
+    bad = M.unsaid(M.word_scores(samples, rate, labels, edges, words))
     if bad:
         listed = ", ".join(f'"{words[k][0]}" (word {k + 1} of {len(words)})' for k in bad[:5])
         raise TimingError(f"the audio does not seem to say {listed}: the text does not match the audio")
