@@ -4,8 +4,11 @@ Cases as bench_align_italian.py builds them (Festival's lp_diphone voice, the te
 pc_diphone; pitch-shifted 200-400 cents, time-warped per stretch, white noise), at 100 (clean), 30, 20
 and 10 dB SNR, for the tuned-on texts and the held-out ones. Each recording is aligned to its own
 text (false alarms) and to texts with one word replaced (several places and words), one word
-deleted and one inserted. Every word's score (synth_confidence.py: forced over free distance)
-is recorded with the bound lifted, so the distribution is seen whole.
+deleted and one inserted. Every word's scores (synth_confidence.py: forced over free distance;
+mapped_confidence.py: the English model's forced score on the mapped phones) are recorded with
+both bounds lifted, so the distributions are seen whole, and each refusal says which check made
+it. `--speed`: the time the mapped check adds (about 10 s of speech, with and without it, run
+alternately).
 """
 
 from __future__ import annotations
@@ -62,13 +65,20 @@ def wrong_texts(text: str, rng: random.Random) -> list[tuple[str, str, str]]:
     return out
 
 
-def measure(case, text: str) -> tuple[str | None, list[float | None], list[str], bool]:
-    """(which refusal fired or None, every word's score, the words the word check names, whether
-    the older checks alone refuse). The older checks are recorded, not let to stop the run, so
-    every alignment's word scores are seen."""
-    from animatronic.align import synth_confidence, synth_path, synthesis
+def measure(case, text: str) -> tuple[str | None, list[float | None], list[str], bool, list[float | None]]:
+    """(which refusal fired or None, every word's score, the words the word checks name, whether
+    the older checks alone refuse, every word's mapped score). The older checks are recorded,
+    not let to stop the run, so every alignment's word scores are seen."""
+    from animatronic.align import mapped_confidence, synth_confidence, synth_path, synthesis
     from animatronic.errors import TimingError
     seen: list[list[float | None]] = []
+    mapped_seen: list[list[float | None]] = []
+    real_mapped = mapped_confidence.word_scores
+
+    def mapped(*args, **kwargs):
+        mapped_seen.append(real_mapped(*args, **kwargs))
+        return mapped_seen[-1]
+
     gains: list[float] = []
     paused: list[bool] = []
     real_scores, real_fine, real_pauses = synth_confidence.word_scores, synth_path.fine_path, synthesis._check_pauses
@@ -93,6 +103,8 @@ def measure(case, text: str) -> tuple[str | None, list[float | None], list[str],
     older = False
     with mock.patch.object(synth_confidence, "word_scores", scores), \
             mock.patch.object(synth_confidence, "MAX_RATIO", np.inf), \
+            mock.patch.object(mapped_confidence, "word_scores", mapped), \
+            mock.patch.object(mapped_confidence, "MAX_DROP", np.inf), \
             mock.patch.object(synth_path, "fine_path", fine), \
             mock.patch.object(synthesis, "_check_pauses", pauses), \
             mock.patch.object(synthesis, "MIN_GAIN", -np.inf):
@@ -103,13 +115,17 @@ def measure(case, text: str) -> tuple[str | None, list[float | None], list[str],
             older = True          # the rate limits, or no path at all
     older = older or bool(paused) or (bool(gains) and gains[-1] < min_gain)
     if not seen:
-        return ("other checks", [], [], older)
+        return ("other checks", [], [], older, [])
     named = [words[k] for k in synth_confidence.unsaid(seen[-1])] if len(words) == len(seen[-1]) else []
-    refused = "words" if named else "other checks" if older else None
-    return (refused, seen[-1], named, older)
+    scores = mapped_seen[-1] if mapped_seen else []
+    by_mapped = [words[k] for k in mapped_confidence.unsaid(scores)] if len(words) == len(scores) else []
+    # as align_by_synthesis checks: the synthesis path's word check first, then the mapped one
+    refused = "words" if named else "mapped" if by_mapped else "other checks" if older else None
+    return (refused, seen[-1], named or by_mapped, older, scores)
 
 
 def part_italian(quick: bool, verbose: bool) -> list[str]:
+    from animatronic.align.mapped_confidence import MAX_DROP
     from animatronic.align.synth_confidence import MAX_RATIO
     rng = random.Random(2)
     sets = [("tuning", I.TUNE_TEXTS[:3] if quick else I.TUNE_TEXTS, 100),
@@ -135,9 +151,9 @@ def part_italian(quick: bool, verbose: bool) -> list[str]:
                     if verbose:
                         progress(f"    {kind:14s} {t!r}: {rw[0] or 'TAKEN'} max "
                                  f"{max([s for s in rw[1] if s] or [0]):.2f} named {rw[2]}")
-    rows = [f"Right texts (the bound: forced over free distance {MAX_RATIO:g}):", "",
-            "| texts | SNR | cases | words judged | highest word ratio | 99th percentile | refused by the older checks | by the word check | by any |",
-            "|---|---|---|---|---|---|---|---|---|"]
+    rows = [f"Right texts (the bounds: forced over free distance {MAX_RATIO:g}; mapped: {MAX_DROP:g} below the median word):", "",
+            "| texts | SNR | cases | words judged | highest word ratio | 99th percentile | refused by the older checks | by the word check | by the mapped check | by any |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
     for group, snr in sorted(right, key=lambda k: (k[0] != "tuning", -k[1])):
         rs = right[(group, snr)]
         judged = [s for r in rs for s in r[1] if s is not None]
@@ -145,21 +161,22 @@ def part_italian(quick: bool, verbose: bool) -> list[str]:
             continue
         rows.append(f"| {group} | {snr:g} dB | {len(rs)} | {len(judged)} | {max(judged):.2f} | "
                     f"{np.percentile(judged, 99):.2f} | {sum(r[3] for r in rs)} | {sum(r[0] == 'words' for r in rs)} | "
-                    f"{sum(r[0] is not None for r in rs)} |")
-    rows += ["", "| texts | SNR | change | cases | refused by the older checks | by the word check | ... naming the changed word | by any | highest word ratio, median |",
-             "|---|---|---|---|---|---|---|---|---|"]
+                    f"{sum(r[0] == 'mapped' for r in rs)} | {sum(r[0] is not None for r in rs)} |")
+    rows += ["", "| texts | SNR | change | cases | refused by the older checks | by the word check | by the mapped check | ... naming the changed word | by any | highest word ratio, median |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for group, snr in sorted(right, key=lambda k: (k[0] != "tuning", -k[1])):
         for kind in ("substitution", "near-homophone", "deletion", "insertion"):
             rs = wrong.get((group, snr, kind), [])
             if not rs:
                 continue
             by_words = sum(r[0] == "words" for r, _ in rs)
-            naming = sum(r[0] == "words" and any(w.lower() in n.lower() for n in r[2]) for r, w in rs)
+            by_mapped = sum(r[0] == "mapped" for r, _ in rs)
+            naming = sum(r[0] in ("words", "mapped") and any(w.lower() in n.lower() for n in r[2]) for r, w in rs)
             anyc = sum(r[0] is not None for r, _ in rs)
             tops = [max([s for s in r[1] if s is not None] or [np.nan]) for r, _ in rs if r[1]]
             older = sum(r[3] for r, _ in rs)
             rows.append(f"| {group} | {snr:g} dB | {kind} | {len(rs)} | {older} ({older / len(rs):.0%}) | "
-                        f"{by_words} ({by_words / len(rs):.0%}) | {naming} | "
+                        f"{by_words} ({by_words / len(rs):.0%}) | {by_mapped} ({by_mapped / len(rs):.0%}) | {naming} | "
                         f"{anyc} ({anyc / len(rs):.0%}) | {statistics.median(tops) if tops else float('nan'):.2f} |")
     # the bound swept: right texts refused and texts one word off refused, by the word check alone
     from animatronic.align.synth_confidence import unsaid
@@ -172,11 +189,55 @@ def part_italian(quick: bool, verbose: bool) -> list[str]:
             rs = [r for key, v in wrong.items() if key[2] == kind for r, _ in v]
             cells.append(f"{sum(bool(unsaid(r[1], bound)) for r in rs)} of {len(rs)}")
         rows.append(f"| {bound:g} | " + " | ".join(cells) + " |")
+    # the mapped check's bound swept, alone and with the word check at its bound (either refuses)
+    from animatronic.align import mapped_confidence
+    for title, with_words in (("alone", False), (f"or the word check at {MAX_RATIO:g}", True)):
+        rows += ["", f"The mapped check's bound swept ({title}), tuning set / held out:", "",
+                 "| bound | right texts refused | substitutions | deletions | insertions |", "|---|---|---|---|---|"]
+        for bound in MAPPED_SWEEP:
+            def hit(r) -> bool:
+                return bool(mapped_confidence.unsaid(r[4], bound)) or (with_words and bool(unsaid(r[1])))
+            cells = []
+            for kind in ("right", "substitution", "deletion", "insertion"):
+                per = []
+                for group in ("tuning", "held out"):
+                    if kind == "right":
+                        rs = [r for key, v in right.items() if key[0] == group for r in v]
+                    else:
+                        rs = [r for key, v in wrong.items() if key[0] == group and key[2] == kind for r, _ in v]
+                    per.append(f"{sum(hit(r) for r in rs)} of {len(rs)}")
+                cells.append(" / ".join(per))
+            rows.append(f"| {bound:g} | " + " | ".join(cells) + " |")
     return rows
 
 
+def speed(runs: int = 5) -> str:
+    """The time the mapped check adds: bench_align_italian.py's 10 s case aligned with and without
+    it, alternately (the median of `runs` each, after one warm-up of each)."""
+    import time
+
+    from animatronic.align import synthesis
+    case = I.make_case(" ".join(I.TUNE_TEXTS[4:6]), 300, pitch_cents=-250)
+    spent: dict[bool, list[float]] = {True: [], False: []}
+    for k in range(runs + 1):
+        for on in (True, False):
+            with mock.patch.object(synthesis, "_check_mapped", synthesis._check_mapped if on else (lambda *a: None)):
+                t0 = time.perf_counter()
+                synthesis.align_by_synthesis(case.samples, case.rate, case.text, "it")
+                if k:
+                    spent[on].append(time.perf_counter() - t0)
+    audio = len(case.samples) / case.rate
+    on, off = (float(np.median(spent[b])) for b in (True, False))
+    return (f"{audio:.1f} s of speech: {off:.2f} s without the mapped check ({audio / off:.1f}x real time), "
+            f"{on:.2f} s with it ({audio / on:.1f}x): +{on - off:.2f} s")
+
+
 SWEEP = (1.55, 1.7, 1.9, 2.0, 2.2, 2.3, 2.5)
+MAPPED_SWEEP = (30, 35, 40, 45, 50)
 
 
 if __name__ == "__main__":
+    if "--speed" in sys.argv:
+        print(speed())
+        sys.exit(0)
     print("\n".join(part_italian("--quick" in sys.argv, "--verbose" in sys.argv)))

@@ -24,6 +24,7 @@ the bound swept).
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Sequence
 
 import numpy as np
@@ -94,13 +95,15 @@ def word_scores(samples: np.ndarray, rate: int, labels: Sequence[str], edges: np
     """Each word's forced acoustic score per 10 ms frame (None: not judged; -inf: its phones
     have no path through its frames): `labels` the phones, `edges` their len(labels)+1
     boundaries (s) in the recording `samples` at `rate` Hz, `words` (text, first phone, last
-    phone); `dec` a decoder made with BEAMS (else one is made)."""
+    phone); `dec` a decoder made with BEAMS (else the process's own, made once)."""
+    if dec is None:
+        with _LOCK:
+            return word_scores(samples, rate, labels, edges, words, _decoder())
     from animatronic.align.audio import resampled
-    from animatronic.align.sphinx import decoder, to_pcm16
+    from animatronic.align.sphinx import to_pcm16
     x = np.asarray(samples, dtype=np.float32)
     x = resampled(x, rate, RATE) if rate != RATE else x
     pcm = np.frombuffer(to_pcm16(x), dtype="<i2")
-    dec = decoder(**BEAMS) if dec is None else dec
     n_frames = max(1, (len(pcm) - WINDOW) // HOP + 1)
     logmath = dec.get_logmath()
     # the whole recording's cepstral mean (features only, no search), put back before each
@@ -142,6 +145,20 @@ def word_scores(samples: np.ndarray, rate: int, labels: Sequence[str], edges: np
         out.append(-np.inf if forced is None else forced / (f1 - f0))
     dec.set_cmn(cmn)
     return out
+
+
+_LOCK = threading.Lock()     # one decoder, one utterance at a time (serve's and a head's threads)
+_DECODER = []
+
+
+def _decoder():
+    """The process's decoder for this check, made on first use (loading the model takes 0.2 s; a
+    head or serve process aligning many replies loads it once). Its dictionary grows by the
+    pronunciations scored, each added once."""
+    if not _DECODER:
+        from animatronic.align.sphinx import decoder
+        _DECODER.append(decoder(**BEAMS))
+    return _DECODER[0]
 
 
 def _forced(dec, piece: bytes, cmn: str, logmath, key: str) -> float | None:
