@@ -219,9 +219,19 @@ def speed(runs: int = 5) -> str:
     from animatronic.align import synthesis
     case = I.make_case(" ".join(I.TUNE_TEXTS[4:6]), 300, pitch_cents=-250)
     spent: dict[bool, list[float]] = {True: [], False: []}
+    inside: list[float] = []
+    real = synthesis._check_mapped
+
+    def timed(*args):
+        t = time.perf_counter()
+        try:
+            real(*args)
+        finally:
+            inside.append(time.perf_counter() - t)
+
     for k in range(runs + 1):
         for on in (True, False):
-            with mock.patch.object(synthesis, "_check_mapped", synthesis._check_mapped if on else (lambda *a: None)):
+            with mock.patch.object(synthesis, "_check_mapped", timed if on else (lambda *a: None)):
                 t0 = time.perf_counter()
                 synthesis.align_by_synthesis(case.samples, case.rate, case.text, "it")
                 if k:
@@ -229,7 +239,8 @@ def speed(runs: int = 5) -> str:
     audio = len(case.samples) / case.rate
     on, off = (float(np.median(spent[b])) for b in (True, False))
     return (f"{audio:.1f} s of speech: {off:.2f} s without the mapped check ({audio / off:.1f}x real time), "
-            f"{on:.2f} s with it ({audio / on:.1f}x): +{on - off:.2f} s")
+            f"{on:.2f} s with it ({audio / on:.1f}x); the check itself {float(np.median(inside[1:])):.2f} s "
+            f"(the first, the model loaded, {inside[0]:.2f} s)")
 
 
 SWEEP = (1.55, 1.7, 1.9, 2.0, 2.2, 2.3, 2.5)
