@@ -22,7 +22,9 @@ the text and knows exactly where each of its phones is. So (docs/align.md says w
 A text the recording does not say has no good path: the path's mean frame distance, relative to
 the mean distance between any two frames of the pair, is then far above what a match gives, and
 the alignment is refused (TimingError) rather than made up. So are silent audio, a recording whose
-speech cannot last as long as the text's, and speech left inside a pause of the result.
+speech cannot last as long as the text's, speech left inside a pause of the result, and a word
+that either word check says is not there (synth_confidence: against the template's phones;
+mapped_confidence: on the English acoustic model, its phones mapped to the model's).
 """
 
 from __future__ import annotations
