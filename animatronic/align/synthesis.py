@@ -22,7 +22,9 @@ the text and knows exactly where each of its phones is. So (docs/align.md says w
 A text the recording does not say has no good path: the path's mean frame distance, relative to
 the mean distance between any two frames of the pair, is then far above what a match gives, and
 the alignment is refused (TimingError) rather than made up. So are silent audio, a recording whose
-speech cannot last as long as the text's, and speech left inside a pause of the result.
+speech cannot last as long as the text's, speech left inside a pause of the result, and a word
+that either word check says is not there (synth_confidence: against the template's phones;
+mapped_confidence: on the English acoustic model, its phones mapped to the model's).
 """
 
 from __future__ import annotations
@@ -144,6 +146,8 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
         _check_words(F.path_features(template_power), template_hop, F.path_features(target_power),
                      target_hop, fine.mapped, template_edges, edges, template.words, target_power,
                      at_edges=edges_checked)
+        if lang != "en":      # English has the acoustic model's own word check (confidence.py)
+            _check_mapped(samples, rate, labels, edges, template.words)
     report(1.0)
     phones = [Segment(label, float(edges[i]), float(edges[i + 1])) for i, label in enumerate(labels)]
     words = [(float(edges[first]), float(edges[last + 1]), word) for word, first, last in template.words]
@@ -193,6 +197,17 @@ def _check_words(template_feats: np.ndarray, template_hop: float, target_feats: 
         raise TimingError(f"the audio seems to say more {where} {named(edge.k)} than the text does "
                           f"({edge.loud_run:.2f} s of speech in the pause {where} it): the text does not "
                           "match the audio")
+
+
+def _check_mapped(samples: np.ndarray, rate: int, labels: list[str], edges: np.ndarray,
+                  words: list[tuple[str, int, int]]) -> None:
+    """TimingError naming the words the English acoustic model, on the phones mapped to its
+    own, scores far below the recording's other words (mapped_confidence.py)."""
+    from animatronic.align import mapped_confidence as M
+    bad = M.unsaid(M.word_scores(samples, rate, labels, edges, words))
+    if bad:
+        listed = ", ".join(f'"{words[k][0]}" (word {k + 1} of {len(words)})' for k in bad[:5])
+        raise TimingError(f"the audio does not seem to say {listed}: the text does not match the audio")
 
 
 def _check_pauses(edges: np.ndarray, labels: list[str], silence: str, power: np.ndarray,
