@@ -338,3 +338,15 @@ def test_mel_power_is_python_speech_features_fbank_to_the_bit(rate: int, n: int)
         ref = fbank(x, rate, winlen=F.WINDOW, winstep=step, nfilt=F.BANDS, nfft=nfft, lowfreq=0,
                     highfreq=top)[0]
         assert np.array_equal(F.mel_power(x, rate, top), np.maximum(ref, F.FLOOR))
+
+
+@pytest.mark.parametrize("n, m, width", [(1, 5, 2), (5, 1, 1), (7, 7, 0), (40, 97, 6), (311, 250, 12), (250, 311, 30)])
+def test_the_band_window_is_the_librarys_slanted_band(n: int, m: int, width: int) -> None:
+    # synth_path's window, row by row for speed, must keep exactly the library's cells, or the
+    # paths (and every Italian alignment measured) would move
+    from dtw.window import slantedBandWindow
+
+    from animatronic.align.synth_path import band_window
+    ix, jx = np.indices((n, m))
+    want = slantedBandWindow(ix, jx, query_size=n, reference_size=m, window_size=width)
+    assert np.array_equal(band_window(ix, jx, n, m, width), want)

@@ -169,10 +169,27 @@ def _path(local: np.ndarray, width: int):
     (The library's window keeps the search in the band: measured faster than letting it search
     every cell of OUT_OF_BAND distances, 0.09 s against 0.13 s on 10 s of speech.)"""
     try:
-        return dtw(local, step_pattern=symmetricP2, window_type="slantedband",
+        return dtw(local, step_pattern=symmetricP2, window_type=band_window,
                    window_args={"window_size": width})
     except ValueError:
         return None
+
+
+def band_window(iw: np.ndarray, jw: np.ndarray, query_size: int, reference_size: int,
+                window_size: int) -> np.ndarray:
+    """dtw-python's "slantedband" window, the same cells (tests/test_align_synthesis.py), a row's
+    few columns at a time: the library's evaluates its test on every cell of the matrix (0.3 s
+    of a 12 s chunk's 0.5 s). Each row's candidates are the band's columns and one more either
+    side, on which the library's own expression decides."""
+    n, m = query_size, reference_size
+    mask = np.zeros((n, m), dtype=bool)
+    for i in range(n):
+        diagj = i * (m - 1) / (n - 1) if n > 1 else 0.0
+        lo, hi = max(int(np.floor(diagj - window_size)) - 1, 0), min(int(np.ceil(diagj + window_size)) + 2, m)
+        if lo < hi:
+            j = np.arange(lo, hi)
+            mask[i, lo:hi] = abs(j - diagj) <= window_size
+    return mask
 
 
 def _banded_distances(a: np.ndarray, b: np.ndarray, width: int) -> np.ndarray:
