@@ -350,3 +350,29 @@ def test_the_band_window_is_the_librarys_slanted_band(n: int, m: int, width: int
     ix, jx = np.indices((n, m))
     want = slantedBandWindow(ix, jx, query_size=n, reference_size=m, window_size=width)
     assert np.array_equal(band_window(ix, jx, n, m, width), want)
+
+
+@pytest.mark.parametrize("rate", [16000, 22050, 44100])
+def test_the_level_envelope_is_scipys_filtfilt_butterworth(rate: int) -> None:
+    # envelope() filters in the frequency domain instead of importing scipy.signal (0.5 s of CPU);
+    # inside the recording its levels must be sosfiltfilt's, and within 0.5 dB at the ends
+    from scipy.signal import butter, oaconvolve, sosfiltfilt
+
+    from animatronic.align import synth_features as F
+    rng = np.random.default_rng(rate)
+    t = np.arange(int(1.2 * rate)) / rate
+    x = (0.2 * np.sin(2 * np.pi * 140 * t) + 0.05 * rng.normal(size=len(t))) * (t > 0.3) + 0.001 * rng.normal(size=len(t))
+    high = sosfiltfilt(butter(2, F.ENVELOPE_LOW_HZ, btype="highpass", fs=rate, output="sos"), x)
+    window = np.hanning(max(3, int(round(F.ENVELOPE_WINDOW * rate))))
+    power = oaconvolve(high ** 2, window / window.sum(), mode="same")
+    picks = np.minimum(np.round(np.arange(int(len(power) / (F.ENVELOPE_STEP * rate))) * F.ENVELOPE_STEP * rate)
+                       .astype(int), len(power) - 1)
+    want = 10 * np.log10(np.maximum(power[picks], F.FLOOR))
+    got = F.envelope(x, rate)
+    assert got.shape == want.shape
+    speech = want > 0.5 * (np.percentile(want, 5) + np.percentile(want, 95))   # what Envelope calls speech
+    assert np.abs(got - want)[30:-30][speech[30:-30]].max() < 0.05   # its ends: < 0.5 dB
+    assert np.abs(got - want)[speech].max() < 0.5
+    assert np.abs(got - want)[60:-60].max() < 0.05        # the room noise, away from the ends
+    assert np.array_equal(got[60:-60] > 0.5 * (np.percentile(got, 5) + np.percentile(got, 95)),
+                          speech[60:-60])

@@ -16,7 +16,6 @@ from python_speech_features import sigproc
 from python_speech_features.base import get_filterbanks
 from scipy.fft import dct
 from scipy.ndimage import correlate1d
-from scipy.signal import butter, oaconvolve, sosfiltfilt
 
 HOP = 0.005          # s between frames: 20 ms accuracy needs a grid finer than 10 ms
 WINDOW = 0.025       # s per analysis window
@@ -30,6 +29,7 @@ FLOOR = 1e-10        # power floor before the log (digital silence)
 ENVELOPE_LOW_HZ = 300.0
 ENVELOPE_WINDOW = 0.008
 ENVELOPE_STEP = 0.001
+ENVELOPE_PAD = 0.05      # s of reflection either side in the filtering (the high-pass rings ~10 ms)
 
 
 def frame_time(i: np.ndarray | int, hop: float = HOP) -> np.ndarray | float:
@@ -67,11 +67,27 @@ def _frames(signal: np.ndarray, length: int, step: int) -> np.ndarray:
 
 def envelope(samples: np.ndarray, rate: int) -> np.ndarray:
     """The level (dB) of `samples` above ENVELOPE_LOW_HZ, one value every ENVELOPE_STEP seconds
-    (value k: the Hann window centred at k * ENVELOPE_STEP); zero-phase filtering, so no delay."""
-    high = sosfiltfilt(butter(2, ENVELOPE_LOW_HZ, btype="highpass", fs=rate, output="sos"),
-                       np.asarray(samples, dtype=np.float64))
+    (value k: the Hann window centred at k * ENVELOPE_STEP); zero-phase filtering, so no delay.
+
+    The high-pass is a second-order Butterworth applied forwards and backwards (what
+    scipy.signal.sosfiltfilt does with butter(2, ENVELOPE_LOW_HZ, "highpass")), done in the
+    frequency domain with that filter's squared magnitude: importing scipy.signal costs 0.5 s of
+    CPU, a quarter of the Italian command's time (docs/performance.md); tests/test_align_synthesis.py
+    checks it against scipy's (within 0.05 dB but at the ends)."""
+    x = np.asarray(samples, dtype=np.float64)
+    # extended at both ends by its odd reflection, as sosfiltfilt does, so the filter starts and
+    # ends on the signal's own course, not on a step to zero
+    pad = min(int(ENVELOPE_PAD * rate), len(x) - 1)
+    extended = np.concatenate([2 * x[0] - x[pad:0:-1], x, 2 * x[-1] - x[-2:-pad - 2:-1]])
+    nfft = 1 << int(np.ceil(np.log2(len(extended) + pad)))
+    spectrum = np.fft.rfft(extended, nfft)
+    # the bilinear-transform Butterworth's magnitude, squared (forwards and backwards)
+    warp = np.tan(np.pi * np.fft.rfftfreq(nfft, 1.0 / rate)[1:] / rate)
+    gain = np.zeros(len(spectrum))
+    gain[1:] = 1.0 / (1.0 + (np.tan(np.pi * ENVELOPE_LOW_HZ / rate) / np.maximum(warp, 1e-300)) ** 4)
+    high = np.fft.irfft(spectrum * gain, nfft)[pad:pad + len(x)]
     window = np.hanning(max(3, int(round(ENVELOPE_WINDOW * rate))))
-    power = oaconvolve(high ** 2, window / window.sum(), mode="same")
+    power = np.convolve(high ** 2, window / window.sum(), mode="same")
     step = ENVELOPE_STEP * rate
     picks = np.minimum(np.round(np.arange(int(len(power) / step)) * step).astype(int), len(power) - 1)
     return 10 * np.log10(np.maximum(power[picks], FLOOR))
