@@ -28,6 +28,7 @@ from animatronic.align import accents
 from animatronic.align.audio import SPEECH_IN_PAUSE, loud, resampled
 from animatronic.align.core import Alignment, assemble
 from animatronic.align.frontend import Word, start_pronounce
+from animatronic.align.pause_edges import give_back
 from animatronic.align.refine import refine_sibilants
 from animatronic.align.speaker_refine import refine_by_speaker
 from animatronic.align.sphinx import FRAME, RATE, Aligned, align_words, decoder
@@ -93,16 +94,25 @@ def align_english_words(x: np.ndarray, words: list[Word], name: str, *,
         from animatronic.align.confidence import check_words
         # both checks may ask; it is an alignment by synthesis of its own (0.3-0.9 s): asked once
         second_opinion = functools.cache(lambda: matches_by_synthesis(x, words))
-        check_words(dec, x, aligned.words, [w.name for w in words], name, second_opinion=second_opinion)
+        check_words(dec, x, aligned.words, [w.name for w in words], name, second_opinion=second_opinion,
+                    aligned=aligned, words=words)
         refusal, singled_out = score_check(aligned, words, name, x)
         if refusal is not None and (singled_out or not second_opinion()):
             raise TimingError(refusal)
     duration = len(x) / RATE
     phones = [(label, _shift(start), _shift(end, duration)) for label, start, end in aligned.phones]
+    phones, given_back = give_back(phones, [(_shift(s), _shift(e, duration), sum(d for _, d in words[i].phones),
+                                             words[i].phones[0][1], words[i].phones[-1][1])
+                                            for s, e, i, _ in aligned.words if words[i].phones],
+                                   x, RATE, SILENCE)
     phones = refine_sibilants(closures_from_pauses(phones), x, RATE)
-    phones, moved = refine_by_speaker(phones, x, RATE, SILENCE)
-    spans = [(moved.get(_shift(s), _shift(s)), moved.get(_shift(e, duration), _shift(e, duration)),
-              words[i].name) for s, e, i, _ in aligned.words]
+    phones, refined = refine_by_speaker(phones, x, RATE, SILENCE)
+
+    def follow(t: float) -> float:
+        """A word edge where the steps that moved its phone edge put it."""
+        t = given_back.get(t, t)
+        return refined.get(t, t)
+    spans = [(follow(_shift(s)), follow(_shift(e, duration)), words[i].name) for s, e, i, _ in aligned.words]
     return phones, spans
 
 
@@ -162,7 +172,9 @@ def matches_by_synthesis(x: np.ndarray, words: list[Word]) -> bool:
     except ImportError:
         return False
     try:
-        align_by_synthesis(x, RATE, " ".join(w.name for w in words), "en")
+        # the whole-text test as measured for it (docs/performance.md): the edge rules, set on
+        # Italian, refused espeak-ng's right texts here
+        align_by_synthesis(x, RATE, " ".join(w.name for w in words), "en", edges_checked=False)
     except TimingError:
         return False
     return True
@@ -183,6 +195,7 @@ def align_windows(x: np.ndarray, words: list[Word], name: str, dec,
     phones: list[tuple[str, float, float]] = []
     placed: list[tuple[float, float, int, float]] = []
     pauses: list[tuple[float, float, float]] = []
+    phone_scores: list[float] = []
     t0, i0 = 0.0, 0
     while i0 < len(words):
         scale = max(duration - t0, 0.01) / sum(expected[i0:])
@@ -198,6 +211,7 @@ def align_windows(x: np.ndarray, words: list[Word], name: str, dec,
         keep = a.words if last else a.words[:max(1, len(a.words) - KEEP_BACK)]
         end = keep[-1][1] if not last else duration - t0
         phones += [(label, t0 + s, t0 + min(e, end)) for label, s, e in a.phones if s < end]
+        phone_scores += [v for (_, s, _), v in zip(a.phones, a.phone_scores) if s < end]
         placed += [(t0 + s, t0 + e, i0 + i, score) for s, e, i, score in keep]
         pauses += [(t0 + s, t0 + min(e, end), score) for s, e, score in a.silences if s < end]
         i0 += keep[-1][2] + 1 if not last else len(words)
@@ -206,7 +220,7 @@ def align_windows(x: np.ndarray, words: list[Word], name: str, dec,
             progress(min(t0 / duration, 1.0))
     frames = sum(e - s for s, e, _, _ in placed) or 1.0
     mean = sum(score * (e - s) for s, e, _, score in placed) / frames
-    return Aligned(phones, placed, mean, int(round(duration * 100)), pauses)
+    return Aligned(phones, placed, mean, int(round(duration * 100)), pauses, tuple(phone_scores))
 
 
 def _window(x: np.ndarray, words: list[Word], t0: float, t1: float, last: bool, name: str, dec) -> Aligned:
