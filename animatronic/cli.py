@@ -10,9 +10,16 @@ import argparse
 import contextlib
 import importlib
 import importlib.util
+import os
 import signal
 import sys
 from collections.abc import Sequence
+
+# One BLAS thread, set before anything imports numpy: the commands' matrices are small, and
+# OpenBLAS's idle threads spin on the core that pocketsphinx, the shaping and the stream loop
+# need (measured, docs/performance.md "Speed": `align` on 11 s of speech 1.2 -> 0.8 s of CPU).
+# A value the user set is kept.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from animatronic import signals
 from animatronic.errors import AnimatronicError
