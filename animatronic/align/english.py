@@ -24,6 +24,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from animatronic.align import accents
 from animatronic.align.audio import SPEECH_IN_PAUSE, loud, resampled
 from animatronic.align.core import Alignment, assemble
 from animatronic.align.frontend import Word, start_pronounce
@@ -46,12 +47,14 @@ FRAME_CENTRE = 0.0078
 #: stands out from the same recording: a word WORD_BELOW_TYPICAL below the recording's median
 #: word (spoken words came at most 53 below, on espeak-ng; substituted ones 51-80), speech in a
 #: pause, or a mean MEAN_BELOW_TYPICAL below the median word (words stretched over speech that is
-#: not theirs). Low scores that do not stand out may be the voice's: the synthesis path's match
-#: test then decides (matches_by_synthesis). Measured in docs/performance.md.
+#: not theirs; a text's first half came down to 12 below, spoken words to 10.7 below: espeak-ng
+#: en-us's "The juice of lemons...", once "of" fits as AA V, accents.py: a median of 7 words
+#: moves with one word's score). Low scores that do not stand out may be the voice's: the
+#: synthesis path's match test then decides (matches_by_synthesis). Measured in docs/performance.md.
 WORD_SCORE_FLOOR = -50.0
 WORD_BELOW_TYPICAL = 60.0
 MEAN_SCORE_FLOOR = -30.0
-MEAN_BELOW_TYPICAL = 10.0
+MEAN_BELOW_TYPICAL = 12.0
 PAUSE_SCORE_FLOOR = -25.0
 MIN_SCORED_FRAMES = 8
 MIN_SCORED_PAUSE = 0.3     # seconds: a short pause may hold a breath or a click
@@ -69,6 +72,7 @@ def align_english(samples: np.ndarray, rate: int, text: str, name: str, *,
                   progress: Callable[[float], None] | None = None, check: bool = True,
                   **options: object) -> Alignment:
     pending = start_pronounce(text, "en")
+    accents.warm()                        # espeak-ng's voices, for the British variants (sphinx.py)
     dec = decoder(**options)              # the model loads while Festival reads the text
     x = resampled(samples, rate, RATE)
     words = list(pending.result().words)
