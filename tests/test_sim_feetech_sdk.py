@@ -21,8 +21,12 @@ FAMILIES = {"sts": ("STS3215", 0, 777, 2048), "scs": ("SCS0009", 1, 1284, 512)}
 
 
 @pytest.fixture(params=sorted(FAMILIES))
-def bus(request):
+def bus(request, monkeypatch):
     model, end, number, centre = FAMILIES[request.param]
+    # The simulator answers from a thread of this process: on a loaded machine a reply can come
+    # after the SDK's 16 ms timer (a -6, COMM_RX_TIMEOUT, in CI), which is scheduling, not the
+    # protocol these tests check; as the separate-process test below does, allow 40 ms.
+    monkeypatch.setattr(scs.port_handler, "LATENCY_TIMER", 40)
     saved = scservo_def.SCS_END
     sent: list[bytes] = []
     with start_sim("feetech", [SimServoSpec(id=i, model=model, position=centre) for i in (1, 2, 3)]) as sim:
