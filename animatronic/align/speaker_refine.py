@@ -14,7 +14,7 @@ recording's first alignment where that path has its template; they are not tuned
 Why not import them from there: those modules stand on python_speech_features, scipy and
 dtw-python, whose imports cost about 0.5 s of CPU (measured: as much as the whole English
 alignment of 10 s of speech, docs/performance.md), and the English path keeps to its speed
-target on numpy alone. tests/test_align.py checks these features and this search against theirs.
+target on numpy alone. tests/test_align_speaker.py checks these features and this search against theirs.
 
 Long recordings are refined a stretch of at most CHUNK phones at a time (the search holds a
 frames x states array), with the models learnt from the whole recording; a stretch ends before
