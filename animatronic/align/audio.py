@@ -98,6 +98,19 @@ def _short(why: str) -> str:
     return why.strip().rstrip(".") or "unknown format"
 
 
+def frame_levels(x: np.ndarray, hop: int, floor_db: float = -100.0) -> np.ndarray:
+    """The level (dB, at least `floor_db`) of each run of `hop` samples of `x`, the last partial
+    run left out."""
+    frames = np.asarray(x[:len(x) // hop * hop], dtype=np.float64).reshape(-1, hop)
+    return 10 * np.log10(np.maximum((frames ** 2).mean(axis=1), 10 ** (floor_db / 10)))
+
+
+def loud_frames(x: np.ndarray, hop: int) -> np.ndarray:
+    """Each run of `hop` samples of `x`: is it speech (`loud` of its `frame_levels`)?"""
+    level = frame_levels(x, hop)
+    return loud(level) if len(level) else np.zeros(0, dtype=bool)
+
+
 def loud(level_db: np.ndarray) -> np.ndarray:
     """Which frames of a recording, given their levels in dB, are speech: louder than half-way
     from its noise floor (5th percentile) to its loud frames (95th)."""

@@ -202,7 +202,7 @@ def edge_evidence(dec: Decoder, x: np.ndarray, aligned, words: Sequence | None =
     """The Edge of the first and the last word of `aligned` (sphinx.Aligned, with its phones'
     scores), `words` the front end's words it was aligned to (their phones' durations; without
     them nothing is expected); none when the phones' scores were not recorded."""
-    from animatronic.align.audio import loud
+    from animatronic.align.audio import loud_frames
     placed, phones, scores = aligned.words, aligned.phones, aligned.phone_scores
     if not placed or len(scores) != len(phones):
         return []
@@ -211,8 +211,7 @@ def edge_evidence(dec: Decoder, x: np.ndarray, aligned, words: Sequence | None =
         said = sum(frames_of(w)[1] - frames_of(w)[0] for w in placed)
         expected = sum(d for w in placed for _, d in words[w[2]].phones) * 100
         rate = said / expected if expected > 0 else 1.0
-    frames = x[: len(x) // HOP * HOP].reshape(-1, HOP).astype(np.float64)
-    is_loud = loud(10 * np.log10(np.maximum((frames ** 2).mean(axis=1), 1e-10))) if len(frames) else np.zeros(0, bool)
+    is_loud = loud_frames(x, HOP)
     found = []
     for side, k in (("first", 0), ("last", len(placed) - 1)):
         w = placed[k]

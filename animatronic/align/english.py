@@ -25,7 +25,7 @@ from collections.abc import Callable
 import numpy as np
 
 from animatronic.align import accents
-from animatronic.align.audio import SPEECH_IN_PAUSE, loud, resampled
+from animatronic.align.audio import SPEECH_IN_PAUSE, loud_frames, resampled
 from animatronic.align.core import Alignment, assemble
 from animatronic.align.frontend import Word, start_pronounce
 from animatronic.align.pause_edges import give_back
@@ -134,7 +134,7 @@ def score_check(aligned: Aligned, words: list[Word], name: str,
         reasons.append(f"{name}: the text does not match the audio: {listed} "
                        f"{'is' if len(low) == 1 else 'are'} not in it")
         own |= any(score < typical - WORD_BELOW_TYPICAL for *_, score in low)
-    loud = loud_frames(x)
+    loud = loud_frames(x, int(round(FRAME * RATE)))
     unsaid = [(s, e) for s, e, score in aligned.silences
               if e - s >= MIN_SCORED_PAUSE
               and (score < PAUSE_SCORE_FLOOR
@@ -150,16 +150,6 @@ def score_check(aligned: Aligned, words: list[Word], name: str,
                        f"{MEAN_SCORE_FLOOR:.0f})")
         own |= aligned.score_per_frame < typical - MEAN_BELOW_TYPICAL
     return (reasons[0] if reasons else None), own
-
-
-def loud_frames(x: np.ndarray) -> np.ndarray:
-    """Each 10 ms frame of the 16 kHz `x`: is it speech (audio.loud, as the synthesis path's pause
-    check counts it)?"""
-    hop = int(round(FRAME * RATE))
-    frames = x[:len(x) // hop * hop].reshape(-1, hop)
-    if not len(frames):
-        return np.zeros(0, dtype=bool)
-    return loud(10 * np.log10(np.maximum((frames.astype(np.float64) ** 2).mean(axis=1), 1e-10)))
 
 
 def matches_by_synthesis(x: np.ndarray, words: list[Word]) -> bool:

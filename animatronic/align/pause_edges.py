@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from animatronic.align.audio import frame_levels
+
 STRETCH = 3.0
 EXCESS = 0.10        # s
 RISE = 6.0           # dB
@@ -41,7 +43,7 @@ def give_back(phones: Phones, spans: list[tuple[float, float, float, float, floa
     pace = placed / expected_total                  # recording seconds per front-end second
     firsts = {w[0]: w[3] * pace for w in spans}
     lasts = {w[1]: w[4] * pace for w in spans}
-    level = _level(x, rate)
+    level = frame_levels(x, int(round(FRAME * rate)), floor_db=-120.0)
     out = [list(p) for p in phones]
     moved: dict[float, float] = {}
     for i in range(len(out)):
@@ -62,12 +64,6 @@ def give_back(phones: Phones, spans: list[tuple[float, float, float, float, floa
                 if t is not None and t != end:
                     moved[end] = out[i][2] = out[i + 1][1] = t
     return [(str(label), float(s), float(e)) for label, s, e in out], moved
-
-
-def _level(x: np.ndarray, rate: int) -> np.ndarray:
-    hop = int(round(FRAME * rate))
-    frames = np.asarray(x[:len(x) // hop * hop], dtype=np.float64).reshape(-1, hop)
-    return 10 * np.log10(np.maximum((frames ** 2).mean(axis=1), 1e-12))
 
 
 def _median(level: np.ndarray, start: float, end: float) -> float:
