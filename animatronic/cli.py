@@ -28,7 +28,7 @@ from animatronic.errors import AnimatronicError
 COMMANDS: dict[str, tuple[str, str]] = {
     "plan": ("animatronic.commands.plan", "timings to articulatory trajectories (CSV, plot)"),
     "say": ("animatronic.commands.say", "text to speech to moving lips"),
-    "stream": ("animatronic.commands.stream", "play a planned trajectory or a timing file on a robot"),
+    "stream": ("animatronic.commands.stream", "play a planned trajectory, a timing file or a recording on a robot"),
     "preview": ("animatronic.commands.preview", "watch the mouth speak: an HTML page (and an MP4 with --video)"),
     "align": ("animatronic.commands.align", "phone timings from audio + text, or from word timings"),
     "serve": ("animatronic.commands.serve", "a head that stays on: speak requests from stdin, a port or a socket"),

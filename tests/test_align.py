@@ -436,6 +436,9 @@ def test_word_formats_parse(tmp_path):
      '"character_end_times_seconds": [1]}}', "same length"),
     ('[{"word": "a", "start": "x", "end": 1}]', "not a number"),
     ("start,end,word\n0.5,0.2,backwards\n", "ends"),
+    # the WebSocket's times are milliseconds: the error says so, not "seconds"
+    ('{"alignment": {"chars": ["a"], "charStartTimesMs": [-30], "charDurationsMs": [50]}}',
+     "charStartTimesMs: -30 is not a time in ms"),
 ])
 def test_bad_word_files_are_one_error(tmp_path, capsys, content, why):
     path = tmp_path / "bad.json"

@@ -201,7 +201,8 @@ def _websocket(messages: list[dict], name: str) -> Words:
                 raise TimingError(f"{where}: chars, charStartTimesMs and charDurationsMs must be lists of the "
                                   "same length")
             for c, s, d in zip(cs, starts, durs):
-                s, d = _num(s, where, "charStartTimesMs") / 1000, _num(d, where, "charDurationsMs") / 1000
+                s = _num(s, where, "charStartTimesMs", "ms") / 1000
+                d = _num(d, where, "charDurationsMs", "ms") / 1000
                 chars.append((str(c), offset + s, offset + s + d))
                 chunk_end = max(chunk_end, offset + s + d)
         audio = _audio_seconds(m.get("audio"))
@@ -309,13 +310,14 @@ def _csv(text: str, name: str) -> Words:
     return out
 
 
-def _num(value: object, where: str, what: str) -> float:
+def _num(value: object, where: str, what: str, unit: str = "seconds") -> float:
+    """`value` as a time (0 or more, finite), or a TimingError naming `what` and its `unit`."""
     try:
         x = float(value)        # type: ignore[arg-type]
     except (TypeError, ValueError):
         raise TimingError(f"{where}: {what}: {value!r} is not a number") from None
     if not math.isfinite(x) or x < 0:
-        raise TimingError(f"{where}: {what}: {value!r} is not a time in seconds")
+        raise TimingError(f"{where}: {what}: {value!r} is not a time in {unit}")
     return x
 
 

@@ -15,7 +15,7 @@ import argparse
 import sys
 import time
 
-HELP = "play a planned trajectory or a timing file on a robot"
+HELP = "play a planned trajectory, a timing file or a recording on a robot"
 KINDS = ("fap", "trajectory", "audio", "words", "timings")
 
 
