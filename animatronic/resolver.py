@@ -434,7 +434,8 @@ def _aligned(request: Request, ctx: Context, kind: str, result, samples, rate, r
     when the player cannot play the file itself)."""
     from animatronic.align.audio import playable_wav
     params = ctx.params()
-    out = ctx.audio_path or os.path.join(_scratch(), "audio.wav")
+    # a name of its own: a fixed one would be overwritten by the next recording this process resolves
+    out = ctx.audio_path or _scratch_file()
     wav = playable_wav(recording, samples, rate, out)
     return Resolved(kind, request.source, os.path.basename(request.source), list(result.phones),
                     params=params, audio=wav)
@@ -449,6 +450,12 @@ def _scratch_file() -> str:
     fd, path = tempfile.mkstemp(suffix=".wav", dir=_scratch())
     os.close(fd)
     return path
+
+
+def _scratch_folder() -> str:
+    """A new folder in the scratch folder."""
+    import tempfile
+    return tempfile.mkdtemp(dir=_scratch())
 
 
 def _scratch() -> str:
@@ -502,7 +509,8 @@ def _read_words(request: Request, ctx: Context) -> Resolved:
     params = _checked_params(request, ctx)
     if recording is None:       # an ElevenLabs reply may carry its audio: aligned to and played
         from animatronic.align.core import embedded_recording
-        folder = os.path.dirname(ctx.audio_path) if ctx.audio_path else _scratch()
+        # a folder of its own: the embedded audio, when it is a WAV, is what plays (see _aligned)
+        folder = os.path.dirname(ctx.audio_path) if ctx.audio_path else _scratch_folder()
         recording = embedded_recording(request.source, folder)
     if recording is None:
         if request.no_check:

@@ -400,6 +400,33 @@ def test_an_elevenlabs_reply_with_its_audio_is_aligned_to_it_and_played(spoken, 
     assert spread.audio is None and [s.start for s in spread.segments] != [s.start for s in got.segments]
 
 
+@needs_festival
+def test_each_resolved_recording_keeps_its_own_audio(spoken, tmp_path):
+    """One process resolving several recordings (no `audio_path`: the CLI's and a program's use)
+    gets a WAV of each to play, each still its own after the next is resolved: an MP3 decoded,
+    and an ElevenLabs reply's own audio (here a WAV, played as it is)."""
+    import base64
+
+    from animatronic.resolver import Request, resolve
+    wav, _, words = spoken
+    x, rate = soundfile.read(wav, dtype="float32")
+    takes = [x, np.concatenate([x, np.zeros(int(0.4 * rate), np.float32)])]    # 0.4 s longer
+    reply = json.loads(bench_align.word_files(words, tmp_path)["ElevenLabs REST"].read_text())
+    mp3s, wav_replies = [], []
+    for k, take in enumerate(takes):
+        soundfile.write(tmp_path / f"take{k}.mp3", take, rate, subtype="MPEG_LAYER_III")
+        mp3s.append(Request(str(tmp_path / f"take{k}.mp3"), kinds=("audio",), lang="en", transcript=TEXT))
+        soundfile.write(tmp_path / f"take{k}.wav", take, rate, subtype="PCM_16")
+        reply["audio_base64"] = base64.b64encode((tmp_path / f"take{k}.wav").read_bytes()).decode()
+        (tmp_path / f"reply{k}.json").write_text(json.dumps(reply))
+        wav_replies.append(Request(str(tmp_path / f"reply{k}.json"), kinds=("words",), lang="en"))
+    for requests in (mp3s, wav_replies):
+        got = [resolve(r) for r in requests]
+        assert got[0].audio != got[1].audio
+        lengths = [soundfile.info(g.audio).duration for g in got]
+        assert lengths == pytest.approx([len(take) / rate for take in takes], abs=0.06), requests[0].source
+
+
 def test_word_formats_parse(tmp_path):
     from animatronic.align.wordfiles import read_words
     rest = {"audio_base64": "", "alignment": {"characters": list("Hi  yo!"),
