@@ -543,6 +543,48 @@ def test_plan_takes_a_recording_with_its_text_and_a_word_file(spoken, tmp_path, 
     assert code == 2 and err.startswith("error: --text: only with AUDIO")
 
 
+def _aligned_rows(csv_text: str) -> list[tuple[str, float]]:
+    """(label, start) of each row of `align`'s CSV."""
+    return [(row.split(",")[2], float(row.split(",")[0])) for row in csv_text.strip().splitlines()[1:]]
+
+
+@needs_festival
+def test_preview_takes_a_recording_with_its_text_and_a_word_file_with_its_audio(spoken, tmp_path, capsys):
+    """docs/cli.md's `preview AUDIO --text` and `preview WORDS.json --audio AUDIO`: the page's
+    timeline is the alignment `align` makes, and the voice in it is the recording."""
+    import base64
+    wav, _, words = spoken
+    whisper = bench_align.word_files(words, tmp_path)["Whisper JSON"]
+    for argv in ([str(wav), "--text", TEXT], [str(whisper), "--audio", str(wav)]):
+        code, out, err = run_cli("align", *argv, "--lang", "en", capsys=capsys)
+        assert code == 0, err
+        page = tmp_path / "page.html"
+        code, _, err = run_cli("preview", *argv, "--lang", "en", "-o", str(page), capsys=capsys)
+        assert code == 0, err
+        html = page.read_text(encoding="utf-8")
+        data, _ = json.JSONDecoder().raw_decode(html, html.index('{"title":'))
+        on_page = [(s["label"], s["start"]) for s in data["segments"]]
+        want = _aligned_rows(out)
+        assert [label for label, _ in on_page] == [label for label, _ in want], argv[0]
+        assert [start for _, start in on_page] == pytest.approx([start for _, start in want], abs=1e-6)
+        assert base64.b64encode(wav.read_bytes()).decode() in html
+
+
+@needs_festival
+def test_align_reads_a_recording_or_a_word_file_from_stdin(spoken, tmp_path, capsys):
+    """`align -`: a recording or a word file through a pipe (read once) is told apart by its
+    content and aligned as the same file is."""
+    wav, _, words = spoken
+    whisper = bench_align.word_files(words, tmp_path)["Whisper JSON"]
+    for source, extra in ((wav, ["--text", TEXT]), (whisper, [])):
+        code, want, err = run_cli("align", str(source), *extra, "--lang", "en", capsys=capsys)
+        assert code == 0, err
+        got = subprocess.run([sys.executable, "-m", "animatronic", "align", "-", *extra, "--lang", "en"],
+                             input=Path(source).read_bytes(), capture_output=True, cwd=ROOT, timeout=300)
+        assert got.returncode == 0, got.stderr.decode()
+        assert got.stdout.decode() == want, source
+
+
 # ---- Italian: alignment against the project's own synthesis (animatronic/align/synthesis.py) ------
 @needs_festival
 def test_italian_recording_through_the_command(tmp_path, capsys):
