@@ -156,6 +156,27 @@ def test_real_recordings_pooled_meet_the_target():
     assert absolute[len(absolute) // 2] <= 0.010
 
 
+@needs("mocha/fsew0_001.wav", "xrmb/jw11_tp005.wav", "haskins/F01_B01_S01_R01_N.mat")
+def test_each_real_recording_meets_the_target_alone():
+    """Each real recording by itself: at least 85 % within 20 ms, median <= 10 ms."""
+    for ref in bench_align.references(articulatory.root()):
+        r = bench_align.score(ref.phones, bench_align.align_reference(ref))
+        assert r["within20"] >= 0.85 and r["median"] <= 0.010, (ref.name, r)
+
+
+@needs("haskins/F01_B01_S01_R01_N.mat")
+def test_a_dh_said_as_a_stop_keeps_the_lips_open_until_they_close():
+    """"smooth planks": /ð/ said as a dental stop (silence with the lips 5 mm apart, the tongue
+    tip's release, then the lips' own closure, in the recording's articulography). The /p/
+    starts where the lips meet, not at the tongue's closure (docs/align.md, "A consonant said as
+    a stop"): its edges within 20 ms of the reference's."""
+    ref = next(r for r in bench_align.references(articulatory.root()) if r.name.startswith("haskins"))
+    errors = {(a, round(t, 3)): g - t for (a, t, g) in bench_align.score(
+        ref.phones, bench_align.align_reference(ref))["errors"] if g is not None}
+    assert abs(errors[("dh|p", 1.916)]) <= 0.020, errors
+    assert abs(errors[("uw|dh", 1.876)]) <= 0.020, errors
+
+
 @needs("haskins/F01_B01_S01_R01_N.mat")
 def test_real_recording_bilabials_found():
     ref = next(r for r in bench_align.references(articulatory.root()) if r.name.startswith("haskins"))

@@ -31,6 +31,7 @@ from animatronic.align.frontend import Word, start_pronounce
 from animatronic.align.pause_edges import give_back
 from animatronic.align.refine import refine_sibilants
 from animatronic.align.speaker_refine import refine_by_speaker
+from animatronic.align.stop_onsets import split_closures
 from animatronic.align.sphinx import FRAME, RATE, Aligned, align_words, decoder
 from animatronic.errors import TimingError
 
@@ -106,11 +107,13 @@ def align_english_words(x: np.ndarray, words: list[Word], name: str, *,
                                             for s, e, i, _ in aligned.words if words[i].phones],
                                    x, RATE, SILENCE)
     phones = refine_sibilants(closures_from_pauses(phones), x, RATE)
+    phones, split = split_closures(phones, x, RATE)
     phones, refined = refine_by_speaker(phones, x, RATE, SILENCE)
 
     def follow(t: float) -> float:
         """A word edge where the steps that moved its phone edge put it."""
         t = given_back.get(t, t)
+        t = split.get(t, t)
         return refined.get(t, t)
     spans = [(follow(_shift(s)), follow(_shift(e, duration)), words[i].name) for s, e, i, _ in aligned.words]
     return phones, spans
