@@ -276,7 +276,7 @@ def measure_english(x: np.ndarray, text: str, min_llr: float | None = None) -> R
 
     def matches() -> bool:
         if not second:
-            second.append(english.matches_by_synthesis(x, words))
+            second.append(english.matches_by_synthesis(x, words, text))
         return second[0]
 
     poor = confidence.fits_badly(aligned.words)

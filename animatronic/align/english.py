@@ -77,24 +77,25 @@ def align_english(samples: np.ndarray, rate: int, text: str, name: str, *,
     dec = decoder(**options)              # the model loads while Festival reads the text
     x = resampled(samples, rate, RATE)
     words = list(pending.result().words)
-    phones, spans = align_english_words(x, words, name, progress=progress, dec=dec, check=check)
+    phones, spans = align_english_words(x, words, name, progress=progress, dec=dec, check=check, text=text)
     return assemble(phones, spans, SILENCE, len(x) / RATE)
 
 
 def align_english_words(x: np.ndarray, words: list[Word], name: str, *,
                         progress: Callable[[float], None] | None = None, dec=None,
-                        check: bool = True, **options: object
+                        check: bool = True, text: str | None = None, **options: object
                         ) -> tuple[list[tuple[str, float, float]], list[tuple[float, float, str]]]:
     """Phones `(label, start, end)` and words `(start, end, name)` of the 16 kHz `x` aligned to
     `words`; TimingError when the words are not in the audio (not `check`: only when no
-    alignment is found at all)."""
+    alignment is found at all). `text`: the text the words are of, its punctuation for the
+    second opinion (matches_by_synthesis)."""
     if dec is None:
         dec = decoder(**options)
     aligned = align_windows(x, words, name, dec, progress)
     if check:       # each word against a free phone loop over its frames (confidence.py)
         from animatronic.align.confidence import check_words
         # both checks may ask; it is an alignment by synthesis of its own (0.3-0.9 s): asked once
-        second_opinion = functools.cache(lambda: matches_by_synthesis(x, words))
+        second_opinion = functools.cache(lambda: matches_by_synthesis(x, words, text))
         check_words(dec, x, aligned.words, [w.name for w in words], name, second_opinion=second_opinion,
                     aligned=aligned, words=words)
         refusal, singled_out = score_check(aligned, words, name, x)
@@ -155,11 +156,14 @@ def score_check(aligned: Aligned, words: list[Word], name: str,
     return (reasons[0] if reasons else None), own
 
 
-def matches_by_synthesis(x: np.ndarray, words: list[Word]) -> bool:
+def matches_by_synthesis(x: np.ndarray, words: list[Word], text: str | None = None) -> bool:
     """The second opinion when the scores could be the voice's: does the recording follow
     Festival's synthesis of the words better than the same sounds backwards (the test the
     Italian path applies, docs/align.md: it compares the recording with itself, so a voice the
-    acoustic model fits badly does not count against the text)."""
+    acoustic model fits badly does not count against the text). Festival says `text` when
+    given, not the words joined: its punctuation is where the voice pauses, as the speaker
+    did (without it, espeak-ng's pause between two sentences fell inside the template's words,
+    and "served" of "Rice is often served in round bowls. The juice of lemons..." was refused)."""
     try:
         from animatronic.align.synthesis import align_by_synthesis
     except ImportError:
@@ -167,7 +171,7 @@ def matches_by_synthesis(x: np.ndarray, words: list[Word]) -> bool:
     try:
         # the whole-text test as measured for it (docs/performance.md): the edge rules, set on
         # Italian, refused espeak-ng's right texts here
-        align_by_synthesis(x, RATE, " ".join(w.name for w in words), "en", edges_checked=False)
+        align_by_synthesis(x, RATE, text or " ".join(w.name for w in words), "en", edges_checked=False)
     except TimingError:
         return False
     return True

@@ -49,17 +49,29 @@ PAUSE_TRIM = 0.05
 #: local distance of the forced path (a phone loop's insertion penalty).
 JUMP = 3.0
 BLOCK = 512      # recording frames per distance block (memory: BLOCK x template frames)
+#: A recording frame more than SILENT_DB below the recording's loud frames is digital silence:
+#: no microphone records it (a quiet studio's noise floor is about 60 dB below speech, as
+#: sphinx.NOISE_FLOOR_DB gives pocketsphinx), a synthetic voice pauses and closes its stops in
+#: exact zeros (espeak-ng: a fifth of its frames). Such frames say nothing of which word is
+#: there, and their distances are extreme: the normalised log spectrum of a zero frame is far
+#: from every template frame, nearest the template's pauses, so a right word whose span takes
+#: in some of the recording's pause ("Glue" after espeak-ng's pause between two sentences,
+#: docs/align.md) scored 4.1. A word's ratio is taken over its frames with sound (over all of
+#: them when they are under half of MIN_WORD: a word placed in a pause).
+SILENT_DB = 60.0
 
 
 def word_scores(template_feats: np.ndarray, template_hop: float, target_feats: np.ndarray,
                 target_hop: float, mapped: np.ndarray, template_edges: np.ndarray,
                 edges: np.ndarray, words: list[tuple[str, int, int]],
-                distances_out: dict | None = None, judge_last: bool = True) -> list[float | None]:
+                distances_out: dict | None = None, judge_last: bool = True,
+                level_db: np.ndarray | None = None) -> list[float | None]:
     """Each word's forced/free distance ratio (None: shorter than MIN_WORD). `mapped`: each
     template frame's recording frame (the fine path); `template_edges`, `edges`: the phone
     edges (s) in the template and in the recording; `words`: (text, first phone, last phone).
     `distances_out` (a dict) is given the per-frame distances, "forced" and "free". Not
-    `judge_last`: the text's last word is not judged (None), as before the edge rules."""
+    `judge_last`: the text's last word is not judged (None), as before the edge rules.
+    `level_db`: each recording frame's level, to leave out its digital silence (SILENT_DB)."""
     n = len(target_feats)
     frames = np.arange(n)
     # the template frame the path pairs with each recording frame (the path is monotone)
@@ -96,6 +108,7 @@ def word_scores(template_feats: np.ndarray, template_hop: float, target_feats: n
     if distances_out is not None:
         distances_out.update(forced=forced, free=free)
     in_words = {k for _w, first, last in words for k in range(first, last + 1)}
+    sound = with_sound(level_db) if level_db is not None else None
     out: list[float | None] = []
     for k, (_word, first, last) in enumerate(words):
         t0, t1 = edges[first], edges[last + 1]
@@ -117,8 +130,17 @@ def word_scores(template_feats: np.ndarray, template_hop: float, target_feats: n
         if f1 <= f0:
             out.append(None)
             continue
-        out.append(float(forced[f0:f1].mean() / max(free[f0:f1].mean(), 1e-9)))
+        keep = sound[f0:f1] if sound is not None else np.ones(f1 - f0, dtype=bool)
+        if keep.sum() * target_hop < MIN_WORD / 2:
+            keep[:] = True         # (nearly) all silence: judged on it, as a word put in a pause
+        out.append(float(forced[f0:f1][keep].mean() / max(free[f0:f1][keep].mean(), 1e-9)))
     return out
+
+
+def with_sound(level_db: np.ndarray) -> np.ndarray:
+    """Which frames (levels in dB) are above the recording's digital silence: less than
+    SILENT_DB below its loud frames (95th percentile)."""
+    return level_db > np.percentile(level_db, 95) - SILENT_DB
 
 
 #: The edge rules, their bounds set on the tuned-on texts' right cases (docs/performance.md, "A

@@ -8,7 +8,10 @@ boundaries came within 20 ms (docs/performance.md, "Alignment, Italian"). So bef
 voice's silence phone: the lead-in, the tail, and those at punctuation) is made as long as the
 stretch of recording the coarse path (no slope constraint) pairs with it, by adding silence to
 its middle or cutting silence out of it (MIN_KEPT always remains). Differences under
-MIN_CHANGE are left to the fine path, which measured better without them edited.
+MIN_CHANGE are left to the fine path, which measured better without them edited. A recording
+with no lead-in or no tail at all (sound in every frame of its first or last MIN_KEPT: a
+synthetic voice's output, a clip cut at the speech) loses the template's lead-in or tail
+altogether (docs/align.md).
 
 A pause before a voiceless stop runs into the stop's closure, which looks the same, and the
 coarse path, pairing silence with silence at 20 ms, can give the recording's pause to the
@@ -88,8 +91,20 @@ def fit_pauses(template: Template, coarse: Coarse, duration: float, silence: str
     `speech`: the template's sound frames (its noise made the recording's) and the recording's."""
     segs = template.segments
     edits: list[tuple[float, float]] = []     # (template time, seconds added there, or removed)
+    dropped: list[int] = []                   # the lead-in and the tail the recording lacks
     for k, s in enumerate(segs):
         if s.label != silence:
+            continue
+        if speech is not None and k in (0, len(segs) - 1) and len(segs) > 1 \
+                and _speech_at_edge(speech[1], k == 0):
+            # The recording starts (ends) with speech: the voice's lead-in (tail) is not there,
+            # so it goes altogether. The coarse path pairs both first frames, so it gave the
+            # lead-in some of the speech (0.18 s of espeak-ng's Italian "Il papà...", which
+            # starts at its first sample: the first word misplaced, the text refused), and a
+            # pause kept at all (MIN_KEPT, the refinement's shortest phone) takes the first
+            # word's start ("La" of "La mamma..." 30 ms short, refused as squeezed).
+            edits.append((0.5 * (s.start + s.end), -(s.end - s.start)))
+            dropped.append(k)
             continue
         start = 0.0 if k == 0 else coarse.target_of(s.start)
         end = duration if k == len(segs) - 1 else coarse.target_of(s.end)
@@ -104,7 +119,24 @@ def fit_pauses(template: Template, coarse: Coarse, duration: float, silence: str
         # around its middle), so every edit before it shifts it by its whole change.
         return time + sum(change for t, change in edits if t < time - 1e-9)
 
-    return (_apply(template, edits, moved) if edits else template), moved
+    edited = _apply(template, edits, moved) if edits else template
+    return (_without(edited, dropped) if dropped else edited), moved
+
+
+def _without(template: Template, dropped: list[int]) -> Template:
+    """`template` without the (now empty) segments `dropped`, its words' phone indices moved."""
+    keep = [k for k in range(len(template.segments)) if k not in dropped]
+    index = {k: i for i, k in enumerate(keep)}
+    words = [(w, index[first], index[last]) for w, first, last in template.words]
+    return replace(template, segments=[template.segments[k] for k in keep], words=words)
+
+
+def _speech_at_edge(speech: Speech, first: bool) -> bool:
+    """Does the recording have sound in every frame of its first (`first`) or last MIN_KEPT
+    seconds: no pause there at all? (A click or a lone loud frame at the edge is not enough.)"""
+    n = max(1, int(round(MIN_KEPT / speech.hop)))
+    edge = speech.loud[:n] if first else speech.loud[-n:]
+    return bool(len(edge)) and bool(edge.all())
 
 
 def _end_in_silence(end: float, pause: Segment, stop: Segment, speech: tuple[Speech, Speech],

@@ -23,6 +23,18 @@ from animatronic.tts.festival import (DEFAULT_VOICES, build_script, checked_requ
                                       festival_command, read_result, scheme_string)
 
 
+#: The template pauses where the text's punctuation is, and only there: the recording's pauses
+#: are fitted to the template's (synth_pauses), and a speaker or a TTS pauses at a full stop or
+#: a comma. Festival's Italian voices phrase by punctuation already; its English voice
+#: (kal_diphone) predicts its breaks by a probabilistic model, which put the pause of "planks.
+#: Glue the sheet" after "Glue": the recording's pause then fell inside a word of the template
+#: and the right text was refused (docs/align.md). So a voice that does not phrase by a CART
+#: tree is given Festival's own punctuation tree (simple_phrase_cart_tree, phrase.scm).
+PHRASING_BY_PUNCTUATION = ("(if (not (eq? (Parameter.get 'Phrase_Method) 'cart_tree))\n"
+                           "  (begin (set! phrase_cart_tree simple_phrase_cart_tree)\n"
+                           "         (Parameter.set 'Phrase_Method 'cart_tree)))\n")
+
+
 @dataclass(frozen=True)
 class Template:
     """The synthesised text: samples (float32 mono), rate, phone segments, and for each word its
@@ -62,7 +74,8 @@ class PendingTemplate:
         self._tmp = tempfile.TemporaryDirectory(prefix="animatronic-align-", ignore_cleanup_errors=True)
         tmp = self._tmp.name
         self._segs, self._wav, self._words = Path(tmp, "t.segs"), Path(tmp, "t.wav"), Path(tmp, "t.words")
-        script = (build_script(latin1, self.voice, speed, self._segs, self._wav)
+        voice_line, rest = build_script(latin1, self.voice, speed, self._segs, self._wav).split("\n", 1)
+        script = (voice_line + "\n" + PHRASING_BY_PUNCTUATION + rest
                   + f"(utt.save.words utt {scheme_string(str(self._words))})\n")
         Path(tmp, "t.scm").write_bytes(script.encode("latin-1"))
         try:

@@ -172,8 +172,10 @@ def _check_words(template_feats: np.ndarray, template_hop: float, target_feats: 
     `target_power`: the recording's mel power, for its level)."""
     from animatronic.align import synth_confidence as C
     distances: dict = {}
+    level = 10 * np.log10(target_power.sum(axis=1))
     scores = C.word_scores(template_feats, template_hop, target_feats, target_hop, mapped,
-                           template_edges, edges, words, distances_out=distances, judge_last=at_edges)
+                           template_edges, edges, words, distances_out=distances, judge_last=at_edges,
+                           level_db=level)
     bad = C.unsaid(scores)
 
     def named(k: int) -> str:
@@ -184,7 +186,6 @@ def _check_words(template_feats: np.ndarray, template_hop: float, target_feats: 
         raise TimingError(f"the audio does not seem to say {listed}: the text does not match the audio")
     if not at_edges:
         return
-    level = 10 * np.log10(target_power.sum(axis=1))
     evidence = C.edge_evidence(level, target_hop, template_hop, template_edges, edges, words,
                                distances["forced"], distances["free"])
     for edge, rule in C.unsaid_edges(evidence)[:1]:
