@@ -176,15 +176,15 @@ def test_second_opinion_is_asked_once(birch, monkeypatch):
     from animatronic.align.frontend import pronounce
     from animatronic.align.sphinx import RATE
     calls = []
-    monkeypatch.setattr(english, "matches_by_synthesis", lambda x, words: calls.append(1) or True)
+    monkeypatch.setattr(english, "matches_by_synthesis", lambda x, words, text=None: calls.append(text) or True)
     monkeypatch.setattr(confidence, "POOR_FIT", 0.0)        # every voice "fits badly" here
     monkeypatch.setattr(english, "WORD_SCORE_FLOOR", 0.0)   # every word "scores low" ...
     monkeypatch.setattr(english, "WORD_BELOW_TYPICAL", 1e9)  # ... without standing out
     x, rate = load_audio(birch)
     words = list(pronounce(ROUGH, "en").words)
-    phones, spans = english.align_english_words(resampled(x, rate, RATE), words, "birch.wav")
+    phones, spans = english.align_english_words(resampled(x, rate, RATE), words, "birch.wav", text=ROUGH)
     assert [w for *_, w in spans] == [w.name for w in words]
-    assert len(calls) == 1
+    assert calls == [ROUGH]          # once, and given the text as written (its punctuation)
 
 
 @needs_festival

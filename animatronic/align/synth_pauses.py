@@ -9,7 +9,7 @@ voice's silence phone: the lead-in, the tail, and those at punctuation) is made 
 stretch of recording the coarse path (no slope constraint) pairs with it, by adding silence to
 its middle or cutting silence out of it (MIN_KEPT always remains). Differences under
 MIN_CHANGE are left to the fine path, which measured better without them edited. A recording
-with no lead-in or no tail at all (sound in every frame of its first or last MIN_KEPT: a
+with no lead-in or no tail at all (speech in every frame of its first or last MIN_KEPT: a
 synthetic voice's output, a clip cut at the speech) loses the template's lead-in or tail
 altogether (docs/align.md).
 
@@ -84,19 +84,20 @@ class Speech:
 
 
 def fit_pauses(template: Template, coarse: Coarse, duration: float, silence: str,
-               speech: tuple[Speech, Speech] | None = None
+               speech: tuple[Speech, Speech] | None = None, open_ends: tuple[bool, bool] = (False, False)
                ) -> tuple[Template, Callable[[float], float]]:
     """`template` with its pauses edited to the recording's `duration` s (see the module
     docstring), and the function from a time of the template as it was to the edited one.
-    `speech`: the template's sound frames (its noise made the recording's) and the recording's."""
+    `speech`: the template's sound frames (its noise made the recording's) and the recording's.
+    `open_ends`: whether the recording has speech right at its start, and at its end
+    (`speech_at_ends`): no lead-in, no tail."""
     segs = template.segments
     edits: list[tuple[float, float]] = []     # (template time, seconds added there, or removed)
     dropped: list[int] = []                   # the lead-in and the tail the recording lacks
     for k, s in enumerate(segs):
         if s.label != silence:
             continue
-        if speech is not None and k in (0, len(segs) - 1) and len(segs) > 1 \
-                and _speech_at_edge(speech[1], k == 0):
+        if len(segs) > 1 and ((k == 0 and open_ends[0]) or (k == len(segs) - 1 and open_ends[1])):
             # The recording starts (ends) with speech: the voice's lead-in (tail) is not there,
             # so it goes altogether. The coarse path pairs both first frames, so it gave the
             # lead-in some of the speech (0.18 s of espeak-ng's Italian "Il papà...", which
@@ -131,12 +132,17 @@ def _without(template: Template, dropped: list[int]) -> Template:
     return replace(template, segments=[template.segments[k] for k in keep], words=words)
 
 
-def _speech_at_edge(speech: Speech, first: bool) -> bool:
-    """Does the recording have sound in every frame of its first (`first`) or last MIN_KEPT
-    seconds: no pause there at all? (A click or a lone loud frame at the edge is not enough.)"""
-    n = max(1, int(round(MIN_KEPT / speech.hop)))
-    edge = speech.loud[:n] if first else speech.loud[-n:]
-    return bool(len(edge)) and bool(edge.all())
+def speech_at_ends(level_db: np.ndarray, hop: float) -> tuple[bool, bool]:
+    """Is every frame of the recording's first MIN_KEPT seconds speech, and of its last
+    (`level_db`: its frame levels every `hop` s; speech as audio.loud counts it, over half-way
+    from its floor to its loud frames, so a voice's own quiet tail, 50-60 dB under its speech but
+    above a clean recording's floor, is not)? A click or a lone loud frame is not enough."""
+    from animatronic.align.audio import loud
+    said = loud(level_db)
+    n = max(1, int(round(MIN_KEPT / hop)))
+    if len(said) < 2 * n:
+        return False, False
+    return bool(said[:n].all()), bool(said[-n:].all())
 
 
 def _end_in_silence(end: float, pause: Segment, stop: Segment, speech: tuple[Speech, Speech],

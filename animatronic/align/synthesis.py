@@ -108,7 +108,9 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
     floor = np.percentile(target_power, 5, axis=0)
     speech_frames = (synth_pauses.Speech.of(noisy_template, F.effective_hop(F.HOP, template.rate), floor),
                      synth_pauses.Speech.of(target_power, target_hop, floor))
-    template, moved = synth_pauses.fit_pauses(template, coarse, duration, silence, speech_frames)
+    template, moved = synth_pauses.fit_pauses(
+        template, coarse, duration, silence, speech_frames,
+        synth_pauses.speech_at_ends(10 * np.log10(target_power.sum(axis=1)), target_hop))
     speech = [s for s in template.segments if s.label != silence] or template.segments
     template_speech = speech[-1].end - speech[0].start
     template_hop = F.effective_hop(F.HOP * P.global_rate(template_speech, r1 - r0), template.rate)
