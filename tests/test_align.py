@@ -424,7 +424,8 @@ def test_word_formats_parse(tmp_path):
     whisperx = {"segments": [], "word_segments": [{"word": "I", "start": 0.0, "end": 0.1},
                                                   {"word": "paid"}, {"word": "23", "start": 0.5, "end": 0.9}]}
     (tmp_path / "wx.json").write_text(json.dumps(whisperx))
-    assert read_words(tmp_path / "wx.json") == [(0.0, 0.1, "I paid"), (0.5, 0.9, "23")]
+    # an untimed word takes the gap its timed neighbours leave (tests/test_align_bad_input.py)
+    assert read_words(tmp_path / "wx.json") == [(0.0, 0.1, "I"), (0.1, 0.5, "paid"), (0.5, 0.9, "23")]
     (tmp_path / "w.csv").write_text("start,end,word\n0.0,0.3,hello\n0.3,0.7,there\n")
     assert read_words(tmp_path / "w.csv") == [(0.0, 0.3, "hello"), (0.3, 0.7, "there")]
 

@@ -11,10 +11,15 @@
   with its last character.
 - Whisper / faster-whisper (`segments[].words[]` with `word`, `start`, `end`; or a bare list of
   segments or of words) and WhisperX (`word_segments`, or `segments[].words[]`; a word it could
-  not time, a number, has no `start`/`end` and shares its neighbour's span).
+  not time, a number, has no `start`/`end`: `_fill_untimed` places it).
 - CSV `start,end,word` (a header line naming those columns; `label` or `text` for `word` too).
 
-Characters are grouped into words at whitespace. Anything else is one TimingError naming the file.
+Characters are grouped into words at whitespace. Times are checked as the phone timing readers
+check theirs (timings/base.py): numbers, not negative, within MAX_TIME_S, never going backwards (a
+file whose times go back is damaged or another file's: its words' order is the text, so sorting
+them would say another sentence). A word squeezed to no time (zero-length, or cut to nothing by the
+word after it) is kept, sharing the next word's span: dropping it would leave its /p b m/ unsaid.
+Anything else is one TimingError naming the file.
 """
 
 from __future__ import annotations
@@ -29,8 +34,13 @@ import re
 
 from animatronic.errors import TimingError
 from animatronic.inputs import read_bytes
+from animatronic.timings.base import MAX_TIME_S
 
 LIMIT = 256 * 2**20
+#: Times this close are the same time (the files round to milliseconds or finer).
+_EPSILON = 1e-6
+#: Shorter than this a word has no time of its own (a millisecond: the output's resolution).
+MIN_WORD = 0.001
 Words = list[tuple[float, float, str]]
 FORMATS = "an ElevenLabs with-timestamps JSON (REST or WebSocket messages), a Whisper/WhisperX word JSON, or a CSV start,end,word"
 
@@ -48,6 +58,9 @@ def read_words(path: str | os.PathLike[str]) -> Words:
     words = parse_words(text, name)
     if not words:
         raise TimingError(f"{name}: no timed words in it")
+    if not any(c.isalnum() for _, _, w in words for c in w):
+        # (the front end would refuse it too, without naming the file)
+        raise TimingError(f"{name}: its words are only punctuation: nothing to say")
     return words
 
 
@@ -180,7 +193,8 @@ def _rest(doc: dict, name: str) -> Words:
                     and len(chars) == len(starts) == len(ends)):
                 raise TimingError(f"{name}: {key}: characters and their start and end times must be lists of "
                                   "the same length")
-            return _group([(str(c), _num(s, name, key), _num(e, name, key)) for c, s, e in zip(chars, starts, ends)])
+            return _group([(_char(c, name, key, n), _num(s, name, key), _num(e, name, key))
+                           for n, (c, s, e) in enumerate(zip(chars, starts, ends), start=1)], name)
     raise TimingError(f"{name}: the ElevenLabs alignment has no characters")
 
 
@@ -200,15 +214,15 @@ def _websocket(messages: list[dict], name: str) -> Words:
                     and len(cs) == len(starts) == len(durs)):
                 raise TimingError(f"{where}: chars, charStartTimesMs and charDurationsMs must be lists of the "
                                   "same length")
-            for c, s, d in zip(cs, starts, durs):
+            for k, (c, s, d) in enumerate(zip(cs, starts, durs), start=1):
                 s, d = _num(s, where, "charStartTimesMs") / 1000, _num(d, where, "charDurationsMs") / 1000
-                chars.append((str(c), offset + s, offset + s + d))
+                chars.append((_char(c, where, "chars", k), offset + s, offset + s + d))
                 chunk_end = max(chunk_end, offset + s + d)
         audio = _audio_seconds(m.get("audio"))
         offset = offset + audio if audio is not None else chunk_end
     if not chars:
         raise TimingError(f"{name}: the ElevenLabs messages carry no alignment")
-    return _group(chars)
+    return _group(chars, name)
 
 
 def _audio_seconds(b64: object) -> float | None:
@@ -224,10 +238,26 @@ def _audio_seconds(b64: object) -> float | None:
         return None
 
 
-def _group(chars: list[tuple[str, float, float]]) -> Words:
+def _char(value: object, where: str, key: str, n: int) -> str:
+    """One of ElevenLabs' characters: a string (a null or a number is a damaged file, not a
+    letter to say: `str(None)` would have been spoken as "None")."""
+    if not isinstance(value, str):
+        raise TimingError(f"{where}: {key}: character {n} is {json.dumps(value)}, not a string")
+    return value
+
+
+def _group(chars: list[tuple[str, float, float]], name: str) -> Words:
     words: Words = []
     current, start, end = "", None, None
-    for c, s, e in chars:
+    previous = 0.0
+    for n, (c, s, e) in enumerate(chars, start=1):
+        # ElevenLabs' characters come in the order spoken, their times never going back: a file
+        # whose times do is damaged (or chunks put together out of order), and grouping it would
+        # squeeze or reorder its words.
+        if s < previous - _EPSILON:
+            raise TimingError(f"{name}: character {n} ({c!r}) starts at {s:g} s, before the one before it "
+                              f"({previous:g} s): the times go backwards")
+        previous = s
         if c.isspace() or c == "":
             if current:
                 words.append((start, end, current))
@@ -264,21 +294,59 @@ def _whisper_words(items: list, name: str) -> Words:
         s, e = w.get("start"), w.get("end")
         raw.append((None if s is None else _num(s, name, f"word {n} start"),
                     None if e is None else _num(e, name, f"word {n} end"), text))
-    # WhisperX leaves words it cannot align (numbers) untimed: each joins the timed word before
-    # it (or, at the start, the first timed word), sharing that word's span.
+    return _fill_untimed(raw)
+
+
+def _fill_untimed(raw: list[tuple[float | None, float | None, str]]) -> Words:
+    """Timed words for Whisper's / WhisperX's words, some of which have no `start` or `end`.
+
+    WhisperX leaves untimed the words its phone model has no letters for (numbers, symbols:
+    "23", "%"), and its other words are timed tightly to the speech, so the gap between an untimed
+    run's timed neighbours is where it was said: the run takes that gap, each word a share by its
+    letters (what WhisperX users do with these words; sharing the previous word's span instead
+    squeezed "paid twenty three" into "paid" and left the gap silent). A run with no such gap
+    (its neighbours touch) joins the timed word before it (at the start: after it), so its phones
+    are still said. Before the first and after the last timed word there is only one neighbour:
+    the run takes the time the file's other words take on average, within the gap there is."""
+    timed = [(s, e) for s, e, _ in raw if s is not None and e is not None and e > s]
+    typical = sorted(e - s for s, e in timed)[len(timed) // 2] if timed else 0.0
     out: Words = []
-    leading: list[str] = []
-    for s, e, text in raw:
-        if s is None or e is None:
-            if out:
-                ps, pe, pt = out[-1]
-                out[-1] = (ps, pe, f"{pt} {text}")
-            else:
-                leading.append(text)
+    k = 0
+    while k < len(raw):
+        s, e, text = raw[k]
+        if s is not None and e is not None:
+            out.append((s, e, text))
+            k += 1
             continue
-        if leading:
-            text, leading = " ".join(leading + [text]), []
-        out.append((s, e, text))
+        run_end = k
+        while run_end < len(raw) and (raw[run_end][0] is None or raw[run_end][1] is None):
+            run_end += 1
+        run = raw[k:run_end]
+        lo = out[-1][1] if out else None
+        hi = raw[run_end][0] if run_end < len(raw) else None
+        if run[0][0] is not None:          # a time a word of the run has bounds it
+            lo = run[0][0] if lo is None else max(lo, run[0][0])
+        if run[-1][1] is not None:
+            hi = run[-1][1] if hi is None else min(hi, run[-1][1])
+        if lo is None and hi is not None:
+            lo = max(0.0, hi - typical * len(run))
+        elif hi is None and lo is not None:
+            hi = lo + typical * len(run)
+        texts = [t for _, _, t in run]
+        if lo is not None and hi is not None and hi - lo >= MIN_WORD * len(run):
+            weights = [max(1, sum(c.isalnum() for c in t)) for t in texts]
+            t = lo
+            for n, (text, w) in enumerate(zip(texts, weights)):
+                end = hi if n == len(run) - 1 else t + (hi - lo) * w / sum(weights)
+                out.append((t, end, text))
+                t = end
+        elif out:                          # no gap: said with the word before
+            ps, pe, pt = out[-1]
+            out[-1] = (ps, pe, " ".join([pt] + texts))
+        elif run_end < len(raw):           # at the start: said with the word after
+            ns, ne, nt = raw[run_end]
+            raw[run_end] = (ns, ne, " ".join(texts + [nt]))
+        k = run_end
     return out
 
 
@@ -310,25 +378,49 @@ def _csv(text: str, name: str) -> Words:
 
 
 def _num(value: object, where: str, what: str) -> float:
+    if isinstance(value, bool):         # JSON true/false: float() would take them as 1 and 0
+        raise TimingError(f"{where}: {what}: {json.dumps(value)} is not a number")
     try:
         x = float(value)        # type: ignore[arg-type]
     except (TypeError, ValueError):
         raise TimingError(f"{where}: {what}: {value!r} is not a number") from None
     if not math.isfinite(x) or x < 0:
         raise TimingError(f"{where}: {what}: {value!r} is not a time in seconds")
+    if x > MAX_TIME_S:
+        # as the phone timing readers: a time no speech has (milliseconds in a seconds column?)
+        raise TimingError(f"{where}: {what}: {x:g} s is beyond {MAX_TIME_S / 3600:g} hours: not a "
+                          "speech timing (wrong unit?)")
     return x
 
 
 def _checked(words: Words, name: str) -> Words:
-    """Words in time order, each with end >= start; overlaps trimmed to where the next begins."""
-    for s, e, w in words:
+    """The words in the file's order, which must be time order, each with end >= start; an
+    overlap is trimmed to where the next word begins (Whisper's words overlap by a few ms), and a
+    word left with no time shares the span of the word after it (the last: the one before)."""
+    previous = None
+    for n, (s, e, w) in enumerate(words, start=1):
         if e < s:
             raise TimingError(f"{name}: word {w!r} ends ({e:g} s) before it starts ({s:g} s)")
-    words = sorted(words, key=lambda w: w[0])
+        if previous is not None and s < previous[0] - _EPSILON:
+            raise TimingError(f"{name}: word {n} ({w!r}) starts at {s:g} s, before word {n - 1} "
+                              f"({previous[2]!r}, {previous[0]:g} s): the words must be in time order")
+        previous = (s, e, w)
     out: Words = []
-    for s, e, w in words:
-        if out and s < out[-1][1]:
-            ps, pe, pw = out[-1]
-            out[-1] = (ps, max(ps, s), pw)
+    pending: list[tuple[float, str]] = []      # words with no time, waiting for the next one
+    for k, (s, e, w) in enumerate(words):
+        if k + 1 < len(words):
+            e = min(e, max(s, words[k + 1][0]))
+        if e - s < MIN_WORD:
+            pending.append((s, w))
+            continue
+        if pending:
+            s, w = pending[0][0], " ".join([p for _, p in pending] + [w])
+            pending = []
         out.append((s, e, w))
+    if pending:
+        if out:
+            ps, pe, pw = out[-1]
+            out[-1] = (ps, max(pe, max(p for p, _ in pending)), " ".join([pw] + [p for _, p in pending]))
+        else:
+            raise TimingError(f"{name}: its words have no duration (each ends where it starts)")
     return out
