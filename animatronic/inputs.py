@@ -14,7 +14,7 @@ import os
 import stat
 import sys
 
-from animatronic.errors import TimingError
+from animatronic.errors import ConfigError, TimingError
 
 STDIN = "-"
 
@@ -43,3 +43,17 @@ def read_bytes(path: str | os.PathLike[str], limit: int) -> bytes:
         raise TimingError(f"{name}: cannot read: {e.strerror or e}") from None
     _buffered[name] = data
     return data
+
+
+#: The names stdin goes by: each reads the same one stream.
+STDIN_NAMES = (STDIN, "/dev/stdin", "/dev/fd/0", "/proc/self/fd/0")
+
+
+def check_one_stdin(inputs: dict[str, str | None]) -> None:
+    """Refuse two inputs read from stdin (`{"INPUT": "-", "--text-file": "-"}`): there is one
+    stream, so the second would see the first's bytes (a recording read as its text: "not UTF-8")
+    or nothing at all."""
+    piped = [what for what, name in inputs.items() if isinstance(name, str) and name in STDIN_NAMES]
+    if len(piped) > 1:
+        raise ConfigError(f"{' and '.join(piped)}: both read stdin, which is one stream: give all but "
+                          "one of them as files")

@@ -421,6 +421,8 @@ def _claims_words(source: str) -> bool:
 
 def _transcript(request: Request) -> str | None:
     """`transcript`, or the text of `transcript_file` (both: refused)."""
+    if request.transcript is not None and not isinstance(request.transcript, str):
+        raise ConfigError(f"{request.name('transcript')}: {request.transcript!r} is not a text")
     if request.transcript_file is None:
         return request.transcript
     if request.transcript is not None:
@@ -572,17 +574,30 @@ def add_arguments(parser: "argparse.ArgumentParser", names: Sequence[str],
 
 def detect(request: Request) -> InputKind:
     """The kind `request.source` is, among `request.kinds`."""
+    if not isinstance(request.source, str):
+        raise ConfigError(f"{request.source!r}: not a file name or a text")
     accepted = kinds(request.kinds)
     for kind in accepted:
         if kind.claims(request.source):
-            if kind.name == "text" and len(accepted) > 1 and _looks_like_path(request.source):
-                raise ConfigError(f"{request.source}: no such file (a path, not a sentence to say)")
+            if kind.name == "text" and len(accepted) > 1:
+                if os.path.isdir(request.source):
+                    break       # a folder where a file (or a text) goes: said as one below
+                if _looks_like_path(request.source):
+                    raise ConfigError(f"{request.source}: no such file (a path, not a sentence to say)")
             return kind
+    if not _is_file(request.source):
+        # A missing file, a folder, one not readable: said now, before the options are checked
+        # against a kind it was never going to be (`--text: only with AUDIO, not with TIMINGS`
+        # about `missing.wav`).
+        from animatronic.inputs import read_bytes
+        read_bytes(request.source, 0)
     return accepted[-1]     # a file kind that recognises nothing: its reader names what is wrong
 
 
 def _looks_like_path(source: str) -> bool:
-    return " " not in source.strip() and (os.sep in source or source.lower().endswith(TIMING_SUFFIXES))
+    from animatronic.align.audio import AUDIO_SUFFIXES   # a recording's name is no sentence either
+    return " " not in source.strip() and (os.sep in source or source.lower().endswith(TIMING_SUFFIXES)
+                                          or source.lower().endswith(AUDIO_SUFFIXES))
 
 
 def check_options(request: Request, kind: InputKind) -> None:
@@ -607,6 +622,9 @@ def _checked(request: Request) -> tuple[Request, InputKind]:
         # Refused whatever the input, not only when a timing file is read.
         raise ConfigError(f"{request.name('format')}: {request.format!r} is not one of "
                           f"{', '.join(_timing_formats())}")
+    from animatronic.inputs import check_one_stdin
+    check_one_stdin({"TIMINGS" if request.named == "option" else "timings": request.source,
+                     **{request.name(d): getattr(request, d) for d in ("transcript_file", "audio", "wav")}})
     kind = detect(request)
     check_options(request, kind)
     if kind.check is not None:

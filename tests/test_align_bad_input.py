@@ -125,3 +125,150 @@ def test_a_zero_length_word_still_closes_the_lips(tmp_path, capsys):
     assert code == 0, err
     labels = [row.split(",")[2] for row in out.strip().splitlines()[1:]]
     assert labels.count("m") == 2
+
+
+# ---- the input resolver: which input it is ---------------------------------------------------
+@pytest.mark.parametrize("argv", [
+    ["preview", "missing.wav", "-o", "{tmp}/out.html"],          # was spoken as the text "missing.wav"
+    ["preview", "missing.MP3", "--lang", "en", "-o", "{tmp}/out.html"],
+    ["plan", "missing.wav", "--text", "hello", "-o", "{tmp}/out.csv"],   # was "--text: only with AUDIO"
+    ["stream", "missing.wav", "--text", "hello", "--port", "sim", "--no-audio"],
+    ["plan", "{tmp}", "--text", "hello", "-o", "{tmp}/out.csv"],
+    ["preview", "{tmp}", "--text", "hello", "-o", "{tmp}/out.html"],     # a folder, not a sentence
+    ["plan", "words.json", "--audio", "hello.wav", "-o", "{tmp}/out.csv"],
+])
+def test_a_missing_input_or_a_folder_is_said_to_be_one(tmp_path, capsys, monkeypatch, argv):
+    monkeypatch.chdir(tmp_path)
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    code, out, err = run_cli(capsys, *argv)
+    source = argv[1]
+    assert code == 2 and out == "" and err.count("\n") == 1, err
+    why = "Is a directory" if source == str(tmp_path) else "no such file"
+    assert err.startswith(f"error: {source}: ") and why in err.lower().replace("is a d", "Is a d"), err
+    assert not (tmp_path / "out.html").exists() and not (tmp_path / "out.csv").exists()
+
+
+WAV_HEAD = b"RIFF....WAVEfmt "
+WORDS = b'{"word_segments": [{"word": "hi", "start": 0, "end": 0.3}]}'
+
+
+@pytest.mark.parametrize("argv, stdin, both", [
+    (["align", "-", "--text-file", "-", "--lang", "en"], WAV_HEAD, "INPUT and --text-file"),
+    (["align", "-", "--audio", "-", "--lang", "en"], WORDS, "INPUT and --audio"),
+    (["plan", "-", "--text-file", "/dev/stdin", "--lang", "en"], WAV_HEAD, "TIMINGS and --text-file"),
+    (["plan", "-", "--audio", "-", "--lang", "en"], WORDS, "TIMINGS and --audio"),
+])
+def test_two_inputs_from_stdin_are_refused(capsys, monkeypatch, argv, stdin, both):
+    """The second read of stdin saw the first's bytes: a recording read as its text was "not UTF-8"."""
+    import io
+    import sys
+    import animatronic.inputs
+    monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO(stdin)))
+    monkeypatch.setattr(animatronic.inputs, "_buffered", {})     # a pipe is read once per process
+    code, out, err = run_cli(capsys, *argv)
+    assert code == 2 and out == "" and err == f"error: {both}: both read stdin, which is one stream: " \
+                                               "give all but one of them as files\n"
+
+
+# ---- audio ------------------------------------------------------------------------------------
+def _voice_like(rate=16000, seconds=1.0):
+    """A buzz with a syllable envelope: not speech, but loud, varied and not silent."""
+    t = np.arange(int(rate * seconds)) / rate
+    return (0.3 * np.sin(2 * np.pi * 140 * t) * (0.5 + 0.5 * np.sin(2 * np.pi * 4 * t))).astype(np.float32)
+
+
+def test_channels_that_cancel_are_not_silence(tmp_path):
+    """A stereo file with one channel's polarity reversed averaged to silence ("the audio is
+    silent"); its loudest channel is the voice."""
+    soundfile = pytest.importorskip("soundfile")
+    from animatronic.align.audio import load_audio
+    x = _voice_like()
+    soundfile.write(tmp_path / "a.wav", np.stack([x, -x], axis=1), 16000, subtype="FLOAT")
+    got, rate = load_audio(tmp_path / "a.wav")
+    assert rate == 16000 and np.allclose(got, x - x.mean(), atol=1e-6)
+    # channels that do not cancel are still averaged
+    soundfile.write(tmp_path / "b.wav", np.stack([x, 0.5 * x], axis=1), 16000, subtype="FLOAT")
+    got, _ = load_audio(tmp_path / "b.wav")
+    assert np.allclose(got, 0.75 * x - 0.75 * x.mean(), atol=1e-6)
+
+
+def test_an_offset_alone_is_silent(tmp_path, capsys):
+    """Audio that is a constant offset (DC) was "the text could not be aligned"; it is silent."""
+    soundfile = pytest.importorskip("soundfile")
+    soundfile.write(tmp_path / "dc.wav", np.full(32000, 0.5), 16000)
+    code, out, err = run_cli(capsys, "align", str(tmp_path / "dc.wav"), "--text", "hello", "--lang", "en")
+    assert code == 2 and out == "" and err.startswith(f"error: {tmp_path / 'dc.wav'}: the audio is silent")
+    from animatronic.align.audio import load_audio
+    soundfile.write(tmp_path / "v.wav", _voice_like() + 0.4, 16000, subtype="FLOAT")
+    got, _ = load_audio(tmp_path / "v.wav")
+    assert abs(float(got.mean())) < 1e-6 and np.allclose(got, _voice_like() - _voice_like().mean(), atol=1e-5)
+
+
+def test_a_text_far_too_long_for_the_audio_is_refused_at_once(tmp_path, capsys):
+    """A book's text on a short recording ran Festival for a minute, to end in its timeout."""
+    soundfile = pytest.importorskip("soundfile")
+    soundfile.write(tmp_path / "a.wav", _voice_like(seconds=2.0), 16000)
+    (tmp_path / "book.txt").write_text("Hello there, my name is Bob and I build puppets. " * 200)
+    code, out, err = run_cli(capsys, "align", str(tmp_path / "a.wav"), "--text-file", str(tmp_path / "book.txt"),
+                             "--lang", "en")
+    assert code == 2 and out == ""
+    assert err.startswith(f"error: {tmp_path / 'a.wav'}: the text is far too long for the audio (7400 letters for 2.0 s")
+
+
+@needs_festival
+@pytest.mark.parametrize("input_kind", ["audio", "words"])
+def test_letters_festival_cannot_say_are_said_of_the_input(tmp_path, capsys, input_kind):
+    """The front end's message named TEXT (say's argument) and suggested --tts espeak."""
+    soundfile = pytest.importorskip("soundfile")
+    if input_kind == "audio":
+        source = tmp_path / "a.wav"
+        soundfile.write(source, _voice_like(), 16000)
+        argv = [str(source), "--text", "你好 hello"]
+    else:
+        source = tmp_path / "w.csv"
+        source.write_text("start,end,word\n0,0.3,你好\n0.3,0.6,hello\n")
+        argv = [str(source)]
+    for lang in ("en", "it"):
+        code, out, err = run_cli(capsys, "align", *argv, "--lang", lang)
+        assert code == 2 and out == "" and err.count("\n") == 1
+        assert err.startswith(f"error: {source}: the text: Festival's voices read ISO-8859-1") and "'你'" in err
+        assert "TEXT" not in err and "--tts" not in err
+
+
+# ---- outputs ----------------------------------------------------------------------------------
+@needs_festival
+def test_a_device_with_no_extension_is_written_as_stdout_is(tmp_path, capsys):
+    """`-o /dev/null` (to check a file aligns) was refused: "the extension picks the format (not 'none')"."""
+    path = tmp_path / "w.csv"
+    path.write_text("start,end,word\n0.0,0.4,hello\n")
+    code, out, err = run_cli(capsys, "align", str(path), "--lang", "en", "-o", "/dev/null")
+    assert code == 0 and out == "" and err == ""
+    import os
+    import stat
+    assert stat.S_ISCHR(os.stat("/dev/null").st_mode)
+
+
+# ---- Head.play: its own errors, then at rest and usable --------------------------------------
+@needs_festival
+def test_head_play_refuses_bad_input_and_stays_usable(tmp_path):
+    from animatronic import Head
+    from animatronic.errors import AnimatronicError, ConfigError
+    words = tmp_path / "w.csv"
+    words.write_text("start,end,word\n0.0,0.4,hello\n0.4,0.8,mom\n")
+    bad = tmp_path / "bad.csv"
+    bad.write_text("start,end,word\n0.5,0.8,mom\n0.0,0.3,hello\n")
+    with Head.open(port="sim", lang="en", audio=False, log=lambda s: None) as head:
+        neutral = {name: s.neutral for name, s in head.robot.servos.items()}
+        cases = [({"wav": 123, "text": "hi"}, ConfigError, "wav: 123 is not a file name"),     # TypeError
+                 ({"wav": str(words), "text": 5}, ConfigError, "text: 5 is not a text"),      # TypeError
+                 ({"wav": "-", "text": "hi"}, ConfigError, "wav: '-' is stdin, not a file"),  # read stdin
+                 ({"timings": str(bad)}, TimingError, "must be in time order"),
+                 ({"timings": str(tmp_path / "missing.wav")}, TimingError, "No such file")]
+        for kwargs, error, why in cases:
+            with pytest.raises(error) as e:
+                head.play(**kwargs)
+            assert isinstance(e.value, AnimatronicError) and why in str(e.value), str(e.value)
+            assert head.status["state"] == "idle" and not head.faulted
+        assert head.play(timings=words).result.state == "finished"
+        assert head.status["state"] == "idle"
+        assert neutral            # the head's own exit brings every servo to neutral (tests/test_head.py)

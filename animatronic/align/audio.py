@@ -3,7 +3,7 @@
 soundfile (libsndfile) reads WAV of every PCM and float width, FLAC, OGG/Vorbis/Opus and MP3;
 anything it refuses (AAC/M4A, WAV variants it does not know) goes through the ffmpeg the project
 already installs for `preview --video`. Stereo (or more) is averaged to mono: the aligner listens
-to one voice. Audio that cannot be decoded, has no samples or holds only silence is one error
+to one voice (`mono`). A constant offset is taken out. Audio that cannot be decoded, has no samples or holds only silence is one error
 naming the file: aligning it would only make timings up.
 """
 
@@ -43,18 +43,38 @@ def load_audio(path: str | os.PathLike[str]) -> tuple[np.ndarray, int]:
     if not data:
         raise TimingError(f"{name}: empty audio file")
     samples, rate = _decode(name, data)
-    if samples.ndim > 1:
-        samples = samples.mean(axis=1)
-    samples = np.ascontiguousarray(samples, dtype=np.float32)
-    if samples.size < MIN_SECONDS * rate:
-        raise TimingError(f"{name}: the audio holds no speech ({samples.size} samples at {rate} Hz)")
     if not np.all(np.isfinite(samples)):
         raise TimingError(f"{name}: the audio holds samples that are not numbers (NaN or infinity)")
+    samples = np.ascontiguousarray(mono(samples), dtype=np.float32)
+    if samples.size < MIN_SECONDS * rate:
+        raise TimingError(f"{name}: the audio holds no speech ({samples.size} sample"
+                          f"{'' if samples.size == 1 else 's'} at {rate} Hz)")
+    # A constant offset (a DC-coupled input) is no sound: taken out, so audio that is only an
+    # offset is said to be silent (not "the text could not be aligned") and playing it, decoded,
+    # does not start with a click.
+    samples -= np.float32(samples.mean())
     peak = float(np.max(np.abs(samples)))
     if peak < SILENT_PEAK:
         raise TimingError(f"{name}: the audio is silent (peak {20 * np.log10(max(peak, 1e-12)):.0f} dBFS): "
                           "there is no speech to align")
     return samples, int(rate)
+
+
+#: A channel this much louder (energy) than the channels' average is one the others cancel.
+CANCELLED = 100.0
+
+
+def mono(samples: np.ndarray) -> np.ndarray:
+    """One voice from any number of channels: their average, unless they cancel in it (one
+    channel wired with its polarity reversed: the average of a voice and its negative is
+    silence), then the loudest channel alone."""
+    if samples.ndim == 1:
+        return samples
+    mixed = samples.mean(axis=1)
+    energy = np.mean(np.asarray(samples, dtype=np.float64) ** 2, axis=0)
+    if energy.max() > CANCELLED * float(np.mean(np.asarray(mixed, dtype=np.float64) ** 2)):
+        return samples[:, int(np.argmax(energy))]
+    return mixed
 
 
 def _decode(name: str, data: bytes) -> tuple[np.ndarray, int]:

@@ -12,13 +12,14 @@ own label) wherever no phone is, so it plans as it is.
 
 from __future__ import annotations
 
+import contextlib
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
 
-from animatronic.errors import ConfigError, TimingError
+from animatronic.errors import ConfigError, TimingError, TTSError
 from animatronic.segments import Segment
 
 #: Each language's silence label in its shipped parameter set (config/params/<lang>.yaml).
@@ -27,6 +28,9 @@ Progress = Callable[[float], None]
 MIN_PHONE = 0.001     # shorter than a millisecond is rounding, not a phone
 #: Audio at least this long reports its progress (shorter takes well under a second).
 LONG_AUDIO = 20.0
+#: No speech says more letters (digits included) a second than this: fast speech is about 25
+#: (300 words a minute), an auctioneer's 35; digits and abbreviations expand to more sounds, not fewer.
+MAX_LETTERS_PER_S = 50
 
 
 @dataclass
@@ -88,12 +92,37 @@ def align_samples(samples: np.ndarray, rate: int, text: str, lang: str, name: st
                   progress: Progress | None = None, check: bool = True, **options: object) -> Alignment:
     if not text or not any(c.isalnum() for c in text):
         raise TimingError(f"{name}: the text to align has no words")
+    letters = sum(c.isalnum() for c in text)
+    seconds = len(samples) / rate
+    if letters > MAX_LETTERS_PER_S * (seconds + 1.0):
+        # Said before the front end reads it: a book's text on a short reply cost a minute of
+        # Festival, to end in its timeout.
+        raise TimingError(f"{name}: the text is far too long for the audio ({letters} letters for "
+                          f"{seconds:.1f} s; speech says at most about {MAX_LETTERS_PER_S} a second): "
+                          "the text does not match the audio")
     if len(samples) < LONG_AUDIO * rate:
         progress = None
-    if lang == "en":
-        from animatronic.align.english import align_english
-        return align_english(samples, rate, text, name, progress=progress, check=check, **options)
-    return by_synthesis(samples, rate, text, lang, name, progress, check)
+    with naming_text_errors(name):
+        if lang == "en":
+            from animatronic.align.english import align_english
+            return align_english(samples, rate, text, name, progress=progress, check=check, **options)
+        return by_synthesis(samples, rate, text, lang, name, progress, check)
+
+
+@contextlib.contextmanager
+def naming_text_errors(name: str) -> Iterator[None]:
+    """The front end's errors about a text (Festival cannot say a letter, it failed or timed out)
+    said of the input they are about: they name `TEXT`, the argument of `say`, and suggest
+    `--tts espeak`, which aligning has no use for."""
+    try:
+        yield
+    except TTSError as e:
+        message = str(e)
+        if message.startswith(name + ":"):
+            raise
+        message = message.replace("TEXT: ", "the text: ", 1).replace("; remove them or use --tts espeak",
+                                                                     ": remove them")
+        raise TTSError(f"{name}: {message}") from None
 
 
 def by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, name: str,
@@ -147,7 +176,8 @@ def align_words(words: list[tuple[float, float, str]], lang: str, name: str, *,
     from animatronic.align.frontend import pronounce
     from animatronic.align.spread import spread, word_phones
     if audio is None:
-        per_word = word_phones(words, pronounce(" ".join(w for _, _, w in words), lang), lang)
+        with naming_text_errors(name):
+            per_word = word_phones(words, pronounce(" ".join(w for _, _, w in words), lang), lang)
         phones = spread(words, per_word)
         end = max(e for _, e, _ in words)
         return assemble(phones, [(s, e, w) for s, e, w in words], SILENCE[lang], end)
@@ -169,12 +199,11 @@ def _in_spans(words: list[tuple[float, float, str]], lang: str,
               check: bool, words_name: str) -> Alignment:
     """The words aligned to the recording `load()` gives (spans.py); the front end reads the
     words while the recording is decoded and the acoustic model loads."""
-    import contextlib
-
     from animatronic.align.frontend import start_pronounce
     from animatronic.align.spans import align_in_spans
     from animatronic.align.spread import word_phones
-    pending = start_pronounce(" ".join(w for _, _, w in words), lang)
+    with naming_text_errors(words_name):
+        pending = start_pronounce(" ".join(w for _, _, w in words), lang)
     try:
         dec = None
         if lang == "en":
@@ -185,11 +214,13 @@ def _in_spans(words: list[tuple[float, float, str]], lang: str,
         with contextlib.suppress(Exception):   # Festival's process waited for, its files removed
             pending.result()
         raise
-    per_word = word_phones(words, pending.result(), lang)
+    with naming_text_errors(words_name):
+        per_word = word_phones(words, pending.result(), lang)
     if len(samples) < LONG_AUDIO * rate:
         progress = None
-    return align_in_spans(samples, rate, words, per_word, lang, name, progress=progress, check=check,
-                          words_name=words_name, dec=dec)
+    with naming_text_errors(words_name):
+        return align_in_spans(samples, rate, words, per_word, lang, name, progress=progress, check=check,
+                              words_name=words_name, dec=dec)
 
 
 def recognize_audio(audio: str | os.PathLike[str], lang: str = "en", *,

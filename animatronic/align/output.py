@@ -1,7 +1,8 @@
 """The alignment written as a timing file, its format chosen by the output's extension.
 
 `.TextGrid` (Praat, long text form) with two interval tiers, `phones` and `words`; `.lab` (or
-`.segs`) Festival xlabel; `.csv` `start,end,label` with a header; stdout (`-`, the default) CSV.
+`.segs`) Festival xlabel; `.csv` `start,end,label` with a header; stdout (`-`, the default) CSV,
+as is a device or pipe named with no extension (`/dev/stdout`, `/dev/null`, a FIFO).
 Every one of them is read back by the timing readers (`plan`, `stream`, ...), the labels being
 the parameter set's phones.
 """
@@ -12,7 +13,7 @@ import os
 
 from animatronic.align.core import Alignment
 from animatronic.errors import ConfigError
-from animatronic.fileio import STDOUT, atomic_write
+from animatronic.fileio import STDOUT, atomic_write, writes_in_place
 from animatronic.timings import csvfmt, xlabel
 
 EXTENSIONS = {".textgrid": "textgrid", ".lab": "xlabel", ".segs": "xlabel", ".csv": "csv"}
@@ -20,9 +21,10 @@ EXTENSIONS = {".textgrid": "textgrid", ".lab": "xlabel", ".segs": "xlabel", ".cs
 
 def output_format(path: str | os.PathLike[str]) -> str:
     name = os.fspath(path)
-    if name == STDOUT:
-        return "csv"
     ext = os.path.splitext(name)[1].lower()
+    if name == STDOUT or (not ext and writes_in_place(name)):
+        # stdout, and a device or pipe with no extension (/dev/stdout, /dev/null, a FIFO) as stdout is
+        return "csv"
     if ext not in EXTENSIONS:
         raise ConfigError(f"-o {name}: the extension picks the format: .TextGrid, .lab or .csv "
                           f"(not {ext or 'none'!r})")

@@ -39,6 +39,8 @@ def run(args: argparse.Namespace) -> int:
     if args.output != "-":
         check_writable(args.output, "-o")
     output_format(args.output)              # refused before any work, not after it
+    from animatronic.inputs import check_one_stdin
+    check_one_stdin({"INPUT": args.input, "--text-file": args.text_file, "--audio": args.audio})
     result = resolve(args.input, audio=args.audio, text=read_text_option(args.text, args.text_file),
                      lang=args.lang, progress=stderr_progress(args.input), check=args.check)
     write(result, args.output, SILENCE[args.lang])

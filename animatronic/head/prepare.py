@@ -215,6 +215,7 @@ class Planner:
         from animatronic.resolver import resolve
         if timings is None and wav is None:
             raise ConfigError("play: give timings, or wav (with its text)")
+        timings, wav = (None if v is None else _file_name(v, name) for v, name in ((timings, "timings"), (wav, "wav")))
         if timings is not None and text is not None:
             raise ConfigError("text: only with a wav alone (a recording to align), not with timings")
         t0 = time.monotonic()
@@ -233,3 +234,16 @@ class Planner:
             shutil.rmtree(tmp, ignore_errors=True)
             raise
         return Prepared(goals, got.audio, {"read_s": t1 - t0, "plan_s": time.monotonic() - t1}, tmpdir=tmp)
+
+
+def _file_name(value: object, field: str) -> str:
+    """A file `play` is given: a str or a path (pathlib), named in the message otherwise."""
+    if isinstance(value, os.PathLike):
+        value = os.fspath(value)
+    if not isinstance(value, str):
+        raise ConfigError(f"{field}: {value!r} is not a file name")
+    from animatronic.inputs import STDIN_NAMES
+    if value in STDIN_NAMES:
+        # A head's stdin is its process's (serve's: the request stream), not a recording.
+        raise ConfigError(f"{field}: {value!r} is stdin, not a file: give the file's name")
+    return value
