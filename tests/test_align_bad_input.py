@@ -185,11 +185,11 @@ def test_channels_that_cancel_are_not_silence(tmp_path):
     x = _voice_like()
     soundfile.write(tmp_path / "a.wav", np.stack([x, -x], axis=1), 16000, subtype="FLOAT")
     got, rate = load_audio(tmp_path / "a.wav")
-    assert rate == 16000 and np.allclose(got, x - x.mean(), atol=1e-6)
+    assert rate == 16000 and np.allclose(got, x, atol=1e-6)
     # channels that do not cancel are still averaged
     soundfile.write(tmp_path / "b.wav", np.stack([x, 0.5 * x], axis=1), 16000, subtype="FLOAT")
     got, _ = load_audio(tmp_path / "b.wav")
-    assert np.allclose(got, 0.75 * x - 0.75 * x.mean(), atol=1e-6)
+    assert np.allclose(got, 0.75 * x, atol=1e-6)
 
 
 def test_an_offset_alone_is_silent(tmp_path, capsys):
@@ -200,8 +200,8 @@ def test_an_offset_alone_is_silent(tmp_path, capsys):
     assert code == 2 and out == "" and err.startswith(f"error: {tmp_path / 'dc.wav'}: the audio is silent")
     from animatronic.align.audio import load_audio
     soundfile.write(tmp_path / "v.wav", _voice_like() + 0.4, 16000, subtype="FLOAT")
-    got, _ = load_audio(tmp_path / "v.wav")
-    assert abs(float(got.mean())) < 1e-6 and np.allclose(got, _voice_like() - _voice_like().mean(), atol=1e-5)
+    got, _ = load_audio(tmp_path / "v.wav")          # with a voice on it: read as it is
+    assert np.allclose(got, _voice_like() + 0.4, atol=1e-6)
 
 
 def test_a_text_far_too_long_for_the_audio_is_refused_at_once(tmp_path, capsys):

@@ -3,7 +3,7 @@
 soundfile (libsndfile) reads WAV of every PCM and float width, FLAC, OGG/Vorbis/Opus and MP3;
 anything it refuses (AAC/M4A, WAV variants it does not know) goes through the ffmpeg the project
 already installs for `preview --video`. Stereo (or more) is averaged to mono: the aligner listens
-to one voice (`mono`). A constant offset is taken out. Audio that cannot be decoded, has no samples or holds only silence is one error
+to one voice (`mono`). A constant offset alone is silence too. Audio that cannot be decoded, has no samples or holds only silence is one error
 naming the file: aligning it would only make timings up.
 """
 
@@ -49,11 +49,10 @@ def load_audio(path: str | os.PathLike[str]) -> tuple[np.ndarray, int]:
     if samples.size < MIN_SECONDS * rate:
         raise TimingError(f"{name}: the audio holds no speech ({samples.size} sample"
                           f"{'' if samples.size == 1 else 's'} at {rate} Hz)")
-    # A constant offset (a DC-coupled input) is no sound: taken out, so audio that is only an
-    # offset is said to be silent (not "the text could not be aligned") and playing it, decoded,
-    # does not start with a click.
-    samples -= np.float32(samples.mean())
-    peak = float(np.max(np.abs(samples)))
+    # A constant offset (a DC-coupled input) is no sound: audio that is only an offset is silent
+    # (it was "the text could not be aligned"). The samples keep it: the aligners' own filters
+    # take it out, and subtracting it here would hide the runs of exact zeros sphinx.py fills.
+    peak = float(np.max(np.abs(samples - samples.mean())))
     if peak < SILENT_PEAK:
         raise TimingError(f"{name}: the audio is silent (peak {20 * np.log10(max(peak, 1e-12)):.0f} dBFS): "
                           "there is no speech to align")
