@@ -501,11 +501,13 @@ def _read_words(request: Request, ctx: Context) -> Resolved:
     if request.audio is not None and request.wav is not None:
         raise ConfigError(f"{request.name('audio')} and {request.name('wav')}: one recording, not two")
     recording = request.audio or request.wav
+    shown = recording
     params = _checked_params(request, ctx)
     if recording is None:       # an ElevenLabs reply may carry its audio: aligned to and played
-        from animatronic.align.core import embedded_recording
+        from animatronic.align.core import embedded_name, embedded_recording
         folder = os.path.dirname(ctx.audio_path) if ctx.audio_path else _scratch()
         recording = embedded_recording(request.source, folder)
+        shown = embedded_name(request.source)     # messages name the reply, not the scratch file
     if recording is None:
         if request.no_check:
             raise ConfigError(f"{request.name('no_check')}: only with a recording ({request.source}'s words "
@@ -517,8 +519,8 @@ def _read_words(request: Request, ctx: Context) -> Resolved:
     from animatronic.align.audio import load_audio
     from animatronic.align.core import align_words_samples
     samples, rate = load_audio(recording)
-    result = align_words_samples(request.source, request.lang, samples, rate, recording,
-                                 progress=_progress(recording, ctx.note), check=not request.no_check)
+    result = align_words_samples(request.source, request.lang, samples, rate, shown,
+                                 progress=_progress(shown, ctx.note), check=not request.no_check)
     return _aligned(request, ctx, "words", result, samples, rate, recording)
 
 

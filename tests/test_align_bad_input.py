@@ -272,3 +272,33 @@ def test_head_play_refuses_bad_input_and_stays_usable(tmp_path):
         assert head.play(timings=words).result.state == "finished"
         assert head.status["state"] == "idle"
         assert neutral            # the head's own exit brings every servo to neutral (tests/test_head.py)
+
+
+# ---- ElevenLabs WebSocket chunks of one MP3 stream ---------------------------------------------
+@pytest.mark.skipif(shutil.which("ffprobe") is None, reason="ffprobe (ffmpeg) not installed")
+def test_websocket_chunks_begin_where_their_audio_does(tmp_path):
+    """The chunks of a streamed MP3 are slices of one stream, cut anywhere: alone, one does not
+    decode (and the first tells the whole stream's length), so each chunk was taken to end at its
+    last character, its trailing pause lost: every later word came early."""
+    import base64
+    import io
+    soundfile = pytest.importorskip("soundfile")
+    rate = 16000
+    soundfile.write(tmp_path / "s.mp3", _voice_like(rate, 6.0), rate, format="MP3")
+    stream = (tmp_path / "s.mp3").read_bytes()
+    cuts = [0, len(stream) // 3 + 17, 2 * len(stream) // 3 + 5, len(stream)]
+    chunks = [stream[a:b] for a, b in zip(cuts, cuts[1:])]
+    # where each chunk's audio begins: the decoded length of the stream before it
+    begins = [len(soundfile.read(io.BytesIO(b"".join(chunks[:k])))[0]) / rate if k else 0.0
+              for k in range(len(chunks))]
+    messages, truth = [], []
+    for k, (chunk, begin) in enumerate(zip(chunks, begins)):
+        word = ["mama", "papa", "bobo"][k]
+        truth.append((begin + 0.2, begin + 0.2 + 0.08 * len(word), word))     # a long pause after it
+        messages.append({"audio": base64.b64encode(chunk).decode(), "alignment": {
+            "chars": list(word) + [" "], "charStartTimesMs": [200 + 80 * i for i in range(len(word) + 1)],
+            "charDurationsMs": [80] * (len(word) + 1)}})
+    got = words_of(tmp_path, "\n".join(json.dumps(m) for m in messages), "ws.jsonl")
+    assert [w for _, _, w in got] == [w for _, _, w in truth]
+    for (s, e, _), (ts, te, _) in zip(got, truth):
+        assert abs(s - ts) < 0.04 and abs(e - te) < 0.04, (got, truth)    # within an MP3 frame

@@ -159,20 +159,29 @@ def embedded_recording(path: str | os.PathLike[str], folder: str | os.PathLike[s
     return out
 
 
+def embedded_name(path: str | os.PathLike[str]) -> str:
+    """How messages name the audio a word file carries (not the scratch file it was written to)."""
+    return f"{os.fspath(path)} (its audio)"
+
+
 def align_word_file(path: str | os.PathLike[str], lang: str = "en", *,
                     audio: str | os.PathLike[str] | None = None,
-                    progress: Progress | None = None, check: bool = True) -> Alignment:
+                    progress: Progress | None = None, check: bool = True,
+                    audio_name: str | None = None) -> Alignment:
     """Phones for the words of a timing file (wordfiles.py reads it): spread over each word's span
-    in the synthesiser's proportions; with `audio`, aligned to the recording (spans.py)."""
+    in the synthesiser's proportions; with `audio`, aligned to the recording (spans.py;
+    `audio_name`: how messages name it, default its path)."""
     from animatronic.align.wordfiles import read_words
     check_lang(lang)
     words = read_words(path)
-    return align_words(words, lang, os.fspath(path), audio=audio, progress=progress, check=check)
+    return align_words(words, lang, os.fspath(path), audio=audio, progress=progress, check=check,
+                       audio_name=audio_name)
 
 
 def align_words(words: list[tuple[float, float, str]], lang: str, name: str, *,
                 audio: str | os.PathLike[str] | None = None,
-                progress: Progress | None = None, check: bool = True) -> Alignment:
+                progress: Progress | None = None, check: bool = True,
+                audio_name: str | None = None) -> Alignment:
     from animatronic.align.frontend import pronounce
     from animatronic.align.spread import spread, word_phones
     if audio is None:
@@ -182,7 +191,8 @@ def align_words(words: list[tuple[float, float, str]], lang: str, name: str, *,
         end = max(e for _, e, _ in words)
         return assemble(phones, [(s, e, w) for s, e, w in words], SILENCE[lang], end)
     from animatronic.align.audio import load_audio
-    return _in_spans(words, lang, lambda: load_audio(audio), os.fspath(audio), progress, check, name)
+    return _in_spans(words, lang, lambda: load_audio(audio), audio_name or os.fspath(audio), progress, check,
+                     name)
 
 
 def align_words_samples(path: str | os.PathLike[str], lang: str, samples: np.ndarray, rate: int,

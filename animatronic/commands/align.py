@@ -71,13 +71,14 @@ def resolve(path: str, *, audio: str | None, text: str | None, lang: str, progre
         if audio is None:           # an ElevenLabs reply may carry its own audio: align to it
             import tempfile
 
-            from animatronic.align.core import embedded_recording
+            from animatronic.align.core import embedded_name, embedded_recording
             with tempfile.TemporaryDirectory(prefix="animatronic-align-") as tmp:
                 embedded = embedded_recording(path, tmp)
                 if embedded is None and not check:
                     raise ConfigError(f"--no-check: only with a recording ({path}'s words are spread "
                                       "over their spans, with no scores to check): give it with --audio")
-                return align_word_file(path, lang, audio=embedded, progress=progress, check=check)
+                return align_word_file(path, lang, audio=embedded, progress=progress, check=check,
+                                       audio_name=embedded_name(path))
         return align_word_file(path, lang, audio=audio, progress=progress, check=check)
     if audio is not None:
         raise ConfigError(f"--audio {audio}: only with a word timing file ({path} is audio)")
