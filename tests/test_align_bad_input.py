@@ -302,3 +302,20 @@ def test_websocket_chunks_begin_where_their_audio_does(tmp_path):
     assert [w for _, _, w in got] == [w for _, _, w in truth]
     for (s, e, _), (ts, te, _) in zip(got, truth):
         assert abs(s - ts) < 0.04 and abs(e - te) < 0.04, (got, truth)    # within an MP3 frame
+
+
+def test_an_mp3_cut_short_is_one_error_line(tmp_path):
+    """libmpg123 (inside libsndfile) printed "Warning: Xing stream size off by more than 1%..." on
+    the process's stderr beside the error line; libsndfile's own reason was "File does not exist"."""
+    import subprocess
+    import sys
+    soundfile = pytest.importorskip("soundfile")
+    soundfile.write(tmp_path / "s.mp3", _voice_like(16000, 3.0), 16000, format="MP3")
+    for n in (300, 3000):
+        cut = tmp_path / f"cut{n}.mp3"
+        cut.write_bytes((tmp_path / "s.mp3").read_bytes()[:n])
+        run = subprocess.run([sys.executable, "-m", "animatronic", "align", str(cut), "--text", "hello",
+                              "--lang", "en"], capture_output=True, text=True, timeout=120)
+        assert run.returncode == 2 and run.stdout == "", run.stderr
+        assert run.stderr.startswith(f"error: {cut}: ") and run.stderr.count("\n") == 1, run.stderr
+        assert "does not exist" not in run.stderr

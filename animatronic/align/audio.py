@@ -9,11 +9,16 @@ naming the file: aligning it would only make timings up.
 
 from __future__ import annotations
 
+import contextlib
 import io
 import os
+import re
 import shutil
 import subprocess
+import sys
 import tempfile
+import threading
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -76,10 +81,46 @@ def mono(samples: np.ndarray) -> np.ndarray:
     return mixed
 
 
+#: What libsndfile's MP3 decoder (libmpg123) prints on the process's stderr for a stream cut
+#: short ("Warning: Xing stream size off by more than 1%"): its own line beside the one `error:`
+#: line (docs/cli.md), and noise beside a good result. Capitalised: this project's own lines are
+#: `note:`, `warning:`, `error:`.
+_DECODER_CHATTER = re.compile(r"^(\[[^\]]*mpg123[^\]]*\] |(Note|Warning|Error): )")
+_NATIVE_STDERR = threading.Lock()
+
+
+@contextlib.contextmanager
+def quiet_decoder() -> Iterator[None]:
+    """Run a native decoder with file descriptor 2 caught: what it prints there is dropped when it
+    is the decoder's chatter, the rest written out after (another thread's line is late, not lost)."""
+    try:
+        sys.stderr.flush()
+    except (AttributeError, ValueError, OSError):
+        pass
+    with _NATIVE_STDERR, tempfile.TemporaryFile() as caught:
+        try:
+            saved = os.dup(2)
+        except OSError:            # no stderr at all: nothing to keep clean
+            yield
+            return
+        os.dup2(caught.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            caught.seek(0)
+            kept = [line for line in caught.read().decode("utf-8", errors="replace").splitlines(True)
+                    if not _DECODER_CHATTER.search(line)]
+            if kept:
+                os.write(2, "".join(kept).encode("utf-8", errors="replace"))
+
+
 def _decode(name: str, data: bytes) -> tuple[np.ndarray, int]:
     import soundfile
     try:
-        samples, rate = soundfile.read(io.BytesIO(data), dtype="float32", always_2d=False)
+        with quiet_decoder():
+            samples, rate = soundfile.read(io.BytesIO(data), dtype="float32", always_2d=False)
         return samples, int(rate)
     except (soundfile.LibsndfileError, RuntimeError, TypeError, ValueError) as e:
         why = str(e)
@@ -114,6 +155,9 @@ def _ffmpeg(name: str, data: bytes) -> tuple[np.ndarray, int] | None:
 def _short(why: str) -> str:
     # libsndfile's messages start with "Error opening <_io.BytesIO object at 0x...>: "
     why = why.split(": ", 1)[-1] if why.startswith("Error opening") else why
+    if "does not exist" in why:
+        # libsndfile's words for bytes it cannot place (a stream cut short): they are in memory
+        return "cut short or damaged"
     return why.strip().rstrip(".") or "unknown format"
 
 

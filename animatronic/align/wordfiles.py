@@ -6,9 +6,9 @@
   was spoken ("twenty three" for "23"), each word with its own times.
 - ElevenLabs WebSocket messages, one JSON object per line or a JSON array of them: `alignment` /
   `normalizedAlignment` = `{chars, charStartTimesMs, charDurationsMs}` (also `charsDurationsMs`),
-  times relative to each message's audio chunk. A chunk starts where the previous chunk's audio
-  ends: its `audio` (base64) decoded gives that length; a message without audio is taken to end
-  with its last character.
+  times relative to each message's audio chunk. A chunk starts where its `audio` (base64) starts
+  in the stream the chunks make together (`_chunk_begins`); without audio (or ffprobe) where the
+  previous chunk's audio ends, or its last character.
 - Whisper / faster-whisper (`segments[].words[]` with `word`, `start`, `end`; or a bare list of
   segments or of words) and WhisperX (`word_segments`, or `segments[].words[]`; a word it could
   not time, a number, has no `start`/`end`: `_fill_untimed` places it).
@@ -292,8 +292,11 @@ def _audio_seconds(b64: object) -> float | None:
         return None
     try:
         import soundfile
+
+        from animatronic.align.audio import quiet_decoder
         raw = base64.b64decode(b64, validate=False)
-        info = soundfile.info(io.BytesIO(raw))
+        with quiet_decoder():
+            info = soundfile.info(io.BytesIO(raw))
         return info.frames / info.samplerate if info.samplerate else None
     except Exception:      # not decodable on its own (raw PCM, a damaged chunk): use the characters
         return None
