@@ -124,6 +124,22 @@ def check_writable(path: str | os.PathLike[str], option: str) -> None:
     probe(path, option)
 
 
+def check_not_input(path: str | os.PathLike[str], option: str, inputs: dict[str, str | None]) -> None:
+    """Refuse an output that is one of the command's input files (through links too): a failed
+    run leaves it as it was, a good one would replace the input with what was made from it."""
+    if writes_in_place(path) or not os.path.exists(path):
+        return
+    for what, name in inputs.items():
+        if name is None or writes_in_place(name):
+            continue
+        try:
+            same = os.path.samefile(path, name)
+        except OSError:
+            continue
+        if same:
+            raise ConfigError(f"{option} {os.fspath(path)}: is {what}: writing it would replace the input")
+
+
 def probe(path: str | os.PathLike[str], option: str) -> None:
     """Make and remove the temporary file an atomic write of `path` would make: the one check that
     holds where permission bits do not tell (root, read-only mounts, /sys, /proc). A ConfigError

@@ -319,3 +319,16 @@ def test_an_mp3_cut_short_is_one_error_line(tmp_path):
         assert run.returncode == 2 and run.stdout == "", run.stderr
         assert run.stderr.startswith(f"error: {cut}: ") and run.stderr.count("\n") == 1, run.stderr
         assert "does not exist" not in run.stderr
+
+
+def test_the_output_is_never_the_input(tmp_path, capsys):
+    """`align words.csv -o words.csv` replaced the word file with the phones made from it."""
+    import os
+    words = tmp_path / "words.csv"
+    content = "start,end,word\n0.0,0.4,hello\n"
+    words.write_text(content)
+    os.symlink(words, tmp_path / "link.csv")
+    for out in (words, tmp_path / "link.csv"):
+        code, stdout, err = run_cli(capsys, "align", str(words), "--lang", "en", "-o", str(out))
+        assert code == 2 and stdout == "" and err == f"error: -o {out}: is INPUT: writing it would replace the input\n"
+        assert words.read_text() == content

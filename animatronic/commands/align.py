@@ -34,10 +34,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from animatronic.align.core import SILENCE
     from animatronic.align.output import output_format, write
-    from animatronic.fileio import check_writable
+    from animatronic.fileio import check_not_input, check_writable
 
     if args.output != "-":
         check_writable(args.output, "-o")
+        check_not_input(args.output, "-o", {"INPUT": args.input, "--audio": args.audio,
+                                            "--text-file": args.text_file})
     output_format(args.output)              # refused before any work, not after it
     from animatronic.inputs import check_one_stdin
     check_one_stdin({"INPUT": args.input, "--text-file": args.text_file, "--audio": args.audio})
