@@ -61,6 +61,8 @@ def rest(chars, starts, ends):
                               {"word": " ...", "start": 0.2, "end": 0.5}]}]}, "only punctuation"),
     (rest(list("?! ..."), [0, .1, .2, .3, .4, .5], [.1, .2, .3, .4, .5, .6]), "only punctuation"),
     ({"segments": [{"words": [{"word": "hi", "start": 0.5, "end": 0.5}]}]}, "no duration"),
+    # align's own phone CSV read as words: "pau" was said as "p ow"
+    ("start,end,label\n0.0,0.2,pau\n0.2,0.3,hh\n", "a phone timing CSV (start,end,label), not words"),
 ])
 def test_bad_word_files_are_refused_naming_the_file(tmp_path, content, why):
     with pytest.raises(TimingError) as e:

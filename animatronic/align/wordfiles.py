@@ -12,7 +12,8 @@
 - Whisper / faster-whisper (`segments[].words[]` with `word`, `start`, `end`; or a bare list of
   segments or of words) and WhisperX (`word_segments`, or `segments[].words[]`; a word it could
   not time, a number, has no `start`/`end`: `_fill_untimed` places it).
-- CSV `start,end,word` (a header line naming those columns; `label` or `text` for `word` too).
+- CSV `start,end,word` (a header line naming those columns; `text` for `word` too; `label` is the
+  phone timing CSV's, refused here).
 
 Characters are grouped into words at whitespace. Times are checked as the phone timing readers
 check theirs (timings/base.py): numbers, not negative, within MAX_TIME_S, never going backwards (a
@@ -424,7 +425,12 @@ def _csv(text: str, name: str) -> Words:
                 continue
             if header is None:
                 names = [c.strip().lower() for c in row]
-                col = next((c for c in ("word", "text", "label") if c in names), None)
+                col = next((c for c in ("word", "text") if c in names), None)
+                if col is None and {"start", "end", "label"} <= set(names):
+                    # The phone timing CSV (what `align` writes): its labels are phones, which
+                    # read as words would be spelled out ("pau" said as "p ow"), as `plan` never does.
+                    raise TimingError(f"{name}:{reader.line_num}: a phone timing CSV (start,end,label), not "
+                                      "words: it plans as it is; a word CSV names its column word")
                 if "start" not in names or "end" not in names or col is None:
                     raise TimingError(f"{name}:{reader.line_num}: a word CSV needs a header start,end,word")
                 header = (names.index("start"), names.index("end"), names.index(col))
