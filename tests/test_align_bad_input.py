@@ -100,6 +100,10 @@ def test_untimed_whisper_words_take_the_gap_their_neighbours_leave(tmp_path):
     got = words_of(tmp_path, {"word_segments": [{"word": "42"}, {"word": "Hi", "start": 2.0, "end": 2.3},
                                                 {"word": "Bob", "start": 2.3, "end": 2.6}]})
     assert got[0][2] == "42" and got[0][0] == pytest.approx(1.7) and got[0][1] == 2.0
+    # NaN (a pandas frame's missing time, which json writes as NaN) is no time too; it was refused
+    got = words_of(tmp_path, '{"word_segments": [{"word": "I", "start": 0.0, "end": 0.1}, '
+                             '{"word": "paid", "start": NaN, "end": NaN}, {"word": "23", "start": 0.5, "end": 0.9}]}')
+    assert got == [(0.0, 0.1, "I"), (0.1, 0.5, "paid"), (0.5, 0.9, "23")]
     # a word with its start only: from that start to the next word
     got = words_of(tmp_path, {"word_segments": [{"word": "Hi", "start": 0.1}, {"word": "Bob", "start": 0.5, "end": 0.7}]})
     assert got == [(0.1, 0.5, "Hi"), (0.5, 0.7, "Bob")]

@@ -356,10 +356,15 @@ def _whisper_words(items: list, name: str) -> Words:
         text = w.get("word", w.get("text")).strip()
         if not text:
             continue
-        s, e = w.get("start"), w.get("end")
+        # null or NaN (what a pandas frame writes for a time it lacks) is a word with no time
+        s, e = (None if _missing(w.get(k)) else w.get(k) for k in ("start", "end"))
         raw.append((None if s is None else _num(s, name, f"word {n} start"),
                     None if e is None else _num(e, name, f"word {n} end"), text))
     return _fill_untimed(raw)
+
+
+def _missing(value: object) -> bool:
+    return value is None or (isinstance(value, float) and math.isnan(value))
 
 
 def _fill_untimed(raw: list[tuple[float | None, float | None, str]]) -> Words:
