@@ -338,3 +338,21 @@ def test_the_output_is_never_the_input(tmp_path, capsys):
         code, stdout, err = run_cli(capsys, "align", str(words), "--lang", "en", "-o", str(out))
         assert code == 2 and stdout == "" and err == f"error: -o {out}: is INPUT: writing it would replace the input\n"
         assert words.read_text() == content
+
+
+@pytest.mark.parametrize("name", ["r.wav", "r.json", "r.lab"])
+def test_an_unreadable_input_is_said_to_be(tmp_path, capsys, name):
+    import os
+    path = tmp_path / name
+    path.write_bytes(b"RIFF")
+    os.chmod(path, 0)
+    try:
+        open(path, "rb").close()
+        pytest.skip("this user reads any file (root)")
+    except PermissionError:
+        pass
+    for argv in (["align", str(path), "--text", "hi"], ["plan", str(path), "-o", str(tmp_path / "o.csv")]):
+        if name != "r.wav" and argv[0] == "align":
+            argv = argv[:2]
+        code, out, err = run_cli(capsys, *argv, "--lang", "en")
+        assert code == 2 and out == "" and err == f"error: {path}: cannot read: Permission denied\n", err
