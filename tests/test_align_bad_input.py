@@ -356,3 +356,22 @@ def test_an_unreadable_input_is_said_to_be(tmp_path, capsys, name):
             argv = argv[:2]
         code, out, err = run_cli(capsys, *argv, "--lang", "en")
         assert code == 2 and out == "" and err == f"error: {path}: cannot read: Permission denied\n", err
+
+
+@pytest.mark.parametrize("what", ["click", "tone"])
+def test_audio_with_no_phones_in_it_is_one_error_naming_it(tmp_path, capsys, what):
+    """With no text, a 25 ms click ended in a traceback (the decoder's segments were None) and a
+    tone in "error: the alignment produced no phones", naming no file."""
+    pytest.importorskip("pocketsphinx")
+    soundfile = pytest.importorskip("soundfile")
+    rate = 16000
+    if what == "click":
+        x = np.zeros(int(0.025 * rate))
+        x[10:50] = 0.8
+    else:
+        x = 0.5 * np.sin(2 * np.pi * 440 * np.arange(2 * rate) / rate)
+    path = tmp_path / f"{what}.wav"
+    soundfile.write(path, x, rate)
+    code, out, err = run_cli(capsys, "align", str(path), "--lang", "en")
+    assert code == 2 and out == "" and err.startswith(f"error: {path}: no phones were recognised")
+    assert err.count("\n") == 1

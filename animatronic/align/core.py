@@ -138,7 +138,7 @@ def by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, name: str
         message = str(e)
         raise TimingError(message if message.startswith(name) else f"{name}: {message}") from None
     duration = len(samples) / rate
-    return assemble([(s.label, s.start, s.end) for s in phones], list(words), SILENCE[lang], duration)
+    return assemble([(s.label, s.start, s.end) for s in phones], list(words), SILENCE[lang], duration, name)
 
 
 def embedded_recording(path: str | os.PathLike[str], folder: str | os.PathLike[str]) -> str | None:
@@ -189,7 +189,7 @@ def align_words(words: list[tuple[float, float, str]], lang: str, name: str, *,
             per_word = word_phones(words, pronounce(" ".join(w for _, _, w in words), lang), lang)
         phones = spread(words, per_word)
         end = max(e for _, e, _ in words)
-        return assemble(phones, [(s, e, w) for s, e, w in words], SILENCE[lang], end)
+        return assemble(phones, [(s, e, w) for s, e, w in words], SILENCE[lang], end, name)
     from animatronic.align.audio import load_audio
     return _in_spans(words, lang, lambda: load_audio(audio), audio_name or os.fspath(audio), progress, check,
                      name)
@@ -260,11 +260,14 @@ def recognize_samples(samples: np.ndarray, rate: int, lang: str, name: str, *,
     phones = recognize_phones(x, name, progress=progress if len(x) >= LONG_AUDIO * RATE else None)
     # the frame-centre correction of the aligner's boundaries (english.py) holds for these too
     phones = [(label, s + FRAME_CENTRE if s > 0 else 0.0, e + FRAME_CENTRE) for label, s, e in phones]
-    return assemble(phones, [], SILENCE[lang], len(x) / RATE)
+    if not any(label != SILENCE[lang] for label, _, _ in phones):
+        # pauses alone (a click, a tone, noise): a timeline of silence is no phone timing
+        raise TimingError(f"{name}: no phones were recognised in the audio (no speech in it?)")
+    return assemble(phones, [], SILENCE[lang], len(x) / RATE, name)
 
 
 def assemble(phones: list[tuple[str, float, float]], words: list[tuple[float, float, str]],
-             silence: str, duration: float | None = None) -> Alignment:
+             silence: str, duration: float | None = None, name: str | None = None) -> Alignment:
     """One timeline from 0: `phones` in time order (one that overlaps the previous starts where that one ends),
     gaps (and the stretch before the first phone and after the last, up to `duration`) silence,
     neighbouring silences merged."""
@@ -289,5 +292,5 @@ def assemble(phones: list[tuple[str, float, float]], words: list[tuple[float, fl
     if duration is not None and out and duration - out[-1].end >= MIN_PHONE:
         add(silence, out[-1].end, duration)
     if not any(s.label != silence for s in out):
-        raise TimingError("the alignment produced no phones")
+        raise TimingError(f"{name}: the alignment produced no phones" if name else "the alignment produced no phones")
     return Alignment(out, [(round(float(s), 4), round(float(e), 4), w) for s, e, w in words])

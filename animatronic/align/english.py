@@ -78,7 +78,7 @@ def align_english(samples: np.ndarray, rate: int, text: str, name: str, *,
     x = resampled(samples, rate, RATE)
     words = list(pending.result().words)
     phones, spans = align_english_words(x, words, name, progress=progress, dec=dec, check=check)
-    return assemble(phones, spans, SILENCE, len(x) / RATE)
+    return assemble(phones, spans, SILENCE, len(x) / RATE, name)
 
 
 def align_english_words(x: np.ndarray, words: list[Word], name: str, *,

@@ -107,7 +107,7 @@ def align_in_spans(samples: np.ndarray, rate: int, words: list[tuple[float, floa
     spans = named_as_the_file(placed, [words[i] for i in keep], lang)
     if check:
         check_places(spans, words_name or "the word timing file", name)
-    return assemble(phones, [(s, e, w) for s, e, w, _ in spans], SILENCE[lang], duration)
+    return assemble(phones, [(s, e, w) for s, e, w, _ in spans], SILENCE[lang], duration, name)
 
 
 def named_as_the_file(placed: list[tuple[float, float, str]], words: list[tuple[float, float, str]],

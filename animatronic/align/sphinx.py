@@ -237,7 +237,7 @@ def recognize_phones(samples: np.ndarray, name: str,
     dec = decoder(allphone=os.path.join(get_model_path(), "en-us", "en-us-phone.lm.bin"), **PHONE_LOOP)
     _decode(dec, to_pcm16(samples), None if progress is None else (lambda f: progress(2 * f)), 0.0)
     out = []
-    for seg in dec.seg():
+    for seg in dec.seg() or ():        # None when the decoder found no hypothesis (a click)
         label = seg.word
         start, end = seg.start_frame * FRAME, (seg.end_frame + 1) * FRAME
         if label in ("SIL", "<sil>", "<s>", "</s>", "+NSN+", "+SPN+") or label.startswith("+"):
