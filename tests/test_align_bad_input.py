@@ -375,3 +375,18 @@ def test_audio_with_no_phones_in_it_is_one_error_naming_it(tmp_path, capsys, wha
     code, out, err = run_cli(capsys, "align", str(path), "--lang", "en")
     assert code == 2 and out == "" and err.startswith(f"error: {path}: no phones were recognised")
     assert err.count("\n") == 1
+
+
+@pytest.mark.parametrize("encoding", ["utf-16", "utf-16-be-bom"])
+def test_a_word_file_in_utf16_is_read(tmp_path, capsys, encoding):
+    """Windows PowerShell's `whisper ... > words.json` writes UTF-16 with a byte-order mark: its
+    FF FE was taken for an MPEG frame sync, the file for "not a readable audio file"."""
+    from animatronic.resolver import Request, detect
+    doc = json.dumps({"segments": [{"words": [{"word": " Hello", "start": 0.1, "end": 0.4},
+                                              {"word": " world", "start": 0.45, "end": 0.9}]}]})
+    data = doc.encode("utf-16") if encoding == "utf-16" else b"\xfe\xff" + doc.encode("utf-16-be")
+    path = tmp_path / "w.json"
+    path.write_bytes(data)
+    from animatronic.align.wordfiles import read_words
+    assert read_words(path) == [(0.1, 0.4, "Hello"), (0.45, 0.9, "world")]
+    assert detect(Request(str(path), kinds=("audio", "words", "timings"))).name == "words"

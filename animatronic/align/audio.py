@@ -233,6 +233,11 @@ def looks_like_audio(path: str | os.PathLike[str]) -> bool:
         return False
     if is_wav_container(path):
         return True
+    from animatronic.align.wordfiles import utf16
+    if utf16(head):
+        # UTF-16's byte-order mark FF FE reads as an MPEG frame sync (Layer I, which no TTS sends):
+        # a text file (a word file PowerShell wrote), not audio
+        return False
     if head[:4] in (b"fLaC", b"OggS", b"FORM", b"\x1aE\xdf\xa3") or head[:3] == b"ID3":
         return True
     if head[4:8] == b"ftyp":

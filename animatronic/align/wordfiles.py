@@ -56,7 +56,7 @@ def read_words(path: str | os.PathLike[str]) -> Words:
     if len(data) > LIMIT:
         raise TimingError(f"{name}: larger than {LIMIT // 2**20} MB: not a word timing file")
     try:
-        text = data.decode("utf-8-sig")
+        text = decode_text(data)
     except UnicodeDecodeError:
         raise TimingError(f"{name}: not a text file (not UTF-8): expected {FORMATS}") from None
     words = parse_words(text, name)
@@ -73,6 +73,17 @@ def read_words(path: str | os.PathLike[str]) -> Words:
 _WORD_KEYS = re.compile(r'"(character_start_times_seconds|charStartTimesMs|word_segments|words|word)"\s*:')
 
 
+def utf16(data: bytes) -> bool:
+    """Whether `data` begins with UTF-16's byte-order mark (what Windows PowerShell's `>` writes:
+    `whisper ... > words.json`)."""
+    return data[:2] in (b"\xff\xfe", b"\xfe\xff")
+
+
+def decode_text(data: bytes) -> str:
+    """A word timing file's text: UTF-8 (a BOM allowed), or UTF-16 with its BOM."""
+    return data.decode("utf-16") if utf16(data) else data.decode("utf-8-sig")
+
+
 def looks_like_words(path: str | os.PathLike[str]) -> bool:
     """Whether the file at `path` is one of the word timing formats (else: audio, phone timings)."""
     return file_kind(path) == "words"
@@ -81,15 +92,18 @@ def looks_like_words(path: str | os.PathLike[str]) -> bool:
 def file_kind(path: str | os.PathLike[str]) -> str | None:
     """"words" (a word timing format), "text" (other text: not audio) or None (binary: audio?)."""
     head = read_bytes(os.fspath(path), LIMIT)[:65536]
-    if b"\0" in head:
+    if utf16(head):        # (a character cut at the end of the head does not matter to a sniff)
+        text = head[:len(head) // 2 * 2].decode("utf-16", errors="replace")
+    elif b"\0" in head:
         return None
-    try:
-        text = head.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        try:   # a multi-byte character cut at the end of the head
-            text = head[:-4].decode("utf-8-sig")
+    else:
+        try:
+            text = head.decode("utf-8-sig")
         except UnicodeDecodeError:
-            return None
+            try:   # a multi-byte character cut at the end of the head
+                text = head[:-4].decode("utf-8-sig")
+            except UnicodeDecodeError:
+                return None
     kind = sniff(text)
     if kind == "json":
         return "words" if _WORD_KEYS.search(text) else "text"
@@ -122,7 +136,7 @@ def embedded_audio(path: str | os.PathLike[str]) -> bytes | None:
     WebSocket messages' `audio` chunks in order), or None (no audio in it, or not such a file)."""
     name = os.fspath(path)
     try:
-        doc = _load_json(read_bytes(name, LIMIT).decode("utf-8-sig"), name)
+        doc = _load_json(decode_text(read_bytes(name, LIMIT)), name)
     except (TimingError, UnicodeDecodeError):
         return None
     messages = [doc] if isinstance(doc, dict) else doc if isinstance(doc, list) else []
