@@ -75,7 +75,7 @@ def test_bad_word_file_is_one_error_line_from_plan_and_align(tmp_path, capsys):
     path.write_text(json.dumps(rest(list("?!"), [0.0, 0.1], [0.1, 0.2])))
     for command in (["align", str(path)], ["plan", str(path), "-o", str(tmp_path / "p.csv")]):
         code, out, err = run_cli(capsys, *command, "--lang", "en")
-        assert code == 2 and out == "" and err == f"error: {path}: its words are only punctuation: nothing to say\n"
+        assert code == 2 and out == "" and err == f"error: {path}: its words are only punctuation or [bracketed] annotations: nothing to say\n"
     assert not (tmp_path / "p.csv").exists()
 
 
@@ -390,3 +390,27 @@ def test_a_word_file_in_utf16_is_read(tmp_path, capsys, encoding):
     from animatronic.align.wordfiles import read_words
     assert read_words(path) == [(0.1, 0.4, "Hello"), (0.45, 0.9, "world")]
     assert detect(Request(str(path), kinds=("audio", "words", "timings"))).name == "words"
+
+
+def test_bracketed_annotations_are_not_said(tmp_path):
+    """Whisper's `[Music]` was spelled out over the music ("left bracket music right bracket")."""
+    got = words_of(tmp_path, {"segments": [{"words": [
+        {"word": " [Music]", "start": 0.0, "end": 2.0}, {"word": " Hello", "start": 2.0, "end": 2.4},
+        {"word": " [upbeat", "start": 2.5, "end": 2.8}, {"word": " music].", "start": 2.8, "end": 3.5},
+        {"word": " Bob", "start": 3.5, "end": 3.9}, {"word": " [sic", "start": 3.9, "end": 4.2}]}]})
+    assert got == [(2.0, 2.4, "Hello"), (3.5, 3.9, "Bob"), (3.9, 4.2, "[sic")]    # an unclosed [ is kept
+    chars = list("[laughs] hi")
+    got = words_of(tmp_path, rest(chars, [0.1 * i for i in range(len(chars))], [0.1 * i + 0.1 for i in range(len(chars))]))
+    assert [w for _, _, w in got] == ["hi"]
+    with pytest.raises(TimingError, match="only punctuation or \\[bracketed\\] annotations"):
+        words_of(tmp_path, {"word_segments": [{"word": "[BLANK_AUDIO]", "start": 0.0, "end": 3.0}]})
+
+
+@needs_festival
+def test_bracketed_annotations_in_a_text_are_not_said(tmp_path, capsys):
+    from animatronic.align.core import ANNOTATION
+    assert ANNOTATION.sub(", ", "[laughs] Hi [coughs] there.") == ",  Hi ,  there."
+    soundfile = pytest.importorskip("soundfile")
+    soundfile.write(tmp_path / "a.wav", _voice_like(), 16000)
+    code, out, err = run_cli(capsys, "align", str(tmp_path / "a.wav"), "--text", "[laughs] [Music]", "--lang", "en")
+    assert code == 2 and err == f"error: {tmp_path / 'a.wav'}: the text to align has no words\n"

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
@@ -28,6 +29,8 @@ Progress = Callable[[float], None]
 MIN_PHONE = 0.001     # shorter than a millisecond is rounding, not a phone
 #: Audio at least this long reports its progress (shorter takes well under a second).
 LONG_AUDIO = 20.0
+#: A bracketed annotation in a transcript: `[laughs]`, `[Music]` (not nested).
+ANNOTATION = re.compile(r"\[[^\[\]]*\]")
 #: No speech says more letters (digits included) a second than this: fast speech is about 25
 #: (300 words a minute), an auctioneer's 35; digits and abbreviations expand to more sounds, not fewer.
 MAX_LETTERS_PER_S = 50
@@ -90,6 +93,9 @@ def align_audio(audio: str | os.PathLike[str], text: str, lang: str = "en", *,
 
 def align_samples(samples: np.ndarray, rate: int, text: str, lang: str, name: str, *,
                   progress: Progress | None = None, check: bool = True, **options: object) -> Alignment:
+    # A [bracketed] annotation ("[laughs]", "[Music]") is not said: a pause may be there (a comma
+    # lets the alignment put one), its letters are not (wordfiles.without_annotations).
+    text = ANNOTATION.sub(", ", text) if isinstance(text, str) else text
     if not text or not any(c.isalnum() for c in text):
         raise TimingError(f"{name}: the text to align has no words")
     letters = sum(c.isalnum() for c in text)

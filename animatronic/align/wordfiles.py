@@ -62,10 +62,29 @@ def read_words(path: str | os.PathLike[str]) -> Words:
     words = parse_words(text, name)
     if not words:
         raise TimingError(f"{name}: no timed words in it")
+    words = without_annotations(words)
     if not any(c.isalnum() for _, _, w in words for c in w):
         # (the front end would refuse it too, without naming the file)
-        raise TimingError(f"{name}: its words are only punctuation: nothing to say")
+        raise TimingError(f"{name}: its words are only punctuation or [bracketed] annotations: nothing to say")
     return words
+
+
+def without_annotations(words: Words) -> Words:
+    """The words less the bracketed annotations among them: Whisper's `[Music]`, `[BLANK_AUDIO]`,
+    ElevenLabs' audio tags (`[laughs]`), subtitles' `[door slams]`. They are not said: read as
+    words, the front end spelled them out ("left bracket music right bracket") over the music.
+    Their spans are silence. A `[` never closed is no annotation: its words are kept."""
+    out: Words = []
+    k = 0
+    while k < len(words):
+        if words[k][2].lstrip("\"'“‘(").startswith("["):
+            end = next((j for j in range(k, len(words)) if words[j][2].rstrip(".,;:!?\"'”’)").endswith("]")), None)
+            if end is not None:
+                k = end + 1
+                continue
+        out.append(words[k])
+        k += 1
+    return out
 
 
 #: Keys only the word timing formats have: a JSON with none of them (Polly speech marks, Rhubarb's
