@@ -414,3 +414,15 @@ def test_bracketed_annotations_in_a_text_are_not_said(tmp_path, capsys):
     soundfile.write(tmp_path / "a.wav", _voice_like(), 16000)
     code, out, err = run_cli(capsys, "align", str(tmp_path / "a.wav"), "--text", "[laughs] [Music]", "--lang", "en")
     assert code == 2 and err == f"error: {tmp_path / 'a.wav'}: the text to align has no words\n"
+
+
+def test_whisper_s_default_json_is_said_to_lack_word_times_by_plan_too(tmp_path, capsys):
+    """Whisper's default output (segments, no word times) was "unknown timing format ... name it
+    with --format" to plan/stream/preview; align said what to do."""
+    path = tmp_path / "t.json"
+    path.write_text(json.dumps({"text": " Hello.", "segments": [{"id": 0, "start": 0.0, "end": 1.0,
+                                                                 "text": " Hello."}], "language": "en"}))
+    for argv in (["align", str(path)], ["plan", str(path), "-o", str(tmp_path / "o.csv")]):
+        code, out, err = run_cli(capsys, *argv, "--lang", "en")
+        assert code == 2 and err == f"error: {path}: a Whisper JSON without word timestamps " \
+                                    "(transcribe with word_timestamps=True)\n", err

@@ -89,7 +89,9 @@ def without_annotations(words: Words) -> Words:
 
 #: Keys only the word timing formats have: a JSON with none of them (Polly speech marks, Rhubarb's
 #: mouth cues) is left to the phone timing readers.
-_WORD_KEYS = re.compile(r'"(character_start_times_seconds|charStartTimesMs|word_segments|words|word)"\s*:')
+_WORD_KEYS = re.compile(r'"(character_start_times_seconds|charStartTimesMs|word_segments|words|word)"\s*:'
+                        # Whisper's default JSON (segments, no word times): its reader says what to do
+                        r'|"segments"\s*:\s*\[')
 
 
 def utf16(data: bytes) -> bool:
