@@ -362,17 +362,32 @@ def _read_timings(request: Request, ctx: Context) -> Resolved:
 
 def _audio(request: Request, ctx: Context) -> str | None:
     """The `wav` to play in step, checked: a broken one is refused before anything moves. Audio
-    the player cannot play as it is (MP3, FLAC, OGG: what another TTS sends) is decoded into a
-    16-bit WAV first, as a recording to align is."""
+    the player cannot play as it is (MP3, FLAC, OGG: what another TTS sends; a float or
+    multichannel WAV) is decoded into a 16-bit mono WAV first, as a recording to align is."""
     if request.wav is None:
         return None
     from animatronic.align.audio import is_wav_container, looks_like_audio
     from animatronic.tts.wav import wav_info
+    refused: ConfigError | None = None
     if is_wav_container(request.wav) or not looks_like_audio(request.wav):
-        wav_info(request.wav, request.name("wav"))     # a WAV, played as it is (or a broken one)
-        return request.wav
-    from animatronic.align.audio import load_audio, playable_wav
-    samples, rate = load_audio(request.wav)
+        try:
+            info = wav_info(request.wav, request.name("wav"))
+        except ConfigError as e:
+            if not is_wav_container(request.wav):
+                raise                                   # not audio at all: wav_info says why
+            # a WAV `wave` does not read (float, EXTENSIBLE): decoded below, as a recording to
+            # align is; if that fails too, wav_info's reason is the one said
+            info, refused = None, e
+        if info is not None and info.sample_width in (1, 2, 3, 4) and info.channels in (1, 2):
+            return request.wav                          # integer PCM the player plays as it is
+    from animatronic.align.audio import decode_audio, playable_wav
+    from animatronic.errors import TimingError
+    try:      # only played, not aligned: silence is no error here
+        samples, rate = decode_audio(request.wav)
+    except TimingError as e:
+        if refused is not None and "not a readable audio file" in str(e):
+            raise refused from None
+        raise TimingError(f"{request.name('wav')} {e}") from None
     return playable_wav(request.wav, samples, rate, ctx.audio_path or _scratch_file())
 
 

@@ -426,3 +426,20 @@ def test_whisper_s_default_json_is_said_to_lack_word_times_by_plan_too(tmp_path,
         code, out, err = run_cli(capsys, *argv, "--lang", "en")
         assert code == 2 and err == f"error: {path}: a Whisper JSON without word timestamps " \
                                     "(transcribe with word_timestamps=True)\n", err
+
+
+def test_a_six_channel_wav_to_play_is_decoded_to_mono(tmp_path):
+    """A 6-channel WAV --wav was handed to the player as it was (aplay on a stereo device refuses
+    six channels); a float one was refused though the same file aligns as a recording."""
+    soundfile = pytest.importorskip("soundfile")
+    from animatronic.resolver import Request, resolve
+    from animatronic.tts.wav import wav_info
+    x = _voice_like()
+    (tmp_path / "a.csv").write_text("start,end,label\n0.0,0.5,pau\n0.5,1.0,a\n")
+    for name, data, subtype in (("six.wav", np.stack([x] * 6, axis=1) / 6, "PCM_16"), ("f.wav", x, "FLOAT")):
+        soundfile.write(tmp_path / name, data, 16000, subtype=subtype)
+        got = resolve(Request(str(tmp_path / "a.csv"), kinds=("timings",), lang="it", wav=str(tmp_path / name)),
+                      audio_path=str(tmp_path / f"play-{name}"))
+        info = wav_info(got.audio)
+        assert got.audio == str(tmp_path / f"play-{name}") and info.channels == 1 and info.sample_width == 2
+        assert info.frames == len(x)

@@ -75,7 +75,7 @@ def test_stream_and_preview_refuse_a_non_wav_with_the_same_error_line(not_wavs):
     """Before: preview said "not a WAV file (...)", stream "not a readable wav file: ...", and the
     TTS helper raised another class: three readers, three messages."""
     page = not_wavs / "p.html"
-    for name in ("text.wav", "float.wav", "folder.wav"):
+    for name in ("text.wav", "extensible.wav", "folder.wav"):
         wav = str(not_wavs / name)
         lines = []
         for args in (("stream", str(PAPA), "--robot", str(ROBOT), "--wav", wav, "--no-audio"),
@@ -95,21 +95,25 @@ def stream_wav_paragraph() -> str:
     return " ".join(section[section.index("`--wav` is played"):section.index("`--robot`\n")].split())
 
 
-def test_stream_wav_plays_flac_and_refuses_a_float_wav_as_its_doc_says(tmp_path):
+def test_stream_wav_plays_flac_ogg_and_a_float_wav_as_its_doc_says(tmp_path):
     """The doc said "float ... files are refused" and nothing of other audio, while a FLAC or OGG
-    --wav (float samples in it or not) is decoded and played, and only a float WAV is refused."""
+    --wav (float samples in it or not) is decoded and played. A float WAV was then refused alone,
+    though the same file given as a recording to align is decoded: it is decoded and played too."""
     import soundfile
     tone = 0.3 * np.sin(2 * np.pi * 220 * np.arange(16000) / 16000)
     soundfile.write(tmp_path / "speech.flac", tone, 16000)
     soundfile.write(tmp_path / "speech.ogg", tone.astype(np.float32), 16000)
     soundfile.write(tmp_path / "float.wav", tone.astype(np.float32), 16000, subtype="FLOAT")
-    for name in ("speech.flac", "speech.ogg"):
+    for name in ("speech.flac", "speech.ogg", "float.wav"):
         played = cli("stream", str(PAPA), "--robot", str(ROBOT), "--port", "sim", "--wav", str(tmp_path / name),
                      "--no-audio", "--shaping", "off")
         assert played.returncode == 0, played.stderr
-    refused = cli("stream", str(PAPA), "--robot", str(ROBOT), "--port", "sim", "--wav", str(tmp_path / "float.wav"),
+    (tmp_path / "nan.wav").write_bytes(riff(3, bits=32)[:-4] + np.float32([np.nan]).tobytes())
+    refused = cli("stream", str(PAPA), "--robot", str(ROBOT), "--port", "sim", "--wav", str(tmp_path / "nan.wav"),
                   "--no-audio")
-    assert refused.returncode == 2 and "sample format 3" in error_line(refused)
+    assert refused.returncode == 2 and error_line(refused) == (
+        f"error: --wav {tmp_path / 'nan.wav'}: the audio holds samples that are not numbers (NaN or infinity)")
     doc = stream_wav_paragraph()
-    assert "FLAC, OGG or MP3 (whatever their sample format) decoded into a 16-bit WAV first" in doc, doc
-    assert "A float or WAVE_FORMAT_EXTENSIBLE WAV, or audio that cannot be read, is refused" in doc, doc
+    assert "any other WAV (float, WAVE_FORMAT_EXTENSIBLE, more channels), FLAC, OGG or MP3 decoded into a " \
+           "16-bit mono WAV first" in doc, doc
+    assert "Audio that cannot be read is refused before anything moves" in doc, doc

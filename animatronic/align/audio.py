@@ -44,13 +44,7 @@ def load_audio(path: str | os.PathLike[str]) -> tuple[np.ndarray, int]:
 
     TimingError naming the file when it cannot be read or decoded, is empty, or is silent."""
     name = os.fspath(path)
-    data = read_bytes(name, PIPE_LIMIT)
-    if not data:
-        raise TimingError(f"{name}: empty audio file")
-    samples, rate = _decode(name, data)
-    if not np.all(np.isfinite(samples)):
-        raise TimingError(f"{name}: the audio holds samples that are not numbers (NaN or infinity)")
-    samples = np.ascontiguousarray(mono(samples), dtype=np.float32)
+    samples, rate = decode_audio(name)
     if samples.size < MIN_SECONDS * rate:
         raise TimingError(f"{name}: the audio holds no speech ({samples.size} sample"
                           f"{'' if samples.size == 1 else 's'} at {rate} Hz)")
@@ -114,6 +108,19 @@ def quiet_decoder() -> Iterator[None]:
                     if not _DECODER_CHATTER.search(line)]
             if kept:
                 os.write(2, "".join(kept).encode("utf-8", errors="replace"))
+
+
+def decode_audio(path: str | os.PathLike[str]) -> tuple[np.ndarray, int]:
+    """The samples (float32, mono) and rate of the audio file at `path`, as `load_audio` reads
+    them but without asking for speech in them: audio only to be played (`--wav`)."""
+    name = os.fspath(path)
+    data = read_bytes(name, PIPE_LIMIT)
+    if not data:
+        raise TimingError(f"{name}: empty audio file")
+    samples, rate = _decode(name, data)
+    if not np.all(np.isfinite(samples)):
+        raise TimingError(f"{name}: the audio holds samples that are not numbers (NaN or infinity)")
+    return np.ascontiguousarray(mono(samples), dtype=np.float32), int(rate)
 
 
 def _decode(name: str, data: bytes) -> tuple[np.ndarray, int]:
