@@ -443,3 +443,19 @@ def test_a_six_channel_wav_to_play_is_decoded_to_mono(tmp_path):
         info = wav_info(got.audio)
         assert got.audio == str(tmp_path / f"play-{name}") and info.channels == 1 and info.sample_width == 2
         assert info.frames == len(x)
+
+
+def test_a_wav_written_to_a_pipe_is_as_long_as_its_samples(tmp_path):
+    """A WAV written to a pipe (ffmpeg -f wav -, a TTS API's streamed reply) says 0xFFFFFFFF bytes
+    of data: its length was read as 37 hours (a page that long, a video of 3.3 million frames)."""
+    import struct
+    from animatronic.tts.wav import wav_info, wav_samples
+    pcm = (np.round(_voice_like() * 32767)).astype("<i2").tobytes()
+    fmt = struct.pack("<HHIIHH", 1, 1, 16000, 32000, 2, 16)
+    data = b"RIFF" + struct.pack("<I", 0xFFFFFFFF) + b"WAVEfmt " + struct.pack("<I", 16) + fmt \
+        + b"data" + struct.pack("<I", 0xFFFFFFFF) + pcm
+    path = tmp_path / "piped.wav"
+    path.write_bytes(data)
+    assert wav_info(path).frames == 16000 and wav_info(path).duration == 1.0
+    info, samples = wav_samples(path)
+    assert info.frames == 16000 and samples == pcm

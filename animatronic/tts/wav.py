@@ -46,7 +46,16 @@ def _read(path: str | os.PathLike[str], option: str | None, samples: bool) -> tu
     try:
         with wave.open(os.fspath(path), "rb") as w:
             info = WavInfo(w.getframerate(), w.getnchannels(), w.getsampwidth(), w.getnframes())
-            data = w.readframes(info.frames) if samples else b""
+            block = max(1, info.channels * info.sample_width)
+            # A WAV written to a pipe (ffmpeg -f wav -, a TTS API's streamed reply) cannot go back
+            # to fill in its sizes: they say 0xFFFFFFFF bytes (37 hours at 16 kHz, a page and a
+            # video that long). More frames than the file holds: its frames are what it holds.
+            bogus = (not samples and os.path.isfile(path)
+                     and info.frames * block > os.path.getsize(path))
+            data = w.readframes(info.frames) if samples or bogus else b""
+            if samples or bogus:
+                info = WavInfo(info.rate, info.channels, info.sample_width, len(data) // block)
+                data = data if samples else b""
     except OSError as e:
         raise ConfigError(f"{where}: cannot read: {e.strerror or e}") from None
     except EOFError:
