@@ -39,6 +39,9 @@ import numpy as np
 
 from animatronic.segments import Segment
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import espeak_truth  # noqa: E402  (the second test voice, beside this file)
+
 #: The texts the method's choices were measured on.
 TUNE_TEXTS = [
     "Il papà mangia una mela rossa, mentre la bambina beve il latte.",
@@ -78,6 +81,9 @@ BILABIAL_TEXTS_2 = [
     "Ogni mattina Paolo porta il cane a spasso lungo il fiume, poi beve un cappuccino.",
 ]
 TEST_VOICE = "lp_diphone"
+#: `--voice espeak`: espeak-ng's Italian as the test voice, its phone times exact by construction
+ESPEAK = "espeak"
+VOICES = {"lp": TEST_VOICE, "espeak": ESPEAK}
 BILABIALS = frozenset({"p", "b", "m"})
 SILENCE = "#"
 
@@ -87,7 +93,8 @@ class Case:
     text: str
     samples: np.ndarray     # float32 mono
     rate: int
-    truth: list[Segment]    # the warped Festival segments
+    truth: list[Segment]    # the warped segments of the test voice
+    scored: list[bool] | None = None    # espeak-ng's voice: which truth ends are scored (espeak_truth)
 
 
 def _sox(args: list[str]) -> None:
@@ -109,7 +116,8 @@ def _write(path: Path, x: np.ndarray, rate: int) -> None:
 
 def make_case(text: str, seed: int, *, pitch_cents: float | None = None, snr_db: float = 20.0,
               tempo_range: tuple[float, float] = (0.8, 1.25), voice: str = TEST_VOICE) -> Case:
-    """One test recording: `voice` saying `text`, pitch-shifted, warped per stretch, noisy."""
+    """One test recording: `voice` saying `text`, pitch-shifted, warped per stretch, noisy.
+    `voice` is a Festival voice or "espeak" (espeak-ng's Italian, benchmarks/espeak_truth.py)."""
     from animatronic.tts.festival import synthesize
 
     rng = np.random.default_rng(seed)
@@ -117,7 +125,11 @@ def make_case(text: str, seed: int, *, pitch_cents: float | None = None, snr_db:
         pitch_cents = float(rng.choice([-1, 1]) * rng.uniform(200, 400))
     with tempfile.TemporaryDirectory(prefix="bench-align-it-") as tmp:
         src, shifted = Path(tmp, "src.wav"), Path(tmp, "shifted.wav")
-        segs = synthesize(text, lang="it", voice=voice, wav_path=src)
+        scored = None
+        if voice == ESPEAK:
+            segs, scored = espeak_truth.synthesize(text, src)
+        else:
+            segs = synthesize(text, lang="it", voice=voice, wav_path=src)
         # sox `speed K` resamples: every time is divided by K exactly, pitch moves by K.
         k = 2.0 ** (pitch_cents / 1200.0)
         _sox([str(src), "-e", "floating-point", "-b", "32", str(shifted), "speed", f"{k:.6f}",
@@ -139,7 +151,7 @@ def make_case(text: str, seed: int, *, pitch_cents: float | None = None, snr_db:
         y = np.concatenate(pieces).astype(np.float64)
     truth = [Segment(s.label, _warp(s.start / k, warp), _warp(s.end / k, warp)) for s in segs]
     y = _add_noise(y, rate, snr_db, rng)
-    return Case(text, y.astype(np.float32), rate, truth)
+    return Case(text, y.astype(np.float32), rate, truth, scored)
 
 
 def _cuts(duration: float, rng: np.random.Generator) -> list[float]:
@@ -173,12 +185,18 @@ def boundaries(segments: list[Segment]) -> np.ndarray:
     return np.array([s.end for s in segments[:-1]])
 
 
-def score(truth: list[Segment], found: list[Segment]) -> dict[str, float]:
+def score(truth: list[Segment], found: list[Segment], scored: list[bool] | None = None
+          ) -> dict[str, float]:
     """Boundary errors (each truth phone's end against its found phone's end) and bilabials
     found. The found phones are the truth's, but for any pause the aligner put in where the
-    truth has none: those are skipped (the phone before it ends where the pause starts)."""
-    matched = _match(truth, found)
-    err = np.abs(np.array([t.end - f.end for t, f in zip(truth[:-1], matched[:-1])]))
+    truth has none: those are skipped (the phone before it ends where the pause starts).
+    With `scored` (espeak-ng's voice, whose phones are not Festival's), the two sequences are
+    paired by espeak_truth.matched_ends and only its scored boundaries count."""
+    if scored is None:
+        matched = _match(truth, found)
+        err = np.abs(np.array([t.end - f.end for t, f in zip(truth[:-1], matched[:-1])]))
+    else:
+        err = np.abs(np.array([t - f for t, f in espeak_truth.matched_ends(truth, scored, found)]))
     bilabial = [s for s in truth if s.label in BILABIALS]
     produced = [f for f in found if f.label in BILABIALS]
     found_b, margins = 0, []
@@ -240,7 +258,7 @@ def run(cases: list[Case], aligner) -> dict[str, float]:
             continue
         spent += time.perf_counter() - t0
         audio += len(c.samples) / c.rate
-        s = score(c.truth, segs)
+        s = score(c.truth, segs, c.scored)
         errors.append(s["errors"])
         margins.append(s["margins"])
         bil += s["bilabials"]
@@ -254,14 +272,15 @@ def run(cases: list[Case], aligner) -> dict[str, float]:
             "closest_ms": float(np.concatenate(margins).min() * 1000), "refused": refused}
 
 
-def build(texts: list[str], first_seed: int, per_text: int = 2, snr_db: float = 20.0) -> list[Case]:
+def build(texts: list[str], first_seed: int, per_text: int = 2, snr_db: float = 20.0,
+          voice: str = TEST_VOICE) -> list[Case]:
     """`per_text` cases of each text, pitch shifted up in one and down in the next."""
     cases = []
     for i, text in enumerate(texts):
         for k in range(per_text):
             seed = first_seed + 10 * i + k
             cents = (1 if k % 2 == 0 else -1) * float(np.random.default_rng(seed).uniform(200, 400))
-            cases.append(make_case(text, seed, pitch_cents=cents, snr_db=snr_db))
+            cases.append(make_case(text, seed, pitch_cents=cents, snr_db=snr_db, voice=voice))
     return cases
 
 
@@ -457,6 +476,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--cases", choices=["tune", "held-out", "all", "bilabial", "bilabial-2"],
                    default="all", help="all: the tuned-on and held-out texts; bilabial, bilabial-2: "
                    "the bilabial-rich held-out sets")
+    p.add_argument("--voice", choices=sorted(VOICES), default="lp",
+                   help="the test voice: Festival's lp_diphone (default) or espeak-ng's Italian, whose "
+                   "phone times are exact by construction (benchmarks/espeak_truth.py)")
     p.add_argument("--snr", type=float, default=20.0, help="the noise's SNR in dB (default 20)")
     p.add_argument("--quick", action="store_true", help="one text per set")
     p.add_argument("--no-baseline", action="store_true")
@@ -493,13 +515,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.cases == "bilabial-2":
         sets.append(("bilabial-rich held-out texts, second set", BILABIAL_TEXTS_2, 600))
     for name, texts, seed in sets:
-        cases = build(texts[:1] if args.quick else texts, seed, snr_db=args.snr)
-        print(f"{name} ({len(cases)} cases, voice {TEST_VOICE}, pitch-shifted, warped, {args.snr:g} dB SNR):")
+        cases = build(texts[:1] if args.quick else texts, seed, snr_db=args.snr, voice=VOICES[args.voice])
+        print(f"{name} ({len(cases)} cases, voice {VOICES[args.voice]}, pitch-shifted, warped, {args.snr:g} dB SNR):")
         print(_line("align_by_synthesis", run(cases, align_by_synthesis)))
         if not args.no_baseline:
             print(_line("plain MFCC DTW", run(cases, plain_mfcc_dtw)))
         sys.stdout.flush()
-    if not args.quick:
+    if not args.quick and args.voice == "lp":     # the speed is the aligner's, measured once
         r = speed_10s()
         print(f"speed: {r['audio']:.1f} s of speech aligned in {r['seconds']:.2f} s "
               f"({r['ratio']:.1f}x real time, template synthesis included; "
