@@ -22,6 +22,10 @@ the aligner misses"):
   after the nasal's murmur ends. Where the vowel really starts is not known by construction, so
   these boundaries are not scored (`scored` False); the segments keep espeak's times.
 
+espeak-ng's output depends on what it said before in the same process (the second synthesis of a
+text differs from the first, in its durations too), so each text is said by a fresh process:
+a case is then the same whatever was built before it.
+
 The recording gets the pauses Festival's voices open and close with (`LEAD`, `TAIL`, digital
 silence: the benchmark adds its noise later), as the test voice lp_diphone's cases have them;
 espeak's own audio starts with the first phone at its first sample.
@@ -37,7 +41,10 @@ each other (pauses the aligner added aside) and neither is half of a geminate.
 
 from __future__ import annotations
 
+import json
 import os
+import subprocess
+import sys
 from dataclasses import replace
 
 import numpy as np
@@ -65,7 +72,7 @@ def synthesize(text: str, wav_path: str | os.PathLike[str]) -> tuple[list[Segmen
     from animatronic.timings.phonesets import map_labels
     from animatronic.tts import espeak, phontab
 
-    raw = espeak.synthesize(text, lang="it", raw=True, wav_path=wav_path)
+    raw = _said_afresh(text, wav_path)
     pcm, rate = soundfile.read(str(wav_path), dtype="int16")
     kinds = phontab.inventory("it")
     kind = [kinds.get(s.label.lstrip(espeak.STRESS_MARK), "pause" if s.label.startswith("_") else "")
@@ -111,6 +118,14 @@ def synthesize(text: str, wav_path: str | os.PathLike[str]) -> tuple[list[Segmen
         scored[-1] = True
         scored.append(False)
     return segments, scored
+
+
+def _said_afresh(text: str, wav_path: str | os.PathLike[str]) -> list[Segment]:
+    """espeak's raw segments for `text`, said by a new interpreter running this file."""
+    run = subprocess.run([sys.executable, __file__, text, str(wav_path)], capture_output=True, text=True)
+    if run.returncode:
+        raise RuntimeError(f"espeak-ng saying {text!r}: {run.stderr.strip()}")
+    return [Segment(label, start, end) for label, start, end in json.loads(run.stdout)]
 
 
 # ---- pairing espeak's phones with the aligner's ----------------------------------------------
@@ -170,3 +185,9 @@ def matched_ends(truth: list[Segment], scored: list[bool], found: list[Segment]
             continue
         out.append((truth[last].end, found[f_runs[j][1]].end))
     return out
+
+
+if __name__ == "__main__":      # _said_afresh's child: the raw segments as JSON on stdout
+    from animatronic.tts import espeak
+    said = espeak.synthesize(sys.argv[1], lang="it", raw=True, wav_path=sys.argv[2])
+    print(json.dumps([[seg.label, seg.start, seg.end] for seg in said]))
