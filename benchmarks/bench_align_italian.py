@@ -1,6 +1,6 @@
 """Italian alignment by synthesis, measured on audio with known phone timings it did not make.
 
-    python benchmarks/bench_align_italian.py [--quick] [--cases tune|held-out|all|bilabial|bilabial-2] [--no-baseline] [--snr DB]
+    python benchmarks/bench_align_italian.py [--quick] [--cases tune|held-out|all|bilabial|bilabial-2] [--no-baseline] [--snr DB] [--voice lp|espeak]
     python benchmarks/bench_align_italian.py --steps [--cases ...] | --robustness | --mismatch
 
 No labelled Italian recordings are public, so each case is built here: Festival's `lp_diphone`
@@ -11,7 +11,10 @@ recording) speaks a text and says where each phone is; the audio is then
     factor (0.8-1.25), so the rate changes every few phones,
   * and mixed with white noise at 20 dB SNR (speech RMS over the voiced frames),
 and the known phone times are carried through the same resampling and piecewise-linear warps.
-The aligner gets the audio and the text, never the truth.
+The aligner gets the audio and the text, never the truth. `--voice espeak` makes the same cases
+from espeak-ng's Italian instead (same texts, seeds, shifts, warps and noise), a voice unlike both
+Festival voices whose phone times are exact by construction; how its labels are read and paired
+with the aligner's phones: benchmarks/espeak_truth.py.
 
 Printed per case set: phone boundaries within 20 ms of the truth (and 40 ms), the median error,
 bilabials found (the reference /p b m/ midpoint inside a produced /p b m/) with the closest call
@@ -378,6 +381,18 @@ def with_pause(case: Case, after: int, pause: float, lead: float = 0.0) -> Case:
     return Case(case.text, samples, rate, truth)
 
 
+def without_lead(case: Case) -> Case:
+    """`case` cut to start where its speech does (its first phone after the opening pause), as
+    audio trimmed to the speech is."""
+    if case.truth[0].label != SILENCE:
+        return case
+    k = int(round(case.truth[1].start * case.rate))
+    cut = k / case.rate
+    truth = [Segment(s.label, max(s.start - cut, 0.0), s.end - cut) for s in case.truth[1:]]
+    return Case(case.text, case.samples[k:], case.rate, truth,
+                None if case.scored is None else case.scored[1:])
+
+
 def resampled(case: Case, rate: int) -> Case:
     """`case` at another sample rate (sox `rate`), its times unchanged."""
     with tempfile.TemporaryDirectory(prefix="bench-align-it-") as tmp:
@@ -404,6 +419,7 @@ def robustness(cases: list[Case]) -> None:
     variants = [
         ("as built", lambda c, a: c),
         ("1 s of noise before the speech", lambda c, a: with_pause(c, a, 0.0, 1.0)),
+        ("speech from the first sample (no lead-in)", lambda c, a: without_lead(c)),
         ("1 s pause after word 3", lambda c, a: with_pause(c, a, 1.0)),
         ("... and a comma there in the text", lambda c, a: with_comma(with_pause(c, a, 1.0))),
         ("22.05 kHz", lambda c, a: resampled(c, 22050)),
@@ -478,7 +494,8 @@ def main(argv: list[str] | None = None) -> int:
                    "the bilabial-rich held-out sets")
     p.add_argument("--voice", choices=sorted(VOICES), default="lp",
                    help="the test voice: Festival's lp_diphone (default) or espeak-ng's Italian, whose "
-                   "phone times are exact by construction (benchmarks/espeak_truth.py)")
+                   "phone times are exact by construction (benchmarks/espeak_truth.py); for the "
+                   "case sets and --steps (--robustness and --mismatch: lp_diphone)")
     p.add_argument("--snr", type=float, default=20.0, help="the noise's SNR in dB (default 20)")
     p.add_argument("--quick", action="store_true", help="one text per set")
     p.add_argument("--no-baseline", action="store_true")
@@ -498,7 +515,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.steps:
         texts, seed = {"held-out": (HELD_OUT_TEXTS, 200), "bilabial": (BILABIAL_TEXTS, 400),
                        "bilabial-2": (BILABIAL_TEXTS_2, 600)}.get(args.cases, (TUNE_TEXTS, 100))
-        steps(build(texts, seed, snr_db=args.snr))
+        steps(build(texts, seed, snr_db=args.snr, voice=VOICES[args.voice]))
         return 0
     if args.robustness:
         robustness(build(TUNE_TEXTS, 100, per_text=1))
