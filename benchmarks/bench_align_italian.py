@@ -381,16 +381,17 @@ def with_pause(case: Case, after: int, pause: float, lead: float = 0.0) -> Case:
     return Case(case.text, samples, rate, truth)
 
 
-def without_lead(case: Case) -> Case:
-    """`case` cut to start where its speech does (its first phone after the opening pause), as
-    audio trimmed to the speech is."""
+def without_lead(case: Case, kept: float = 0.0) -> Case:
+    """`case` cut to start `kept` s before its speech does (its first phone after the opening
+    pause), as audio trimmed to the speech is."""
     if case.truth[0].label != SILENCE:
         return case
-    k = int(round(case.truth[1].start * case.rate))
+    k = int(round(max(case.truth[1].start - kept, 0.0) * case.rate))
     cut = k / case.rate
-    truth = [Segment(s.label, max(s.start - cut, 0.0), s.end - cut) for s in case.truth[1:]]
+    first = 0 if kept > 0 else 1       # the opening pause, if any of it is left
+    truth = [Segment(s.label, max(s.start - cut, 0.0), s.end - cut) for s in case.truth[first:]]
     return Case(case.text, case.samples[k:], case.rate, truth,
-                None if case.scored is None else case.scored[1:])
+                None if case.scored is None else case.scored[first:])
 
 
 def resampled(case: Case, rate: int) -> Case:
@@ -420,6 +421,7 @@ def robustness(cases: list[Case]) -> None:
         ("as built", lambda c, a: c),
         ("1 s of noise before the speech", lambda c, a: with_pause(c, a, 0.0, 1.0)),
         ("speech from the first sample (no lead-in)", lambda c, a: without_lead(c)),
+        ("... 20 ms of lead-in", lambda c, a: without_lead(c, 0.020)),
         ("1 s pause after word 3", lambda c, a: with_pause(c, a, 1.0)),
         ("... and a comma there in the text", lambda c, a: with_comma(with_pause(c, a, 1.0))),
         ("22.05 kHz", lambda c, a: resampled(c, 22050)),
