@@ -1,6 +1,6 @@
 """Italian alignment by synthesis, measured on audio with known phone timings it did not make.
 
-    python benchmarks/bench_align_italian.py [--quick] [--cases tune|held-out|all|bilabial|bilabial-2] [--no-baseline] [--snr DB] [--voice lp|espeak]
+    python benchmarks/bench_align_italian.py [--quick] [--cases tune|held-out|all|bilabial|bilabial-2] [--no-baseline] [--snr DB] [--voice lp|espeak] [--misses]
     python benchmarks/bench_align_italian.py --steps [--cases ...] | --robustness | --mismatch
 
 No labelled Italian recordings are public, so each case is built here: Festival's `lp_diphone`
@@ -211,6 +211,24 @@ def score(truth: list[Segment], found: list[Segment], scored: list[bool] | None 
     return {"errors": err, "bilabials": len(bilabial), "found": found_b, "margins": np.array(margins)}
 
 
+def missed(case: Case, found: list[Segment]) -> list[str]:
+    """One line per true bilabial that `found` misses: its phones around, its span and the
+    nearest produced bilabial's (ms), for the per-miss analysis of docs/align.md."""
+    produced = [f for f in found if f.label in BILABIALS]
+    lines = []
+    for i, s in enumerate(case.truth):
+        mid = 0.5 * (s.start + s.end)
+        if s.label not in BILABIALS or any(f.start <= mid < f.end for f in produced):
+            continue
+        near = max(produced, key=lambda f: min(mid - f.start, f.end - mid))
+        around = " ".join(t.label for t in case.truth[max(i - 3, 0):i]) + f" [{s.label}] " + \
+            " ".join(t.label for t in case.truth[i + 1:i + 4])
+        lines.append(f"{case.text[:32]}...: {around}: true {1000 * s.start:.0f}-{1000 * s.end:.0f} "
+                     f"(midpoint {1000 * mid:.0f}), produced {near.label} "
+                     f"{1000 * near.start:.0f}-{1000 * near.end:.0f}")
+    return lines
+
+
 def _match(truth: list[Segment], found: list[Segment]) -> list[Segment]:
     kept = list(found)
     while [s.label for s in kept] != [s.label for s in truth]:
@@ -248,7 +266,8 @@ def plain_mfcc_dtw(samples: np.ndarray, rate: int, text: str, lang: str = "it"
     return [Segment(s.label, edges[i], edges[i + 1]) for i, s in enumerate(segs)], []
 
 
-def run(cases: list[Case], aligner) -> dict[str, float]:
+def run(cases: list[Case], aligner, misses: list[str] | None = None) -> dict[str, float]:
+    """The scores of `aligner` over `cases` (each missed bilabial described into `misses`)."""
     from animatronic.errors import TimingError
 
     errors, margins, bil, found, audio, spent, refused = [], [], 0, 0, 0.0, 0.0, []
@@ -262,6 +281,8 @@ def run(cases: list[Case], aligner) -> dict[str, float]:
         spent += time.perf_counter() - t0
         audio += len(c.samples) / c.rate
         s = score(c.truth, segs, c.scored)
+        if misses is not None:
+            misses += missed(c, segs)
         errors.append(s["errors"])
         margins.append(s["margins"])
         bil += s["bilabials"]
@@ -501,6 +522,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--snr", type=float, default=20.0, help="the noise's SNR in dB (default 20)")
     p.add_argument("--quick", action="store_true", help="one text per set")
     p.add_argument("--no-baseline", action="store_true")
+    p.add_argument("--misses", action="store_true", help="describe each bilabial the aligner misses")
     p.add_argument("--steps", action="store_true",
                    help="what each step gives, on the tuned-on texts (or those --cases names)")
     p.add_argument("--robustness", action="store_true",
@@ -536,7 +558,10 @@ def main(argv: list[str] | None = None) -> int:
     for name, texts, seed in sets:
         cases = build(texts[:1] if args.quick else texts, seed, snr_db=args.snr, voice=VOICES[args.voice])
         print(f"{name} ({len(cases)} cases, voice {VOICES[args.voice]}, pitch-shifted, warped, {args.snr:g} dB SNR):")
-        print(_line("align_by_synthesis", run(cases, align_by_synthesis)))
+        misses: list[str] = []
+        print(_line("align_by_synthesis", run(cases, align_by_synthesis, misses)))
+        if args.misses:
+            print("".join(f"    missed: {line}\n" for line in misses), end="")
         if not args.no_baseline:
             print(_line("plain MFCC DTW", run(cases, plain_mfcc_dtw)))
         sys.stdout.flush()
