@@ -421,6 +421,33 @@ def test_an_elevenlabs_reply_with_its_audio_is_aligned_to_it_and_played(spoken, 
     assert spread.audio is None and [s.start for s in spread.segments] != [s.start for s in got.segments]
 
 
+@needs_festival
+def test_each_resolved_recording_keeps_its_own_audio(spoken, tmp_path):
+    """One process resolving several recordings (no `audio_path`: the CLI's and a program's use)
+    gets a WAV of each to play, each still its own after the next is resolved: an MP3 decoded,
+    and an ElevenLabs reply's own audio (here a WAV, played as it is)."""
+    import base64
+
+    from animatronic.resolver import Request, resolve
+    wav, _, words = spoken
+    x, rate = soundfile.read(wav, dtype="float32")
+    takes = [x, np.concatenate([x, np.zeros(int(0.4 * rate), np.float32)])]    # 0.4 s longer
+    reply = json.loads(bench_align.word_files(words, tmp_path)["ElevenLabs REST"].read_text())
+    mp3s, wav_replies = [], []
+    for k, take in enumerate(takes):
+        soundfile.write(tmp_path / f"take{k}.mp3", take, rate, subtype="MPEG_LAYER_III")
+        mp3s.append(Request(str(tmp_path / f"take{k}.mp3"), kinds=("audio",), lang="en", transcript=TEXT))
+        soundfile.write(tmp_path / f"take{k}.wav", take, rate, subtype="PCM_16")
+        reply["audio_base64"] = base64.b64encode((tmp_path / f"take{k}.wav").read_bytes()).decode()
+        (tmp_path / f"reply{k}.json").write_text(json.dumps(reply))
+        wav_replies.append(Request(str(tmp_path / f"reply{k}.json"), kinds=("words",), lang="en"))
+    for requests in (mp3s, wav_replies):
+        got = [resolve(r) for r in requests]
+        assert got[0].audio != got[1].audio
+        lengths = [soundfile.info(g.audio).duration for g in got]
+        assert lengths == pytest.approx([len(take) / rate for take in takes], abs=0.06), requests[0].source
+
+
 def test_word_formats_parse(tmp_path):
     from animatronic.align.wordfiles import read_words
     rest = {"audio_base64": "", "alignment": {"characters": list("Hi  yo!"),
@@ -458,6 +485,9 @@ def test_word_formats_parse(tmp_path):
      '"character_end_times_seconds": [1]}}', "same length"),
     ('[{"word": "a", "start": "x", "end": 1}]', "not a number"),
     ("start,end,word\n0.5,0.2,backwards\n", "ends"),
+    # the WebSocket's times are milliseconds: the error says so, not "seconds"
+    ('{"alignment": {"chars": ["a"], "charStartTimesMs": [-30], "charDurationsMs": [50]}}',
+     "charStartTimesMs: -30 is not a time in ms"),
 ])
 def test_bad_word_files_are_one_error(tmp_path, capsys, content, why):
     path = tmp_path / "bad.json"
@@ -533,6 +563,48 @@ def test_plan_takes_a_recording_with_its_text_and_a_word_file(spoken, tmp_path, 
     assert code == 0 and out2.startswith("time_s,"), err
     code, _, err = run_cli("plan", str(ROOT / "docs" / "papa.segs"), "--text", "x", capsys=capsys)
     assert code == 2 and err.startswith("error: --text: only with AUDIO")
+
+
+def _aligned_rows(csv_text: str) -> list[tuple[str, float]]:
+    """(label, start) of each row of `align`'s CSV."""
+    return [(row.split(",")[2], float(row.split(",")[0])) for row in csv_text.strip().splitlines()[1:]]
+
+
+@needs_festival
+def test_preview_takes_a_recording_with_its_text_and_a_word_file_with_its_audio(spoken, tmp_path, capsys):
+    """docs/cli.md's `preview AUDIO --text` and `preview WORDS.json --audio AUDIO`: the page's
+    timeline is the alignment `align` makes, and the voice in it is the recording."""
+    import base64
+    wav, _, words = spoken
+    whisper = bench_align.word_files(words, tmp_path)["Whisper JSON"]
+    for argv in ([str(wav), "--text", TEXT], [str(whisper), "--audio", str(wav)]):
+        code, out, err = run_cli("align", *argv, "--lang", "en", capsys=capsys)
+        assert code == 0, err
+        page = tmp_path / "page.html"
+        code, _, err = run_cli("preview", *argv, "--lang", "en", "-o", str(page), capsys=capsys)
+        assert code == 0, err
+        html = page.read_text(encoding="utf-8")
+        data, _ = json.JSONDecoder().raw_decode(html, html.index('{"title":'))
+        on_page = [(s["label"], s["start"]) for s in data["segments"]]
+        want = _aligned_rows(out)
+        assert [label for label, _ in on_page] == [label for label, _ in want], argv[0]
+        assert [start for _, start in on_page] == pytest.approx([start for _, start in want], abs=1e-6)
+        assert base64.b64encode(wav.read_bytes()).decode() in html
+
+
+@needs_festival
+def test_align_reads_a_recording_or_a_word_file_from_stdin(spoken, tmp_path, capsys):
+    """`align -`: a recording or a word file through a pipe (read once) is told apart by its
+    content and aligned as the same file is."""
+    wav, _, words = spoken
+    whisper = bench_align.word_files(words, tmp_path)["Whisper JSON"]
+    for source, extra in ((wav, ["--text", TEXT]), (whisper, [])):
+        code, want, err = run_cli("align", str(source), *extra, "--lang", "en", capsys=capsys)
+        assert code == 0, err
+        got = subprocess.run([sys.executable, "-m", "animatronic", "align", "-", *extra, "--lang", "en"],
+                             input=Path(source).read_bytes(), capture_output=True, cwd=ROOT, timeout=300)
+        assert got.returncode == 0, got.stderr.decode()
+        assert got.stdout.decode() == want, source
 
 
 # ---- Italian: alignment against the project's own synthesis (animatronic/align/synthesis.py) ------

@@ -257,7 +257,8 @@ def _websocket(messages: list[dict], name: str) -> Words:
                 raise TimingError(f"{where}: chars, charStartTimesMs and charDurationsMs must be lists of the "
                                   "same length")
             for k, (c, s, d) in enumerate(zip(cs, starts, durs), start=1):
-                s, d = _num(s, where, "charStartTimesMs") / 1000, _num(d, where, "charDurationsMs") / 1000
+                s = _num(s, where, "charStartTimesMs", "ms") / 1000
+                d = _num(d, where, "charDurationsMs", "ms") / 1000
                 chars.append((_char(c, where, "chars", k), offset + s, offset + s + d))
                 chunk_end = max(chunk_end, offset + s + d)
         audio = None if any(b is not None for b in begins) else _audio_seconds(m.get("audio"))
@@ -487,7 +488,9 @@ def _csv(text: str, name: str) -> Words:
     return out
 
 
-def _num(value: object, where: str, what: str) -> float:
+def _num(value: object, where: str, what: str, unit: str = "seconds") -> float:
+    """`value` as a time (0 or more, finite, at most MAX_TIME_S), or a TimingError naming `what`
+    and its `unit`."""
     if isinstance(value, bool):         # JSON true/false: float() would take them as 1 and 0
         raise TimingError(f"{where}: {what}: {json.dumps(value)} is not a number")
     try:
@@ -495,10 +498,11 @@ def _num(value: object, where: str, what: str) -> float:
     except (TypeError, ValueError):
         raise TimingError(f"{where}: {what}: {value!r} is not a number") from None
     if not math.isfinite(x) or x < 0:
-        raise TimingError(f"{where}: {what}: {value!r} is not a time in seconds")
-    if x > MAX_TIME_S:
+        raise TimingError(f"{where}: {what}: {value!r} is not a time in {unit}")
+    seconds = x / 1000 if unit == "ms" else x
+    if seconds > MAX_TIME_S:
         # as the phone timing readers: a time no speech has (milliseconds in a seconds column?)
-        raise TimingError(f"{where}: {what}: {x:g} s is beyond {MAX_TIME_S / 3600:g} hours: not a "
+        raise TimingError(f"{where}: {what}: {value!r} {unit} is beyond {MAX_TIME_S / 3600:g} hours: not a "
                           "speech timing (wrong unit?)")
     return x
 
