@@ -459,3 +459,12 @@ def test_a_wav_written_to_a_pipe_is_as_long_as_its_samples(tmp_path):
     assert wav_info(path).frames == 16000 and wav_info(path).duration == 1.0
     info, samples = wav_samples(path)
     assert info.frames == 16000 and samples == pcm
+
+
+def test_word_times_in_milliseconds_are_refused(tmp_path):
+    """A CSV of word marks in milliseconds (Polly's, Azure's) read as seconds: "hi" lasted 200 s."""
+    with pytest.raises(TimingError, match="median.*are the times milliseconds"):
+        words_of(tmp_path, "start,end,word\n0,200,hi\n300,600,bob\n900,1300,builds\n", "ms.csv")
+    # one long word among ordinary ones (Whisper stretches a last word over a pause) is kept
+    assert words_of(tmp_path, "start,end,word\n0,0.3,hi\n0.3,0.6,bob\n0.6,12.0,builds\n", "s.csv")[-1] == \
+        (0.6, 12.0, "builds")

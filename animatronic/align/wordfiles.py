@@ -43,6 +43,9 @@ from animatronic.timings.base import MAX_TIME_S
 LIMIT = 256 * 2**20
 #: Times this close are the same time (the files round to milliseconds or finer).
 _EPSILON = 1e-6
+#: A word file whose words last longer than this on the median is not in seconds: spoken words
+#: last 0.2-0.6 s, the slowest drawl a couple of seconds.
+MAX_MEDIAN_WORD = 5.0
 #: Shorter than this a word has no time of its own (a millisecond: the output's resolution).
 MIN_WORD = 0.001
 Words = list[tuple[float, float, str]]
@@ -62,6 +65,12 @@ def read_words(path: str | os.PathLike[str]) -> Words:
     words = parse_words(text, name)
     if not words:
         raise TimingError(f"{name}: no timed words in it")
+    durations = sorted(e - s for s, e, _ in words)
+    if durations[len(durations) // 2] > MAX_MEDIAN_WORD:
+        # Seconds are what every format here holds; a word list in milliseconds (a CSV made from
+        # Polly's or Azure's word marks) read as seconds has each word last minutes.
+        raise TimingError(f"{name}: its words last {durations[len(durations) // 2]:g} s each (the median): "
+                          "no one speaks that slowly: are the times milliseconds? (seconds are read)")
     words = without_annotations(words)
     if not any(c.isalnum() for _, _, w in words for c in w):
         # (the front end would refuse it too, without naming the file)
