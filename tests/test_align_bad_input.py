@@ -468,3 +468,13 @@ def test_word_times_in_milliseconds_are_refused(tmp_path):
     # one long word among ordinary ones (Whisper stretches a last word over a pause) is kept
     assert words_of(tmp_path, "start,end,word\n0,0.3,hi\n0.3,0.6,bob\n0.6,12.0,builds\n", "s.csv")[-1] == \
         (0.6, 12.0, "builds")
+
+
+def test_audio_larger_than_the_read_limit_is_refused_not_cut(tmp_path, monkeypatch):
+    """The first PIPE_LIMIT bytes of a larger recording were decoded as if they were all of it."""
+    soundfile = pytest.importorskip("soundfile")
+    import animatronic.align.audio as audio
+    soundfile.write(tmp_path / "a.wav", _voice_like(), 16000)
+    monkeypatch.setattr(audio, "PIPE_LIMIT", 20000)
+    with pytest.raises(TimingError, match="larger than 0 MB: cut it into parts"):
+        audio.load_audio(tmp_path / "a.wav")

@@ -117,6 +117,10 @@ def decode_audio(path: str | os.PathLike[str]) -> tuple[np.ndarray, int]:
     data = read_bytes(name, PIPE_LIMIT)
     if not data:
         raise TimingError(f"{name}: empty audio file")
+    if len(data) > PIPE_LIMIT:
+        # read_bytes stops there: decoding what came would align the first part as if it were all
+        raise TimingError(f"{name}: larger than {PIPE_LIMIT // 2**20} MB: cut it into parts (or give a "
+                          "compressed copy)")
     samples, rate = _decode(name, data)
     if not np.all(np.isfinite(samples)):
         raise TimingError(f"{name}: the audio holds samples that are not numbers (NaN or infinity)")
