@@ -69,8 +69,10 @@ def mono(samples: np.ndarray) -> np.ndarray:
     if samples.ndim == 1:
         return samples
     mixed = samples.mean(axis=1)
-    energy = np.mean(np.asarray(samples, dtype=np.float64) ** 2, axis=0)
-    if energy.max() > CANCELLED * float(np.mean(np.asarray(mixed, dtype=np.float64) ** 2)):
+    # every 8th frame tells the energies well enough, without float64 copies of an hour of audio
+    few, few_mixed = np.asarray(samples[::8], dtype=np.float64), np.asarray(mixed[::8], dtype=np.float64)
+    energy = np.mean(few ** 2, axis=0)
+    if energy.max() > CANCELLED * float(np.mean(few_mixed ** 2)):
         return samples[:, int(np.argmax(energy))]
     return mixed
 
