@@ -7,7 +7,7 @@
 - ElevenLabs WebSocket messages, one JSON object per line or a JSON array of them: `alignment` /
   `normalizedAlignment` = `{chars, charStartTimesMs, charDurationsMs}` (also `charsDurationsMs`),
   times relative to each message's audio chunk. A chunk starts where its `audio` (base64) starts
-  in the stream the chunks make together (`_chunk_begins`); without audio (or ffprobe) where the
+  in the stream the chunks make together (chunks.py); without audio (or ffprobe) where the
   previous chunk's audio ends, or its last character.
 - Whisper / faster-whisper (`segments[].words[]` with `word`, `start`, `end`; or a bare list of
   segments or of words) and WhisperX (`word_segments`, or `segments[].words[]`; a word it could
@@ -26,15 +26,12 @@ Anything else is one TimingError naming the file.
 from __future__ import annotations
 
 import base64
-import bisect
 import csv
 import io
 import json
 import math
 import os
 import re
-import shutil
-import subprocess
 
 from animatronic.errors import TimingError
 from animatronic.inputs import read_bytes
@@ -249,7 +246,8 @@ def _rest(doc: dict, name: str) -> Words:
 def _websocket(messages: list[dict], name: str) -> Words:
     chars: list[tuple[str, float, float]] = []
     offset = 0.0
-    begins = _chunk_begins([_b64(m.get("audio")) for m in messages])
+    from animatronic.align.chunks import audio_seconds, chunk_begins, decoded
+    begins = chunk_begins([decoded(m.get("audio")) for m in messages])
     for n, m in enumerate(messages, start=1):
         if begins[n - 1] is not None:
             offset = begins[n - 1]
@@ -270,82 +268,11 @@ def _websocket(messages: list[dict], name: str) -> Words:
                 d = _num(d, where, "charDurationsMs", "ms") / 1000
                 chars.append((_char(c, where, "chars", k), offset + s, offset + s + d))
                 chunk_end = max(chunk_end, offset + s + d)
-        audio = None if any(b is not None for b in begins) else _audio_seconds(m.get("audio"))
+        audio = None if any(b is not None for b in begins) else audio_seconds(m.get("audio"))
         offset = offset + audio if audio is not None else chunk_end
     if not chars:
         raise TimingError(f"{name}: the ElevenLabs messages carry no alignment")
     return _group(chars, name)
-
-
-def _b64(value: object) -> bytes | None:
-    if not isinstance(value, str) or not value:
-        return None
-    try:
-        return base64.b64decode(value, validate=False)
-    except ValueError:
-        return None
-
-
-#: ffprobe's time for listing the packets of a reply's audio (it reads ~1000x real time).
-FFPROBE_TIMEOUT = 30.0
-
-
-def _chunk_begins(chunks: list[bytes | None]) -> list[float | None]:
-    """Where each message's audio chunk begins in the reply's audio (all chunks joined), from the
-    byte position and time of every packet in it (ffprobe); None for a message without audio, and
-    for all when ffprobe is missing or reads no packets.
-
-    The chunks are slices of one stream (MP3 by default), cut anywhere: a chunk alone does not
-    decode (no header: libsndfile refuses it, and every chunk's time fell back to its last
-    character, each chunk's trailing pause lost) or tells the whole stream's length (the first,
-    with the stream's Xing header): the one place that knows is the stream itself. A chunk begins
-    with the packet its first byte is in, less the stream's start (the encoder delay the decoder
-    trims)."""
-    if not any(chunks):
-        return [None] * len(chunks)
-    exe = shutil.which("ffprobe")
-    if exe is None:
-        return [None] * len(chunks)
-    data = b"".join(c or b"" for c in chunks)
-    try:
-        done = subprocess.run([exe, "-v", "error", "-show_entries", "packet=pos,pts_time:stream=start_time",
-                               "-of", "json", "-i", "pipe:0"], input=data, capture_output=True,
-                              timeout=FFPROBE_TIMEOUT)
-        doc = json.loads(done.stdout.decode("utf-8", errors="replace") or "{}")
-        start = float(next((st["start_time"] for st in doc.get("streams", []) if "start_time" in st), 0.0))
-        packets = sorted((int(p["pos"]), float(p["pts_time"])) for p in doc.get("packets", [])
-                         if "pos" in p and "pts_time" in p)
-    except (OSError, subprocess.TimeoutExpired, ValueError, TypeError, KeyError, AttributeError):
-        return [None] * len(chunks)
-    if done.returncode != 0 or not packets:
-        return [None] * len(chunks)
-    positions = [p for p, _ in packets]
-    out: list[float | None] = []
-    at = 0
-    for c in chunks:
-        if not c:
-            out.append(None)
-            continue
-        k = max(0, bisect.bisect_right(positions, at) - 1)    # the packet its first byte is in
-        out.append(0.0 if at == 0 else max(0.0, packets[k][1] - start))
-        at += len(c)
-    return out
-
-
-def _audio_seconds(b64: object) -> float | None:
-    """The length of a message's base64 audio chunk (MP3 or PCM as ElevenLabs sends), or None."""
-    if not isinstance(b64, str) or not b64:
-        return None
-    try:
-        import soundfile
-
-        from animatronic.align.audio import quiet_decoder
-        raw = base64.b64decode(b64, validate=False)
-        with quiet_decoder():
-            info = soundfile.info(io.BytesIO(raw))
-        return info.frames / info.samplerate if info.samplerate else None
-    except Exception:      # not decodable on its own (raw PCM, a damaged chunk): use the characters
-        return None
 
 
 def _char(value: object, where: str, key: str, n: int) -> str:
