@@ -263,13 +263,16 @@ def test_head_play_refuses_bad_input_and_stays_usable(tmp_path):
     words.write_text("start,end,word\n0.0,0.4,hello\n0.4,0.8,mom\n")
     bad = tmp_path / "bad.csv"
     bad.write_text("start,end,word\n0.5,0.8,mom\n0.0,0.3,hello\n")
+    rec = tmp_path / "rec.wav"
+    pytest.importorskip("soundfile").write(rec, _voice_like(), 16000)
     with Head.open(port="sim", lang="en", audio=False, log=lambda s: None) as head:
         neutral = {name: s.neutral for name, s in head.robot.servos.items()}
         cases = [({"wav": 123, "text": "hi"}, ConfigError, "wav: 123 is not a file name"),     # TypeError
                  ({"wav": str(words), "text": 5}, ConfigError, "text: 5 is not a text"),      # TypeError
                  ({"wav": "-", "text": "hi"}, ConfigError, "wav: '-' is stdin, not a file"),  # read stdin
                  ({"timings": str(bad)}, TimingError, "must be in time order"),
-                 ({"timings": str(tmp_path / "missing.wav")}, TimingError, "No such file")]
+                 ({"timings": str(tmp_path / "missing.wav")}, TimingError, "No such file"),
+                 ({"timings": str(rec)}, ConfigError, f"timings: {rec} is a recording: give it as wav")]
         for kwargs, error, why in cases:
             with pytest.raises(error) as e:
                 head.play(**kwargs)
