@@ -37,7 +37,8 @@ play in step: synthesised, `wav`, or None for the clock alone), `robot` (loaded 
 named one), `fallback`, `title`, and `channels` (what a robot file is loaded against).
 `pipeline.plan_input(got, robot, cal, ...)` turns it into the shaped motion to stream.
 
-`load_params(request)`, `load_robot(path, channels)` (None: the shipped head), `OPTIONS`,
+`load_params(request)`, `load_robot(path, channels)` (None: the shipped head), `is_recording(path)`
+(the audio kind would claim it: the head's `play` refuses one given as timings), `OPTIONS`,
 `add_arguments(parser, kinds)` (what `animatronic.options.add_input_arguments` declares).
 
 Adding an input kind
@@ -427,6 +428,11 @@ def _claims_audio(source: str) -> bool:
     return looks_like_audio(source) or named_audio(source)
 
 
+def is_recording(source: str) -> bool:
+    """Whether `source` is a file the audio kind claims (its content, or its name's extension)."""
+    return _claims_audio(source)
+
+
 def _claims_words(source: str) -> bool:
     if not _is_file(source):
         return False
@@ -680,4 +686,4 @@ def resolve(request: Request, *, params: "ParamSet | None" = None,
 
 
 __all__ = ["KINDS", "OPTIONS", "InputKind", "Option", "Request", "Resolved", "add_arguments",
-           "check_fallback", "check_request", "detect", "load_params", "load_robot", "resolve"]
+           "check_fallback", "check_request", "detect", "is_recording", "load_params", "load_robot", "resolve"]

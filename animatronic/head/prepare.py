@@ -223,8 +223,8 @@ class Planner:
         if timings is None:
             request = self.request(wav, ("audio",), lang, transcript=text, no_check=no_check)
         else:
-            from animatronic.align.audio import looks_like_audio
-            if looks_like_audio(timings):
+            from animatronic.resolver import is_recording
+            if is_recording(timings):
                 # (it was "binary data (NUL byte), not a timing file")
                 raise ConfigError(f"timings: {timings} is a recording: give it as wav, with its text")
             request = self.request(timings, ("words", "timings"), lang, format=fmt, wav=wav, no_check=no_check)
