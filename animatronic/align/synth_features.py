@@ -65,9 +65,15 @@ def _frames(signal: np.ndarray, length: int, step: int) -> np.ndarray:
     return np.lib.stride_tricks.sliding_window_view(padded, length)[::step][:count]
 
 
-def envelope(samples: np.ndarray, rate: int) -> np.ndarray:
+def envelope(samples: np.ndarray, rate: int, window_s: float = ENVELOPE_WINDOW) -> np.ndarray:
     """The level (dB) of `samples` above ENVELOPE_LOW_HZ, one value every ENVELOPE_STEP seconds
-    (value k: the Hann window centred at k * ENVELOPE_STEP); zero-phase filtering, so no delay.
+    (value k: the Hann window of `window_s` seconds centred at k * ENVELOPE_STEP); zero-phase
+    filtering, so no delay."""
+    return level_of(highpass(samples, rate), rate, window_s)
+
+
+def highpass(samples: np.ndarray, rate: int) -> np.ndarray:
+    """`samples` above ENVELOPE_LOW_HZ, zero-phase.
 
     The high-pass is a second-order Butterworth applied forwards and backwards (what
     scipy.signal.sosfiltfilt does with butter(2, ENVELOPE_LOW_HZ, "highpass")), done in the
@@ -85,8 +91,12 @@ def envelope(samples: np.ndarray, rate: int) -> np.ndarray:
     warp = np.tan(np.pi * np.fft.rfftfreq(nfft, 1.0 / rate)[1:] / rate)
     gain = np.zeros(len(spectrum))
     gain[1:] = 1.0 / (1.0 + (np.tan(np.pi * ENVELOPE_LOW_HZ / rate) / np.maximum(warp, 1e-300)) ** 4)
-    high = np.fft.irfft(spectrum * gain, nfft)[pad:pad + len(x)]
-    window = np.hanning(max(3, int(round(ENVELOPE_WINDOW * rate))))
+    return np.fft.irfft(spectrum * gain, nfft)[pad:pad + len(x)]
+
+
+def level_of(high: np.ndarray, rate: int, window_s: float) -> np.ndarray:
+    """The level (dB) of `high` in a Hann window of `window_s` seconds, every ENVELOPE_STEP."""
+    window = np.hanning(max(3, int(round(window_s * rate))))
     power = np.convolve(high ** 2, window / window.sum(), mode="same")
     step = ENVELOPE_STEP * rate
     picks = np.minimum(np.round(np.arange(int(len(power) / step)) * step).astype(int), len(power) - 1)

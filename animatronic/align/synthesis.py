@@ -84,7 +84,8 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
     try:
         from animatronic.align import synth_features as F
         from animatronic.align import synth_path as P
-        from animatronic.align import synth_pauses, synth_refine
+        from animatronic.align import clicks, synth_pauses, synth_refine
+        samples = clicks.declick(samples, rate)
         target_hop = F.effective_hop(F.HOP, rate)
         target_power = F.mel_power(samples, rate, min(rate, TEMPLATE_RATE) / 2)
     except BaseException:
