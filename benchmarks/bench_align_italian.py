@@ -296,7 +296,7 @@ def steps(cases: list[Case]) -> None:
 
     import dtw
 
-    from animatronic.align import synth_features, synth_path, synth_pauses, synth_refine, synthesis
+    from animatronic.align import clicks, synth_features, synth_path, synth_pauses, synth_refine, synthesis
     from animatronic.align.synthesis import align_by_synthesis
 
     def cepstra(power):
@@ -308,6 +308,8 @@ def steps(cases: list[Case]) -> None:
 
     variants = [
         ("all steps", []),
+        ("no click step (the recording's clicks left in)",
+         [(clicks, "declick", lambda samples, rate: np.asarray(samples, dtype=np.float64))]),
         ("path on normalised cepstra (13, deltas, delta-deltas)",
          [(synth_features, "path_features", cepstra), (synth_path, "path_features", cepstra)]),
         ("path on log-mel bands not normalised",

@@ -6,7 +6,9 @@ No acoustic model of Italian is packaged anywhere, but the project's own Festiva
 the text and knows exactly where each of its phones is. So (docs/align.md says why each step):
 
 1. Festival speaks the text (synth_template): the template, with its phones and words.
-2. Both are framed every 5 ms into normalised log-mel spectra with deltas (synth_features).
+2. The recording's clicks (spikes of a few ms louder than the vowels) are brought down to the
+   level around them (clicks); both are framed every 5 ms into normalised log-mel spectra
+   with deltas (synth_features).
 3. A coarse path (synth_path, 20 ms, unconstrained) says where the recording's speech and pauses
    are: the template's pauses are made as long as the recording's (synth_pauses; a pause's end
    before a voiceless stop where the recording's silence ends) and its frames spaced so its
