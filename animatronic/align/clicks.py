@@ -13,7 +13,9 @@ RISE dB above the typical level (the median) of both its sides and whose peak is
 recording's loud frames (95th percentile) is a click, and there the part above ENVELOPE_LOW_HZ is
 scaled down to the louder side's typical level (the voice bar below it is left alone). Brought to
 its louder neighbour's level, a click at a closure's start becomes the end of the sound before
-the closure, one inside a closure or a pause the silence around it.
+the closure, one inside a closure or a pause the silence around it. Only the recording: the
+template declicked too, a 3 ms window, or no loud-level test each lost a bilabial or a share of
+boundaries somewhere (docs/performance.md, "Alignment, Italian"); tests/test_align_clicks.py.
 """
 
 from __future__ import annotations
