@@ -30,6 +30,7 @@ SIDE = 0.030         # s: each side's stretch, whose median is its typical level
 RISE = 10.0          # dB over both sides' typical levels
 LONGEST = 0.020      # s: a spike longer than this (its window included) is a sound
 LOUD_PERCENTILE = 95  # the recording's loud level, as synth_refine.Envelope counts it
+PEAK_RISE = 6.0
 
 
 def click_gains(level: np.ndarray, step: float = ENVELOPE_STEP) -> np.ndarray:
@@ -44,6 +45,9 @@ def click_gains(level: np.ndarray, step: float = ENVELOPE_STEP) -> np.ndarray:
     at = np.arange(n) + pad
     louder_side = np.maximum(medians[at - gap - side], medians[at + gap + 1])
     hot = level > louder_side + RISE
+    if PEAK_RISE is not None:
+        peaks = np.lib.stride_tricks.sliding_window_view(padded, side).max(axis=1)
+        hot &= level > np.maximum(peaks[at - gap - side], peaks[at + gap + 1]) + PEAK_RISE
     loud = np.percentile(level, LOUD_PERCENTILE)
     gains = np.zeros(n)
     edges = np.flatnonzero(np.diff(np.concatenate([[0], hot.astype(np.int8), [0]])))
