@@ -91,6 +91,18 @@ def test_a_low_voices_pulses_are_not_clicks() -> None:
     assert np.array_equal(clicks.declick(x, RATE), x)
 
 
+def test_a_short_vowel_swelling_between_closures_is_not_a_click(monkeypatch) -> None:
+    """closure | 40 ms vowel swelling to three times the other vowels' level | closure: its
+    loud end stands 10 dB over the typical level of both sides, but its own rise lies within
+    6 dB of it on one side (a click rises and falls within a few ms), so not one sample changes;
+    without that test it would have been cut down."""
+    swell = vowel(0.04) * np.linspace(0.1, 3.0, int(0.04 * RATE))
+    x = np.concatenate([vowel(0.3), noise(0.06, 1e-3), swell, noise(0.06, 1e-3, seed=4), vowel(0.3)])
+    assert np.array_equal(clicks.declick(x, RATE), x)
+    monkeypatch.setattr(clicks, "PEAK_RISE", -np.inf)
+    assert not np.array_equal(clicks.declick(x, RATE), x)
+
+
 def test_gains_are_zero_but_on_a_short_spike_over_both_sides_and_the_loud_level() -> None:
     level_db = np.full(1200, -60.0)               # every 1 ms
     level_db[100:1000] = -20.0                    # speech, the recording's loud level

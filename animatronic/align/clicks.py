@@ -7,15 +7,18 @@ vowel (docs/align.md, "The steps" 2). A stop's burst is not one: it is followed 
 releases, and it is weaker than the vowels (the bursts before the tapped /r/ of Italian "pr",
 "tr", the nearest to a click of all the test voice's sounds, peaked 0-4 dB below its loud level).
 
-So the recording's level above ENVELOPE_LOW_HZ is taken every millisecond in a window of a voice
-period (the voice's own pulses are then no spikes); a stretch of no more than LONGEST that stands
-RISE dB above the typical level (the median) of both its sides and whose peak is louder than the
-recording's loud frames (95th percentile) is a click, and there the part above ENVELOPE_LOW_HZ is
-scaled down to the louder side's typical level (the voice bar below it is left alone). Brought to
-its louder neighbour's level, a click at a closure's start becomes the end of the sound before
-the closure, one inside a closure or a pause the silence around it. Only the recording: the
-template declicked too, a 3 ms window, or no loud-level test each lost a bilabial or a share of
-boundaries somewhere (docs/performance.md, "Alignment, Italian"); tests/test_align_clicks.py.
+So the recording's level above ENVELOPE_LOW_HZ is taken every millisecond in a 10 ms window; a
+stretch of no more than LONGEST that stands RISE dB above the typical level (the median) of both
+its sides, PEAK_RISE dB above the loudest of either side, and whose peak is louder than the
+recording's loud frames (95th percentile) is a click. There the part above ENVELOPE_LOW_HZ is
+scaled down to the louder side's typical level (the voice bar below it is left alone). A voice's
+pulses are not clicks however low the voice: each has its like within the sides (in
+espeak-ng's Italian pitch-shifted down, stretches of vowels stood 10 dB over the sides' medians,
+none 6 dB over their loudest). Brought to its louder neighbour's level,
+a click at a closure's start becomes the end of the sound before the closure, one inside a
+closure or a pause the silence around it. Only the recording: the template declicked too, a
+3 ms window, or no loud-level test each lost a bilabial or a share of boundaries somewhere
+(docs/performance.md, "Alignment, Italian"); tests/test_align_clicks.py.
 """
 
 from __future__ import annotations
@@ -24,13 +27,13 @@ import numpy as np
 
 from animatronic.align.synth_features import ENVELOPE_STEP, highpass, level_of
 
-WINDOW = 0.010       # s: the level's window, a voice period at 100 Hz
+WINDOW = 0.010       # s: the level's window (a voice period at 100 Hz)
 GAP = 0.008          # s between a point and the stretches either side (past the window's half)
 SIDE = 0.030         # s: each side's stretch, whose median is its typical level
 RISE = 10.0          # dB over both sides' typical levels
 LONGEST = 0.020      # s: a spike longer than this (its window included) is a sound
 LOUD_PERCENTILE = 95  # the recording's loud level, as synth_refine.Envelope counts it
-PEAK_RISE = 6.0
+PEAK_RISE = 6.0      # dB over the loudest of either side: a voice's pulses have their like there
 
 
 def click_gains(level: np.ndarray, step: float = ENVELOPE_STEP) -> np.ndarray:
@@ -44,10 +47,9 @@ def click_gains(level: np.ndarray, step: float = ENVELOPE_STEP) -> np.ndarray:
     medians = np.median(np.lib.stride_tricks.sliding_window_view(padded, side), axis=1)
     at = np.arange(n) + pad
     louder_side = np.maximum(medians[at - gap - side], medians[at + gap + 1])
-    hot = level > louder_side + RISE
-    if PEAK_RISE is not None:
-        peaks = np.lib.stride_tricks.sliding_window_view(padded, side).max(axis=1)
-        hot &= level > np.maximum(peaks[at - gap - side], peaks[at + gap + 1]) + PEAK_RISE
+    peaks = np.lib.stride_tricks.sliding_window_view(padded, side).max(axis=1)
+    hot = ((level > louder_side + RISE)
+           & (level > np.maximum(peaks[at - gap - side], peaks[at + gap + 1]) + PEAK_RISE))
     loud = np.percentile(level, LOUD_PERCENTILE)
     gains = np.zeros(n)
     edges = np.flatnonzero(np.diff(np.concatenate([[0], hot.astype(np.int8), [0]])))
