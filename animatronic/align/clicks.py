@@ -12,13 +12,13 @@ stretch of no more than LONGEST that stands RISE dB above the typical level (the
 its sides, PEAK_RISE dB above the loudest of either side, and whose peak is louder than the
 recording's loud frames (95th percentile) is a click. There the part above ENVELOPE_LOW_HZ is
 scaled down to the louder side's typical level (the voice bar below it is left alone). A voice's
-pulses are not clicks however low the voice: each has its like within the sides (in
-espeak-ng's Italian pitch-shifted down, stretches of vowels stood 10 dB over the sides' medians,
-none 6 dB over their loudest). Brought to its louder neighbour's level,
-a click at a closure's start becomes the end of the sound before the closure, one inside a
-closure or a pause the silence around it. Only the recording: the template declicked too, a
-3 ms window, or no loud-level test each lost a bilabial or a share of boundaries somewhere
-(docs/performance.md, "Alignment, Italian"); tests/test_align_clicks.py.
+pulses are not clicks however low the voice, nor is a short vowel: each has its like, or its
+own rise, within the sides (in espeak-ng's Italian pitch-shifted down, stretches of short vowels
+stood 10 dB over the sides' medians, none 6 dB over their loudest). Brought to its louder
+neighbour's level, a click at a closure's start becomes the end of the sound before the
+closure, one inside a closure or a pause the silence around it. Only the recording: the
+template declicked too, a 3 ms window, or no loud-level test each lost a bilabial or a share of
+boundaries somewhere (docs/performance.md, "Alignment, Italian"); tests/test_align_clicks.py.
 """
 
 from __future__ import annotations
