@@ -34,11 +34,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from animatronic.align.core import SILENCE
     from animatronic.align.output import output_format, write
-    from animatronic.fileio import check_writable
+    from animatronic.fileio import check_not_input, check_writable
 
     if args.output != "-":
         check_writable(args.output, "-o")
+        check_not_input(args.output, "-o", {"INPUT": args.input, "--audio": args.audio,
+                                            "--text-file": args.text_file})
     output_format(args.output)              # refused before any work, not after it
+    from animatronic.inputs import check_one_stdin
+    check_one_stdin({"INPUT": args.input, "--text-file": args.text_file, "--audio": args.audio})
     result = resolve(args.input, audio=args.audio, text=read_text_option(args.text, args.text_file),
                      lang=args.lang, progress=stderr_progress(args.input), check=args.check)
     write(result, args.output, SILENCE[args.lang])
@@ -69,13 +73,14 @@ def resolve(path: str, *, audio: str | None, text: str | None, lang: str, progre
         if audio is None:           # an ElevenLabs reply may carry its own audio: align to it
             import tempfile
 
-            from animatronic.align.core import embedded_recording
+            from animatronic.align.core import embedded_name, embedded_recording
             with tempfile.TemporaryDirectory(prefix="animatronic-align-") as tmp:
                 embedded = embedded_recording(path, tmp)
                 if embedded is None and not check:
                     raise ConfigError(f"--no-check: only with a recording ({path}'s words are spread "
                                       "over their spans, with no scores to check): give it with --audio")
-                return align_word_file(path, lang, audio=embedded, progress=progress, check=check)
+                return align_word_file(path, lang, audio=embedded, progress=progress, check=check,
+                                       audio_name=embedded_name(path))
         return align_word_file(path, lang, audio=audio, progress=progress, check=check)
     if audio is not None:
         raise ConfigError(f"--audio {audio}: only with a word timing file ({path} is audio)")
