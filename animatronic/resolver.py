@@ -80,6 +80,7 @@ from animatronic.segments import Segment
 if TYPE_CHECKING:
     import argparse
 
+    from animatronic.align.core import Alignment
     from animatronic.engine.params import ParamSet
     from animatronic.trajectory import Trajectory
     from calib.robot import Robot
@@ -222,6 +223,7 @@ class Resolved:
     audio: str | None = None
     robot: "Robot | None" = None
     fallback: str | None = None     # the phoneme for labels the parameter set lacks (planning)
+    alignment: "Alignment | None" = None   # an aligned input's phones and words (`align` writes it)
 
     @property
     def channels(self) -> tuple[str, ...]:
@@ -241,6 +243,7 @@ class Context:
     synthesize: Synthesize | None = None
     audio_path: str | None = None
     note: Note = field(default=lambda line: sys.stderr.write(line + "\n"))
+    playable: bool = True           # an aligned recording decoded for the player (`align`: no)
 
     def params(self) -> "ParamSet":
         """The parameter set: the one given, else loaded from the request (once)."""
@@ -458,10 +461,9 @@ def _aligned(request: Request, ctx: Context, kind: str, result, samples, rate, r
     from animatronic.align.audio import playable_wav
     params = ctx.params()
     # a name of its own: a fixed one would be overwritten by the next recording this process resolves
-    out = ctx.audio_path or _scratch_file()
-    wav = playable_wav(recording, samples, rate, out)
+    wav = playable_wav(recording, samples, rate, ctx.audio_path or _scratch_file()) if ctx.playable else None
     return Resolved(kind, request.source, os.path.basename(request.source), list(result.phones),
-                    params=params, audio=wav)
+                    params=params, audio=wav, alignment=result)
 
 
 _SCRATCH: list[str] = []
@@ -515,6 +517,10 @@ def _read_audio(request: Request, ctx: Context) -> Resolved:
     if text is None:
         result = recognize_samples(samples, rate, request.lang, request.source, progress=progress,
                                    hint=f"give the words with {request.name('transcript')}")
+        # exit 0 with far rougher phones: say so, for whoever forgot the text (docs/performance.md:
+        # 57 % of boundaries within 20 ms, against 89 % aligned to the words)
+        ctx.note(f"note: {request.source}: no words given, so its phones were recognised from the "
+                 f"sound alone, far rougher than aligned to its words ({request.name('transcript')})")
     else:
         result = align_samples(samples, rate, text, request.lang, request.source, progress=progress,
                                check=not request.no_check)
@@ -544,7 +550,7 @@ def _read_words(request: Request, ctx: Context) -> Resolved:
                               f"{request.name('wav' if request.named == 'field' else 'audio')}")
         result = align_word_file(request.source, request.lang)
         return Resolved("words", request.source, os.path.basename(request.source), list(result.phones),
-                        params=params)
+                        params=params, alignment=result)
     from animatronic.align.audio import load_audio
     from animatronic.align.core import align_words_samples
     samples, rate = load_audio(recording)
@@ -672,10 +678,11 @@ def check_fallback(request: Request, params: "ParamSet") -> None:
 
 def resolve(request: Request, *, params: "ParamSet | None" = None,
             synthesize: Synthesize | None = None, audio_path: str | None = None,
-            note: Note | None = None) -> Resolved:
-    """Read `request.source` as the first of `request.kinds` that claims it (see the module docstring)."""
+            note: Note | None = None, playable: bool = True) -> Resolved:
+    """Read `request.source` as the first of `request.kinds` that claims it (see the module docstring).
+    Not `playable`: an aligned recording is not decoded for the player (nothing will play it)."""
     request, kind = _checked(request)
-    ctx = Context(request, params, synthesize, audio_path)
+    ctx = Context(request, params, synthesize, audio_path, playable=playable)
     if note is not None:
         ctx.note = note
     got = kind.read(request, ctx)

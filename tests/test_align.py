@@ -270,6 +270,10 @@ def test_no_text_english_phones_recognised_other_languages_refused(spoken, capsy
         recognize_audio(spoken[0], "it")
     code, _, err = run_cli("align", str(spoken[0]), "--lang", "it", capsys=capsys)
     assert code == 2 and "--text" in err
+    # English with no text is taken, with a note that says how rough it is and what to give
+    code, out, err = run_cli("align", str(spoken[0]), "--lang", "en", capsys=capsys)
+    assert code == 0 and out.startswith("start,end,label\n")
+    assert err.startswith(f"note: {spoken[0]}: no words given") and "(--text)" in err and err.count("\n") == 1
 
 
 # ---- word timing files --------------------------------------------------------------------------
