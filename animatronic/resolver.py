@@ -37,7 +37,8 @@ play in step: synthesised, `wav`, or None for the clock alone), `robot` (loaded 
 named one), `fallback`, `title`, and `channels` (what a robot file is loaded against).
 `pipeline.plan_input(got, robot, cal, ...)` turns it into the shaped motion to stream.
 
-`load_params(request)`, `load_robot(path, channels)` (None: the shipped head), `OPTIONS`,
+`load_params(request)`, `load_robot(path, channels)` (None: the shipped head), `is_recording(path)`
+(the audio kind would claim it: the head's `play` refuses one given as timings), `OPTIONS`,
 `add_arguments(parser, kinds)` (what `animatronic.options.add_input_arguments` declares).
 
 Adding an input kind
@@ -79,6 +80,7 @@ from animatronic.segments import Segment
 if TYPE_CHECKING:
     import argparse
 
+    from animatronic.align.core import Alignment
     from animatronic.engine.params import ParamSet
     from animatronic.trajectory import Trajectory
     from calib.robot import Robot
@@ -221,6 +223,7 @@ class Resolved:
     audio: str | None = None
     robot: "Robot | None" = None
     fallback: str | None = None     # the phoneme for labels the parameter set lacks (planning)
+    alignment: "Alignment | None" = None   # an aligned input's phones and words (`align` writes it)
 
     @property
     def channels(self) -> tuple[str, ...]:
@@ -240,6 +243,7 @@ class Context:
     synthesize: Synthesize | None = None
     audio_path: str | None = None
     note: Note = field(default=lambda line: sys.stderr.write(line + "\n"))
+    playable: bool = True           # an aligned recording decoded for the player (`align`: no)
 
     def params(self) -> "ParamSet":
         """The parameter set: the one given, else loaded from the request (once)."""
@@ -362,17 +366,32 @@ def _read_timings(request: Request, ctx: Context) -> Resolved:
 
 def _audio(request: Request, ctx: Context) -> str | None:
     """The `wav` to play in step, checked: a broken one is refused before anything moves. Audio
-    the player cannot play as it is (MP3, FLAC, OGG: what another TTS sends) is decoded into a
-    16-bit WAV first, as a recording to align is."""
+    the player cannot play as it is (MP3, FLAC, OGG: what another TTS sends; a float or
+    multichannel WAV) is decoded into a 16-bit mono WAV first, as a recording to align is."""
     if request.wav is None:
         return None
     from animatronic.align.audio import is_wav_container, looks_like_audio
     from animatronic.tts.wav import wav_info
+    refused: ConfigError | None = None
     if is_wav_container(request.wav) or not looks_like_audio(request.wav):
-        wav_info(request.wav, request.name("wav"))     # a WAV, played as it is (or a broken one)
-        return request.wav
-    from animatronic.align.audio import load_audio, playable_wav
-    samples, rate = load_audio(request.wav)
+        try:
+            info = wav_info(request.wav, request.name("wav"))
+        except ConfigError as e:
+            if not is_wav_container(request.wav):
+                raise                                   # not audio at all: wav_info says why
+            # a WAV `wave` does not read (float, EXTENSIBLE): decoded below, as a recording to
+            # align is; if that fails too, wav_info's reason is the one said
+            info, refused = None, e
+        if info is not None and info.sample_width in (1, 2, 3, 4) and info.channels in (1, 2):
+            return request.wav                          # integer PCM the player plays as it is
+    from animatronic.align.audio import decode_audio, playable_wav
+    from animatronic.errors import TimingError
+    try:      # only played, not aligned: silence is no error here
+        samples, rate = decode_audio(request.wav)
+    except TimingError as e:
+        if refused is not None and "not a readable audio file" in str(e):
+            raise refused from None
+        raise TimingError(f"{request.name('wav')} {e}") from None
     return playable_wav(request.wav, samples, rate, ctx.audio_path or _scratch_file())
 
 
@@ -412,6 +431,11 @@ def _claims_audio(source: str) -> bool:
     return looks_like_audio(source) or named_audio(source)
 
 
+def is_recording(source: str) -> bool:
+    """Whether `source` is a file the audio kind claims (its content, or its name's extension)."""
+    return _claims_audio(source)
+
+
 def _claims_words(source: str) -> bool:
     if not _is_file(source):
         return False
@@ -421,6 +445,8 @@ def _claims_words(source: str) -> bool:
 
 def _transcript(request: Request) -> str | None:
     """`transcript`, or the text of `transcript_file` (both: refused)."""
+    if request.transcript is not None and not isinstance(request.transcript, str):
+        raise ConfigError(f"{request.name('transcript')}: {request.transcript!r} is not a text")
     if request.transcript_file is None:
         return request.transcript
     if request.transcript is not None:
@@ -435,10 +461,9 @@ def _aligned(request: Request, ctx: Context, kind: str, result, samples, rate, r
     from animatronic.align.audio import playable_wav
     params = ctx.params()
     # a name of its own: a fixed one would be overwritten by the next recording this process resolves
-    out = ctx.audio_path or _scratch_file()
-    wav = playable_wav(recording, samples, rate, out)
+    wav = playable_wav(recording, samples, rate, ctx.audio_path or _scratch_file()) if ctx.playable else None
     return Resolved(kind, request.source, os.path.basename(request.source), list(result.phones),
-                    params=params, audio=wav)
+                    params=params, audio=wav, alignment=result)
 
 
 _SCRATCH: list[str] = []
@@ -492,6 +517,10 @@ def _read_audio(request: Request, ctx: Context) -> Resolved:
     if text is None:
         result = recognize_samples(samples, rate, request.lang, request.source, progress=progress,
                                    hint=f"give the words with {request.name('transcript')}")
+        # exit 0 with far rougher phones: say so, for whoever forgot the text (docs/performance.md:
+        # 57 % of boundaries within 20 ms, against 89 % aligned to the words)
+        ctx.note(f"note: {request.source}: no words given, so its phones were recognised from the "
+                 f"sound alone, far rougher than aligned to its words ({request.name('transcript')})")
     else:
         result = align_samples(samples, rate, text, request.lang, request.source, progress=progress,
                                check=not request.no_check)
@@ -506,12 +535,14 @@ def _read_words(request: Request, ctx: Context) -> Resolved:
     if request.audio is not None and request.wav is not None:
         raise ConfigError(f"{request.name('audio')} and {request.name('wav')}: one recording, not two")
     recording = request.audio or request.wav
+    shown = recording
     params = _checked_params(request, ctx)
     if recording is None:       # an ElevenLabs reply may carry its audio: aligned to and played
-        from animatronic.align.core import embedded_recording
+        from animatronic.align.core import embedded_name, embedded_recording
         # a folder of its own: the embedded audio, when it is a WAV, is what plays (see _aligned)
         folder = os.path.dirname(ctx.audio_path) if ctx.audio_path else _scratch_folder()
         recording = embedded_recording(request.source, folder)
+        shown = embedded_name(request.source)     # messages name the reply, not the scratch file
     if recording is None:
         if request.no_check:
             raise ConfigError(f"{request.name('no_check')}: only with a recording ({request.source}'s words "
@@ -519,12 +550,12 @@ def _read_words(request: Request, ctx: Context) -> Resolved:
                               f"{request.name('wav' if request.named == 'field' else 'audio')}")
         result = align_word_file(request.source, request.lang)
         return Resolved("words", request.source, os.path.basename(request.source), list(result.phones),
-                        params=params)
+                        params=params, alignment=result)
     from animatronic.align.audio import load_audio
     from animatronic.align.core import align_words_samples
     samples, rate = load_audio(recording)
-    result = align_words_samples(request.source, request.lang, samples, rate, recording,
-                                 progress=_progress(recording, ctx.note), check=not request.no_check)
+    result = align_words_samples(request.source, request.lang, samples, rate, shown,
+                                 progress=_progress(shown, ctx.note), check=not request.no_check)
     return _aligned(request, ctx, "words", result, samples, rate, recording)
 
 
@@ -580,17 +611,30 @@ def add_arguments(parser: "argparse.ArgumentParser", names: Sequence[str],
 
 def detect(request: Request) -> InputKind:
     """The kind `request.source` is, among `request.kinds`."""
+    if not isinstance(request.source, str):
+        raise ConfigError(f"{request.source!r}: not a file name or a text")
     accepted = kinds(request.kinds)
     for kind in accepted:
         if kind.claims(request.source):
-            if kind.name == "text" and len(accepted) > 1 and _looks_like_path(request.source):
-                raise ConfigError(f"{request.source}: no such file (a path, not a sentence to say)")
+            if kind.name == "text" and len(accepted) > 1:
+                if os.path.isdir(request.source):
+                    break       # a folder where a file (or a text) goes: said as one below
+                if _looks_like_path(request.source):
+                    raise ConfigError(f"{request.source}: no such file (a path, not a sentence to say)")
             return kind
+    if not _is_file(request.source):
+        # A missing file, a folder, one not readable: said now, before the options are checked
+        # against a kind it was never going to be (`--text: only with AUDIO, not with TIMINGS`
+        # about `missing.wav`).
+        from animatronic.inputs import read_bytes
+        read_bytes(request.source, 0)
     return accepted[-1]     # a file kind that recognises nothing: its reader names what is wrong
 
 
 def _looks_like_path(source: str) -> bool:
-    return " " not in source.strip() and (os.sep in source or source.lower().endswith(TIMING_SUFFIXES))
+    from animatronic.align.audio import AUDIO_SUFFIXES   # a recording's name is no sentence either
+    return " " not in source.strip() and (os.sep in source or source.lower().endswith(TIMING_SUFFIXES)
+                                          or source.lower().endswith(AUDIO_SUFFIXES))
 
 
 def check_options(request: Request, kind: InputKind) -> None:
@@ -615,6 +659,9 @@ def _checked(request: Request) -> tuple[Request, InputKind]:
         # Refused whatever the input, not only when a timing file is read.
         raise ConfigError(f"{request.name('format')}: {request.format!r} is not one of "
                           f"{', '.join(_timing_formats())}")
+    from animatronic.inputs import check_one_stdin
+    check_one_stdin({"TIMINGS" if request.named == "option" else "timings": request.source,
+                     **{request.name(d): getattr(request, d) for d in ("transcript_file", "audio", "wav")}})
     kind = detect(request)
     check_options(request, kind)
     if kind.check is not None:
@@ -631,10 +678,11 @@ def check_fallback(request: Request, params: "ParamSet") -> None:
 
 def resolve(request: Request, *, params: "ParamSet | None" = None,
             synthesize: Synthesize | None = None, audio_path: str | None = None,
-            note: Note | None = None) -> Resolved:
-    """Read `request.source` as the first of `request.kinds` that claims it (see the module docstring)."""
+            note: Note | None = None, playable: bool = True) -> Resolved:
+    """Read `request.source` as the first of `request.kinds` that claims it (see the module docstring).
+    Not `playable`: an aligned recording is not decoded for the player (nothing will play it)."""
     request, kind = _checked(request)
-    ctx = Context(request, params, synthesize, audio_path)
+    ctx = Context(request, params, synthesize, audio_path, playable=playable)
     if note is not None:
         ctx.note = note
     got = kind.read(request, ctx)
@@ -645,4 +693,4 @@ def resolve(request: Request, *, params: "ParamSet | None" = None,
 
 
 __all__ = ["KINDS", "OPTIONS", "InputKind", "Option", "Request", "Resolved", "add_arguments",
-           "check_fallback", "check_request", "detect", "load_params", "load_robot", "resolve"]
+           "check_fallback", "check_request", "detect", "is_recording", "load_params", "load_robot", "resolve"]

@@ -3,17 +3,22 @@
 soundfile (libsndfile) reads WAV of every PCM and float width, FLAC, OGG/Vorbis/Opus and MP3;
 anything it refuses (AAC/M4A, WAV variants it does not know) goes through the ffmpeg the project
 already installs for `preview --video`. Stereo (or more) is averaged to mono: the aligner listens
-to one voice. Audio that cannot be decoded, has no samples or holds only silence is one error
+to one voice (`mono`). A constant offset alone is silence too. Audio that cannot be decoded, has no samples or holds only silence is one error
 naming the file: aligning it would only make timings up.
 """
 
 from __future__ import annotations
 
+import contextlib
 import io
 import os
+import re
 import shutil
 import subprocess
+import sys
 import tempfile
+import threading
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -39,28 +44,96 @@ def load_audio(path: str | os.PathLike[str]) -> tuple[np.ndarray, int]:
 
     TimingError naming the file when it cannot be read or decoded, is empty, or is silent."""
     name = os.fspath(path)
-    data = read_bytes(name, PIPE_LIMIT)
-    if not data:
-        raise TimingError(f"{name}: empty audio file")
-    samples, rate = _decode(name, data)
-    if samples.ndim > 1:
-        samples = samples.mean(axis=1)
-    samples = np.ascontiguousarray(samples, dtype=np.float32)
+    samples, rate = decode_audio(name)
     if samples.size < MIN_SECONDS * rate:
-        raise TimingError(f"{name}: the audio holds no speech ({samples.size} samples at {rate} Hz)")
-    if not np.all(np.isfinite(samples)):
-        raise TimingError(f"{name}: the audio holds samples that are not numbers (NaN or infinity)")
-    peak = float(np.max(np.abs(samples)))
+        raise TimingError(f"{name}: the audio holds no speech ({samples.size} sample"
+                          f"{'' if samples.size == 1 else 's'} at {rate} Hz)")
+    # A constant offset (a DC-coupled input) is no sound: audio that is only an offset is silent
+    # (it was "the text could not be aligned"). The samples keep it: the aligners' own filters
+    # take it out, and subtracting it here would hide the runs of exact zeros sphinx.py fills.
+    peak = float(np.max(np.abs(samples - samples.mean())))
     if peak < SILENT_PEAK:
         raise TimingError(f"{name}: the audio is silent (peak {20 * np.log10(max(peak, 1e-12)):.0f} dBFS): "
                           "there is no speech to align")
     return samples, int(rate)
 
 
+#: A channel this much louder (energy) than the channels' average is one the others cancel.
+CANCELLED = 100.0
+
+
+def mono(samples: np.ndarray) -> np.ndarray:
+    """One voice from any number of channels: their average, unless they cancel in it (one
+    channel wired with its polarity reversed: the average of a voice and its negative is
+    silence), then the loudest channel alone."""
+    if samples.ndim == 1:
+        return samples
+    mixed = samples.mean(axis=1)
+    # every 8th frame tells the energies well enough, without float64 copies of an hour of audio
+    few, few_mixed = np.asarray(samples[::8], dtype=np.float64), np.asarray(mixed[::8], dtype=np.float64)
+    energy = np.mean(few ** 2, axis=0)
+    if energy.max() > CANCELLED * float(np.mean(few_mixed ** 2)):
+        return samples[:, int(np.argmax(energy))]
+    return mixed
+
+
+#: What libsndfile's MP3 decoder (libmpg123) prints on the process's stderr for a stream cut
+#: short ("Warning: Xing stream size off by more than 1%"): its own line beside the one `error:`
+#: line (docs/cli.md), and noise beside a good result. Capitalised: this project's own lines are
+#: `note:`, `warning:`, `error:`.
+_DECODER_CHATTER = re.compile(r"^(\[[^\]]*mpg123[^\]]*\] |(Note|Warning|Error): )")
+_NATIVE_STDERR = threading.Lock()
+
+
+@contextlib.contextmanager
+def quiet_decoder() -> Iterator[None]:
+    """Run a native decoder with file descriptor 2 caught: what it prints there is dropped when it
+    is the decoder's chatter, the rest written out after (another thread's line is late, not lost)."""
+    try:
+        sys.stderr.flush()
+    except (AttributeError, ValueError, OSError):
+        pass
+    with _NATIVE_STDERR, tempfile.TemporaryFile() as caught:
+        try:
+            saved = os.dup(2)
+        except OSError:            # no stderr at all: nothing to keep clean
+            yield
+            return
+        os.dup2(caught.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            caught.seek(0)
+            kept = [line for line in caught.read().decode("utf-8", errors="replace").splitlines(True)
+                    if not _DECODER_CHATTER.search(line)]
+            if kept:
+                os.write(2, "".join(kept).encode("utf-8", errors="replace"))
+
+
+def decode_audio(path: str | os.PathLike[str]) -> tuple[np.ndarray, int]:
+    """The samples (float32, mono) and rate of the audio file at `path`, as `load_audio` reads
+    them but without asking for speech in them: audio only to be played (`--wav`)."""
+    name = os.fspath(path)
+    data = read_bytes(name, PIPE_LIMIT)
+    if not data:
+        raise TimingError(f"{name}: empty audio file")
+    if len(data) > PIPE_LIMIT:
+        # read_bytes stops there: decoding what came would align the first part as if it were all
+        raise TimingError(f"{name}: larger than {PIPE_LIMIT // 2**20} MB: cut it into parts (or give a "
+                          "compressed copy)")
+    samples, rate = _decode(name, data)
+    if not np.all(np.isfinite(samples)):
+        raise TimingError(f"{name}: the audio holds samples that are not numbers (NaN or infinity)")
+    return np.ascontiguousarray(mono(samples), dtype=np.float32), int(rate)
+
+
 def _decode(name: str, data: bytes) -> tuple[np.ndarray, int]:
     import soundfile
     try:
-        samples, rate = soundfile.read(io.BytesIO(data), dtype="float32", always_2d=False)
+        with quiet_decoder():
+            samples, rate = soundfile.read(io.BytesIO(data), dtype="float32", always_2d=False)
         return samples, int(rate)
     except (soundfile.LibsndfileError, RuntimeError, TypeError, ValueError) as e:
         why = str(e)
@@ -95,6 +168,9 @@ def _ffmpeg(name: str, data: bytes) -> tuple[np.ndarray, int] | None:
 def _short(why: str) -> str:
     # libsndfile's messages start with "Error opening <_io.BytesIO object at 0x...>: "
     why = why.split(": ", 1)[-1] if why.startswith("Error opening") else why
+    if "does not exist" in why:
+        # libsndfile's words for bytes it cannot place (a stream cut short): they are in memory
+        return "cut short or damaged"
     return why.strip().rstrip(".") or "unknown format"
 
 
@@ -170,6 +246,11 @@ def looks_like_audio(path: str | os.PathLike[str]) -> bool:
         return False
     if is_wav_container(path):
         return True
+    from animatronic.align.wordfiles import utf16
+    if utf16(head):
+        # UTF-16's byte-order mark FF FE reads as an MPEG frame sync (Layer I, which no TTS sends):
+        # a text file (a word file PowerShell wrote), not audio
+        return False
     if head[:4] in (b"fLaC", b"OggS", b"FORM", b"\x1aE\xdf\xa3") or head[:3] == b"ID3":
         return True
     if head[4:8] == b"ftyp":

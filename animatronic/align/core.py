@@ -12,13 +12,15 @@ own label) wherever no phone is, so it plans as it is.
 
 from __future__ import annotations
 
+import contextlib
 import os
-from collections.abc import Callable
+import re
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
 
-from animatronic.errors import ConfigError, TimingError
+from animatronic.errors import ConfigError, TimingError, TTSError
 from animatronic.segments import Segment
 
 #: Each language's silence label in its shipped parameter set (config/params/<lang>.yaml).
@@ -27,6 +29,11 @@ Progress = Callable[[float], None]
 MIN_PHONE = 0.001     # shorter than a millisecond is rounding, not a phone
 #: Audio at least this long reports its progress (shorter takes well under a second).
 LONG_AUDIO = 20.0
+#: A bracketed annotation in a transcript: `[laughs]`, `[Music]` (not nested).
+ANNOTATION = re.compile(r"\[[^\[\]]*\]")
+#: No speech says more letters (digits included) a second than this: fast speech is about 25
+#: (300 words a minute), an auctioneer's 35; digits and abbreviations expand to more sounds, not fewer.
+MAX_LETTERS_PER_S = 50
 
 
 @dataclass
@@ -86,14 +93,42 @@ def align_audio(audio: str | os.PathLike[str], text: str, lang: str = "en", *,
 
 def align_samples(samples: np.ndarray, rate: int, text: str, lang: str, name: str, *,
                   progress: Progress | None = None, check: bool = True, **options: object) -> Alignment:
+    # A [bracketed] annotation ("[laughs]", "[Music]") is not said: a pause may be there (a comma
+    # lets the alignment put one), its letters are not (wordfiles.without_annotations).
+    text = ANNOTATION.sub(", ", text) if isinstance(text, str) else text
     if not text or not any(c.isalnum() for c in text):
         raise TimingError(f"{name}: the text to align has no words")
+    letters = sum(c.isalnum() for c in text)
+    seconds = len(samples) / rate
+    if letters > MAX_LETTERS_PER_S * (seconds + 1.0):
+        # Said before the front end reads it: a book's text on a short reply cost a minute of
+        # Festival, to end in its timeout.
+        raise TimingError(f"{name}: the text is far too long for the audio ({letters} letters for "
+                          f"{seconds:.1f} s; speech says at most about {MAX_LETTERS_PER_S} a second): "
+                          "the text does not match the audio")
     if len(samples) < LONG_AUDIO * rate:
         progress = None
-    if lang == "en":
-        from animatronic.align.english import align_english
-        return align_english(samples, rate, text, name, progress=progress, check=check, **options)
-    return by_synthesis(samples, rate, text, lang, name, progress, check)
+    with naming_text_errors(name):
+        if lang == "en":
+            from animatronic.align.english import align_english
+            return align_english(samples, rate, text, name, progress=progress, check=check, **options)
+        return by_synthesis(samples, rate, text, lang, name, progress, check)
+
+
+@contextlib.contextmanager
+def naming_text_errors(name: str) -> Iterator[None]:
+    """The front end's errors about a text (Festival cannot say a letter, it failed or timed out)
+    said of the input they are about: they name `TEXT`, the argument of `say`, and suggest
+    `--tts espeak`, which aligning has no use for."""
+    try:
+        yield
+    except TTSError as e:
+        message = str(e)
+        if message.startswith(name + ":"):
+            raise
+        message = message.replace("TEXT: ", "the text: ", 1).replace("; remove them or use --tts espeak",
+                                                                     ": remove them")
+        raise TTSError(f"{name}: {message}") from None
 
 
 def by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, name: str,
@@ -109,7 +144,7 @@ def by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, name: str
         message = str(e)
         raise TimingError(message if message.startswith(name) else f"{name}: {message}") from None
     duration = len(samples) / rate
-    return assemble([(s.label, s.start, s.end) for s in phones], list(words), SILENCE[lang], duration)
+    return assemble([(s.label, s.start, s.end) for s in phones], list(words), SILENCE[lang], duration, name)
 
 
 def embedded_recording(path: str | os.PathLike[str], folder: str | os.PathLike[str]) -> str | None:
@@ -130,29 +165,40 @@ def embedded_recording(path: str | os.PathLike[str], folder: str | os.PathLike[s
     return out
 
 
+def embedded_name(path: str | os.PathLike[str]) -> str:
+    """How messages name the audio a word file carries (not the scratch file it was written to)."""
+    return f"{os.fspath(path)} (its audio)"
+
+
 def align_word_file(path: str | os.PathLike[str], lang: str = "en", *,
                     audio: str | os.PathLike[str] | None = None,
-                    progress: Progress | None = None, check: bool = True) -> Alignment:
+                    progress: Progress | None = None, check: bool = True,
+                    audio_name: str | None = None) -> Alignment:
     """Phones for the words of a timing file (wordfiles.py reads it): spread over each word's span
-    in the synthesiser's proportions; with `audio`, aligned to the recording (spans.py)."""
+    in the synthesiser's proportions; with `audio`, aligned to the recording (spans.py;
+    `audio_name`: how messages name it, default its path)."""
     from animatronic.align.wordfiles import read_words
     check_lang(lang)
     words = read_words(path)
-    return align_words(words, lang, os.fspath(path), audio=audio, progress=progress, check=check)
+    return align_words(words, lang, os.fspath(path), audio=audio, progress=progress, check=check,
+                       audio_name=audio_name)
 
 
 def align_words(words: list[tuple[float, float, str]], lang: str, name: str, *,
                 audio: str | os.PathLike[str] | None = None,
-                progress: Progress | None = None, check: bool = True) -> Alignment:
+                progress: Progress | None = None, check: bool = True,
+                audio_name: str | None = None) -> Alignment:
     from animatronic.align.frontend import pronounce
     from animatronic.align.spread import spread, word_phones
     if audio is None:
-        per_word = word_phones(words, pronounce(" ".join(w for _, _, w in words), lang), lang)
+        with naming_text_errors(name):
+            per_word = word_phones(words, pronounce(" ".join(w for _, _, w in words), lang), lang)
         phones = spread(words, per_word)
         end = max(e for _, e, _ in words)
-        return assemble(phones, [(s, e, w) for s, e, w in words], SILENCE[lang], end)
+        return assemble(phones, [(s, e, w) for s, e, w in words], SILENCE[lang], end, name)
     from animatronic.align.audio import load_audio
-    return _in_spans(words, lang, lambda: load_audio(audio), os.fspath(audio), progress, check, name)
+    return _in_spans(words, lang, lambda: load_audio(audio), audio_name or os.fspath(audio), progress, check,
+                     name)
 
 
 def align_words_samples(path: str | os.PathLike[str], lang: str, samples: np.ndarray, rate: int,
@@ -169,12 +215,11 @@ def _in_spans(words: list[tuple[float, float, str]], lang: str,
               check: bool, words_name: str) -> Alignment:
     """The words aligned to the recording `load()` gives (spans.py); the front end reads the
     words while the recording is decoded and the acoustic model loads."""
-    import contextlib
-
     from animatronic.align.frontend import start_pronounce
     from animatronic.align.spans import align_in_spans
     from animatronic.align.spread import word_phones
-    pending = start_pronounce(" ".join(w for _, _, w in words), lang)
+    with naming_text_errors(words_name):
+        pending = start_pronounce(" ".join(w for _, _, w in words), lang)
     try:
         dec = None
         if lang == "en":
@@ -185,11 +230,13 @@ def _in_spans(words: list[tuple[float, float, str]], lang: str,
         with contextlib.suppress(Exception):   # Festival's process waited for, its files removed
             pending.result()
         raise
-    per_word = word_phones(words, pending.result(), lang)
+    with naming_text_errors(words_name):
+        per_word = word_phones(words, pending.result(), lang)
     if len(samples) < LONG_AUDIO * rate:
         progress = None
-    return align_in_spans(samples, rate, words, per_word, lang, name, progress=progress, check=check,
-                          words_name=words_name, dec=dec)
+    with naming_text_errors(words_name):
+        return align_in_spans(samples, rate, words, per_word, lang, name, progress=progress, check=check,
+                              words_name=words_name, dec=dec)
 
 
 def recognize_audio(audio: str | os.PathLike[str], lang: str = "en", *,
@@ -219,11 +266,14 @@ def recognize_samples(samples: np.ndarray, rate: int, lang: str, name: str, *,
     phones = recognize_phones(x, name, progress=progress if len(x) >= LONG_AUDIO * RATE else None)
     # the frame-centre correction of the aligner's boundaries (english.py) holds for these too
     phones = [(label, s + FRAME_CENTRE if s > 0 else 0.0, e + FRAME_CENTRE) for label, s, e in phones]
-    return assemble(phones, [], SILENCE[lang], len(x) / RATE)
+    if not any(label != SILENCE[lang] for label, _, _ in phones):
+        # pauses alone (a click, a tone, noise): a timeline of silence is no phone timing
+        raise TimingError(f"{name}: no phones were recognised in the audio (no speech in it?)")
+    return assemble(phones, [], SILENCE[lang], len(x) / RATE, name)
 
 
 def assemble(phones: list[tuple[str, float, float]], words: list[tuple[float, float, str]],
-             silence: str, duration: float | None = None) -> Alignment:
+             silence: str, duration: float | None = None, name: str | None = None) -> Alignment:
     """One timeline from 0: `phones` in time order (one that overlaps the previous starts where that one ends),
     gaps (and the stretch before the first phone and after the last, up to `duration`) silence,
     neighbouring silences merged."""
@@ -248,5 +298,5 @@ def assemble(phones: list[tuple[str, float, float]], words: list[tuple[float, fl
     if duration is not None and out and duration - out[-1].end >= MIN_PHONE:
         add(silence, out[-1].end, duration)
     if not any(s.label != silence for s in out):
-        raise TimingError("the alignment produced no phones")
+        raise TimingError(f"{name}: the alignment produced no phones" if name else "the alignment produced no phones")
     return Alignment(out, [(round(float(s), 4), round(float(e), 4), w) for s, e, w in words])
