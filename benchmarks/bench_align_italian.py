@@ -231,6 +231,12 @@ def missed(case: Case, found: list[Segment]) -> list[str]:
 
 def _match(truth: list[Segment], found: list[Segment]) -> list[Segment]:
     kept = list(found)
+    # a recording with a few ms of silence at an edge may get no pause there (docs/align.md,
+    # "The steps" 3): the truth's edge pause is then scored as one of no length at that edge
+    if truth[0].label == SILENCE and kept[0].label != SILENCE:
+        kept.insert(0, Segment(SILENCE, 0.0, 0.0))
+    if truth[-1].label == SILENCE and kept[-1].label != SILENCE:
+        kept.append(Segment(SILENCE, kept[-1].end, kept[-1].end))
     while [s.label for s in kept] != [s.label for s in truth]:
         extra = next((k for k, (t, f) in enumerate(zip(truth, kept)) if t.label != f.label), len(truth))
         if extra >= len(kept) or kept[extra].label != SILENCE:
@@ -415,6 +421,19 @@ def without_lead(case: Case, kept: float = 0.0) -> Case:
                 None if case.scored is None else case.scored[first:])
 
 
+def without_tail(case: Case, kept: float = 0.0) -> Case:
+    """`case` cut to end `kept` s after its speech does (its last phone before the closing
+    pause), as audio trimmed to the speech is."""
+    if case.truth[-1].label != SILENCE:
+        return case
+    k = int(round(min(case.truth[-1].start + kept, len(case.samples) / case.rate) * case.rate))
+    cut = k / case.rate
+    last = len(case.truth) if kept > 0 else len(case.truth) - 1    # the closing pause, if any is left
+    truth = [Segment(s.label, s.start, min(s.end, cut)) for s in case.truth[:last]]
+    return Case(case.text, case.samples[:k], case.rate, truth,
+                None if case.scored is None else case.scored[:last])
+
+
 def resampled(case: Case, rate: int) -> Case:
     """`case` at another sample rate (sox `rate`), its times unchanged."""
     with tempfile.TemporaryDirectory(prefix="bench-align-it-") as tmp:
@@ -425,8 +444,9 @@ def resampled(case: Case, rate: int) -> Case:
     return Case(case.text, samples.astype(np.float32), new_rate, case.truth)
 
 
-def robustness(cases: list[Case]) -> None:
-    """Pauses the template lacks or has shorter, and other sample rates."""
+def robustness(cases: list[Case], long: bool = True, only: str | None = None) -> None:
+    """Pauses the template lacks or has shorter, and other sample rates (with `long`, the 30 s
+    recordings too; `only`: the variants whose name holds it)."""
     from animatronic.align.synth_template import synthesize_template
     from animatronic.align.synthesis import align_by_synthesis
 
@@ -443,6 +463,9 @@ def robustness(cases: list[Case]) -> None:
         ("1 s of noise before the speech", lambda c, a: with_pause(c, a, 0.0, 1.0)),
         ("speech from the first sample (no lead-in)", lambda c, a: without_lead(c)),
         ("... 20 ms of lead-in", lambda c, a: without_lead(c, 0.020)),
+        ("speech to the last sample (no tail)", lambda c, a: without_tail(c)),
+        ("... 20 ms of tail", lambda c, a: without_tail(c, 0.020)),
+        ("speech from the first to the last sample", lambda c, a: without_tail(without_lead(c))),
         ("1 s pause after word 3", lambda c, a: with_pause(c, a, 1.0)),
         ("... and a comma there in the text", lambda c, a: with_comma(with_pause(c, a, 1.0))),
         ("22.05 kHz", lambda c, a: resampled(c, 22050)),
@@ -454,6 +477,8 @@ def robustness(cases: list[Case]) -> None:
     unfitted = mock.patch.object(synth_pauses, "fit_pauses", lambda template, *a: (template, lambda t: t))
     variants.insert(2, ("... with the pauses not fitted", lambda c, a: with_pause(c, a, 0.0, 1.0)))
     for name, make in variants:
+        if only is not None and only not in name:
+            continue
         try:
             if "not fitted" in name:
                 with unfitted:
@@ -464,6 +489,8 @@ def robustness(cases: list[Case]) -> None:
         except Exception as e:     # a variant may be refused outright: say so
             print(f"  {name:22s} refused: {e}")
         sys.stdout.flush()
+    if not long or (only is not None and only not in "eight texts as one"):
+        return
     # long recordings: the eight texts as one (about 30 s), aligned in chunks cut at pauses
     long_cases = [make_case(" ".join(TUNE_TEXTS), 500 + k, pitch_cents=250 * (-1) ** k) for k in (0, 1)]
     print(_line("eight texts as one (~30 s)", run(long_cases, align_by_synthesis)))
@@ -527,6 +554,7 @@ def main(argv: list[str] | None = None) -> int:
                    help="what each step gives, on the tuned-on texts (or those --cases names)")
     p.add_argument("--robustness", action="store_true",
                    help="lead-in, pauses and sample rates, on the tuned-on texts (one case each)")
+    p.add_argument("--only", metavar="WORDS", help="--robustness: only the rows whose name holds WORDS")
     p.add_argument("--mismatch", action="store_true",
                    help="the match score for right and wrong texts, on the tuned-on texts at 100, 20 and 10 dB SNR")
     args = p.parse_args(argv)
@@ -542,7 +570,8 @@ def main(argv: list[str] | None = None) -> int:
         steps(build(texts, seed, snr_db=args.snr, voice=VOICES[args.voice]))
         return 0
     if args.robustness:
-        robustness(build(TUNE_TEXTS, 100, per_text=1))
+        robustness(build(TUNE_TEXTS[:1] if args.quick else TUNE_TEXTS, 100, per_text=1),
+                   long=not args.quick, only=args.only)
         return 0
     from animatronic.align.synthesis import align_by_synthesis
 

@@ -84,7 +84,7 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
     try:
         from animatronic.align import synth_features as F
         from animatronic.align import synth_path as P
-        from animatronic.align import synth_pauses, synth_refine
+        from animatronic.align import synth_edges, synth_pauses, synth_refine
         target_hop = F.effective_hop(F.HOP, rate)
         target_power = F.mel_power(samples, rate, min(rate, TEMPLATE_RATE) / 2)
     except BaseException:
@@ -99,15 +99,24 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
     # The coarse pass pairs pauses with pauses: the template's digital silence made as noisy as
     # the recording's (the fine pass, measured, does better on the spectra as they are).
     noisy_template = F.with_noise_of(F.mel_power(template.samples, template.rate, top), target_power)
+    # where each side's silence is (the template's noise is the recording's, so one floor for
+    # both); a recording with little or no silence at an edge gets the template's edge pause
+    # cut to match, before any path (synth_edges says why)
+    floor = np.percentile(target_power, 5, axis=0)
+    target_speech = synth_pauses.Speech.of(target_power, target_hop, floor)
+    edged = synth_edges.fit_edges(
+        template, synth_pauses.Speech.of(noisy_template, F.effective_hop(F.HOP, template.rate), floor),
+        target_speech, duration, silence)
+    if edged is not template:
+        template = edged
+        noisy_template = F.with_noise_of(F.mel_power(template.samples, template.rate, top), target_power)
     coarse = P.coarse_path(noisy_template, F.effective_hop(F.HOP, template.rate), target_power, target_hop)
     speech = [s for s in template.segments if s.label != silence] or template.segments
     r0, r1 = P.speech_span(coarse, speech[0].start, speech[-1].end)
     pauses = [0.5 * (s.start + s.end) for s in template.segments[1:-1] if s.label == silence]
-    # where each side's silence is: a pause's end before a voiceless stop is taken from it
-    # (synth_pauses says why); the template's noise is the recording's, so one floor for both
-    floor = np.percentile(target_power, 5, axis=0)
+    # a pause's end before a voiceless stop is taken from where the silence is (synth_pauses says why)
     speech_frames = (synth_pauses.Speech.of(noisy_template, F.effective_hop(F.HOP, template.rate), floor),
-                     synth_pauses.Speech.of(target_power, target_hop, floor))
+                     target_speech)
     template, moved = synth_pauses.fit_pauses(template, coarse, duration, silence, speech_frames)
     speech = [s for s in template.segments if s.label != silence] or template.segments
     template_speech = speech[-1].end - speech[0].start
