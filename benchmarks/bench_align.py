@@ -1,6 +1,6 @@
 """Alignment benchmark: phone boundaries of `animatronic align` against reference labels, and its speed.
 
-    python3 benchmarks/bench_align.py [--parts real,tts,words,words-long,words-it,robot,speed,mismatch] [--verbose]
+    python3 benchmarks/bench_align.py [--parts real,tts,edges,words,words-long,words-it,robot,speed,mismatch] [--verbose]
 
 Parts:
 
@@ -18,6 +18,8 @@ Parts:
   the baseline.
 - `tts`: twelve sentences said by Festival and espeak-ng (two voices) and the real recordings:
   right texts accepted, boundaries against the voices' own phone times, wrong texts refused.
+- `edges`: speech from the first sample and/or to the last: the `tts` sentences said by Festival
+  and the real recordings, each as it is and cut at its reference's first phone, last phone, both.
 - `words`: word-level inputs with no audio, made from a Festival utterance (whose phone timings are
   known): its words as an ElevenLabs REST JSON (characters), a WebSocket message stream, a Whisper
   JSON and a CSV, each read by `align` (the phones spread over each word by the synthesiser's
@@ -582,6 +584,69 @@ def part_tts(verbose: bool) -> list[str]:
     return rows
 
 
+def trimmed(audio: Path, truth: list[Segment], lead: bool, tail: bool, out: Path
+            ) -> tuple[Path, list[Segment]]:
+    """`audio` cut at its truth's first phone's start (`lead`) and/or last phone's end (`tail`),
+    as audio trimmed to its speech is; the truth cut the same (its edge silence dropped)."""
+    import soundfile
+    x, rate = soundfile.read(str(audio), dtype="float32", always_2d=True)
+    speech = [s for s in truth if s.label not in (SILENCE, "h#", "sil", "breath")]
+    t0 = speech[0].start if lead else 0.0
+    t1 = speech[-1].end if tail else len(x) / rate
+    k0, k1 = int(round(t0 * rate)), int(round(t1 * rate))
+    soundfile.write(str(out), x[k0:k1], rate)
+    t0, t1 = k0 / rate, k1 / rate
+    cut = [Segment(s.label, max(s.start, t0) - t0, min(s.end, t1) - t0) for s in truth
+           if s.end > t0 + 1e-6 and s.start < t1 - 1e-6]
+    return out, cut
+
+
+def part_edges(verbose: bool) -> list[str]:
+    """Speech from the first sample and/or to the last: the twelve sentences of `tts` said by
+    Festival (kal_diphone) and the real recordings, each as it is and cut at its truth's first
+    phone, at its last, and at both. Right texts accepted, boundaries against the truth, bilabials."""
+    from animatronic.align import align_audio
+    from animatronic.tts import festival
+    tmp = Path(tempfile.mkdtemp(prefix="bench-align-edges-"))
+    cases = []
+    for i, text in enumerate(TTS_SENTENCES):
+        cases.append(("Festival kal_diphone", tmp / f"f{i}.wav", text,
+                      festival.synthesize(text, lang="en", wav_path=tmp / f"f{i}.wav")))
+    cases += [("real recordings", r.audio, r.text, r.phones) for r in references()]
+    rows = ["| voice | recording | right texts accepted | boundaries | within 20 ms | median | /p b m/ found | first phone's start within 20 ms |",
+            "|---|---|---|---|---|---|---|---|"]
+    for voice in dict.fromkeys(v for v, *_ in cases):
+        for name, lead, tail in (("as it is", False, False), ("speech from the first sample", True, False),
+                                 ("speech to the last sample", False, True), ("both", True, True)):
+            progress(f"{voice}: {name}")
+            accepted, errors, bil, found, starts, n = 0, [], 0, 0, 0, 0
+            for j, (v, audio, text, truth) in enumerate(cases):
+                if v != voice:
+                    continue
+                n += 1
+                wav, cut = trimmed(Path(audio), truth, lead, tail, tmp / f"cut{j}.wav")
+                try:
+                    got = align_audio(wav, text, "en").phones
+                except Exception as e:      # noqa: BLE001  (a refusal is a TimingError; count any failure)
+                    if verbose:
+                        progress(f"    refused {text!r}: {e}")
+                    continue
+                accepted += 1
+                r = score(cut, got)
+                errors += r["errors"]
+                bil += r["bilabials"]
+                found += r["bilabials_found"]
+                first = next(s for s in cut if s.label not in (SILENCE, "h#", "sil", "breath"))
+                mine = next((s for s in got if s.label not in (SILENCE, "h#", "sil", "breath")), None)
+                starts += mine is not None and abs(mine.start - first.start) <= TOLERANCE + 1e-9
+            absolute = sorted(abs(g - t) if g is not None else float("inf") for _, t, g in errors)
+            within = f"{sum(a <= TOLERANCE + 1e-9 for a in absolute) / max(1, len(absolute)):.1%}"
+            median = f"{statistics.median(absolute) * 1000:.0f} ms" if absolute else "–"
+            rows.append(f"| {voice} | {name} | {accepted} of {n} | {len(absolute)} | {within} | {median} | "
+                        f"{found} of {bil} | {starts} of {accepted} |")
+    return rows
+
+
 # ---- on the robot --------------------------------------------------------------------------------
 def part_robot(heads: list[str], verbose: bool) -> list[str]:
     """`animatronic stream REC --text ... --robot HEAD --port sim --trace T` from the command line;
@@ -727,6 +792,8 @@ def main() -> int:
         print("\n".join(part_words_italian(args.verbose)) + "\n")
     if "tts" in parts:
         print("\n".join(part_tts(args.verbose)) + "\n")
+    if "edges" in parts:
+        print("\n".join(part_edges(args.verbose)) + "\n")
     if "robot" in parts:
         print("\n".join(part_robot(args.heads.split(","), args.verbose)) + "\n")
     if "speed" in parts:

@@ -7,7 +7,9 @@ the text and knows exactly where each of its phones is. So (docs/align.md says w
 
 1. Festival speaks the text (synth_template): the template, with its phones and words.
 2. Both are framed every 5 ms into normalised log-mel spectra with deltas (synth_features).
-3. A coarse path (synth_path, 20 ms, unconstrained) says where the recording's speech and pauses
+3. Where the recording has little or no silence at an edge (audio trimmed to its speech), the
+   template's edge pause is cut to match, by the two recordings' levels (synth_edges).
+   A coarse path (synth_path, 20 ms, unconstrained) says where the recording's speech and pauses
    are: the template's pauses are made as long as the recording's (synth_pauses; a pause's end
    before a voiceless stop where the recording's silence ends) and its frames spaced so its
    speech lasts as long as the recording's (one global rate).
