@@ -546,7 +546,7 @@ def main(argv: list[str] | None = None) -> int:
                    help="the test voice: Festival's lp_diphone (default) or espeak-ng's Italian, whose "
                    "phone times are exact by construction (benchmarks/espeak_truth.py); for the "
                    "case sets and --steps (--robustness and --mismatch: lp_diphone)")
-    p.add_argument("--snr", type=float, default=20.0, help="the noise's SNR in dB (default 20)")
+    p.add_argument("--snr", type=float, default=20.0, help="the noise's SNR in dB (default 20; --robustness too)")
     p.add_argument("--quick", action="store_true", help="one text per set")
     p.add_argument("--no-baseline", action="store_true")
     p.add_argument("--misses", action="store_true", help="describe each bilabial the aligner misses")
@@ -570,7 +570,7 @@ def main(argv: list[str] | None = None) -> int:
         steps(build(texts, seed, snr_db=args.snr, voice=VOICES[args.voice]))
         return 0
     if args.robustness:
-        robustness(build(TUNE_TEXTS[:1] if args.quick else TUNE_TEXTS, 100, per_text=1),
+        robustness(build(TUNE_TEXTS[:1] if args.quick else TUNE_TEXTS, 100, per_text=1, snr_db=args.snr),
                    long=not args.quick, only=args.only)
         return 0
     from animatronic.align.synthesis import align_by_synthesis

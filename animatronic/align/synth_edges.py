@@ -9,8 +9,9 @@ one, then gave the first phones of the recording to the template's silence (meas
 docs/performance.md "Alignment, Italian", `--robustness`: 3 of 8 refused, the first word of
 another 125 ms late with 20 ms of lead-in kept).
 
-So before any path, each edge is read on the two recordings' own levels (synth_pauses.Speech: a
-frame is sound when it is QUIET_DB over the recording's noise floor). Where the recording's
+So before any path, each edge is read on the two recordings' own levels (a frame is sound when it
+is QUIET_DB over the recording's noise floor, as synth_pauses.Speech has it, and within RANGE_DB
+of the recording's loud frames). Where the recording's
 silent stretch at an edge is shorter than EDGE_LEVEL, the template's edge pause is cut so that
 its own silent stretch there (the pause plus any silence of the phone beside it: the closure of
 an initial voiceless stop) is as long as the recording's; where the recording starts with sound
@@ -28,6 +29,7 @@ import numpy as np
 
 from animatronic.align.synth_features import frame_time
 from animatronic.align.synth_pauses import Speech
+from animatronic.align.synth_refine import VOICELESS_CLOSURES
 from animatronic.align.synth_template import Template
 from animatronic.segments import Segment
 
@@ -36,6 +38,33 @@ from animatronic.segments import Segment
 #: keeps MIN_KEPT of every pause; below this bound that is what goes wrong, above it the
 #: template's 0.3-0.4 s edge pauses are within the fine path's 3:2 reach or fitted by it.
 EDGE_LEVEL = 0.15
+#: dB below the recording's loud frames (95th percentile of frame level) under which a frame is
+#: silence here whatever its noise floor. In clean audio the floor is digital and faint leftovers
+#: of processing count as sound over it: a lp_diphone case at 100 dB SNR had 0.15 s at -63 dB
+#: after its tail pause and was cut at its last sample by the floor alone (the right text then
+#: refused); its silences lie -50 to -88 dB down, its first and last phones' loudest frames
+#: 0.5 to -24 dB (an initial voiceless stop, its closure silence by nature, -49).
+RANGE_DB = 40.0
+
+
+#: Stops (Italian and English sets): their closure is silence, or a voice bar that one voice makes
+#: loud enough to be sound and another not (lp_diphone's initial /b/ of "Bisogna" silent for
+#: 30 ms, pc_diphone's voiced: that much pause was left before it and the /b/ missed). No level
+#: tells a short edge silence from such a closure, so before a stop it all goes to the stop.
+STOPS = VOICELESS_CLOSURES | frozenset({"b", "d", "g", "dz", "dZ", "jh"})
+
+
+def sound(power: np.ndarray, hop: float, floor: np.ndarray, top_db: float) -> Speech:
+    """The frames of a mel power spectrogram that are sound for the edges: QUIET_DB over the
+    noise `floor` (synth_pauses.Speech) and within RANGE_DB of `top_db` (the recording's loud
+    frames' level, dB; the template is scaled to the recording's level)."""
+    level = 10 * np.log10(np.maximum(power.sum(axis=1), 1e-30))
+    return Speech(Speech.of(power, hop, floor).loud & (level > top_db - RANGE_DB), hop)
+
+
+def top_level(power: np.ndarray) -> float:
+    """The level (dB) of a recording's loud frames: the 95th percentile of its frame levels."""
+    return float(np.percentile(10 * np.log10(np.maximum(power.sum(axis=1), 1e-30)), 95))
 
 
 def edge_silences(speech: Speech, duration: float) -> tuple[float, float]:
@@ -68,7 +97,7 @@ def fit_edges(template: Template, template_speech: Speech, target_speech: Speech
     if segs[0].label == silence and lead < EDGE_LEVEL:
         pause = segs[0].end
         beside = max(min(t_lead, segs[1].end) - pause, 0.0)    # the first phone's own silence
-        cut_start = max(pause - max(lead - beside, 0.0), 0.0)
+        cut_start = pause if segs[1].label in STOPS else max(pause - max(lead - beside, 0.0), 0.0)
     if segs[-1].label == silence and tail < EDGE_LEVEL:
         pause = t_duration - segs[-1].start
         beside = max(min(t_tail, t_duration - segs[-2].start) - pause, 0.0)

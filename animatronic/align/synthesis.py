@@ -106,9 +106,10 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
     # cut to match, before any path (synth_edges says why)
     floor = np.percentile(target_power, 5, axis=0)
     target_speech = synth_pauses.Speech.of(target_power, target_hop, floor)
+    top_db = synth_edges.top_level(target_power)
     edged = synth_edges.fit_edges(
-        template, synth_pauses.Speech.of(noisy_template, F.effective_hop(F.HOP, template.rate), floor),
-        target_speech, duration, silence)
+        template, synth_edges.sound(noisy_template, F.effective_hop(F.HOP, template.rate), floor, top_db),
+        synth_edges.sound(target_power, target_hop, floor, top_db), duration, silence)
     if edged is not template:
         template = edged
         noisy_template = F.with_noise_of(F.mel_power(template.samples, template.rate, top), target_power)
