@@ -72,27 +72,31 @@ def test_italian_speech_from_the_first_sample_is_aligned(italian, lead, tail) ->
 
 def test_a_short_lead_in_gives_the_template_pause_that_length() -> None:
     """synth_edges on levels alone: the recording's 60 ms of silence before its sound, against
-    the template's 300 ms pause and a 40 ms closure after it, leaves a 20 ms pause (the two
-    silent stretches the same length); a lead-in of EDGE_LEVEL or more is not touched."""
+    the template's 300 ms pause and 40 ms of quiet /f/ after it, leaves a 20 ms pause (the two
+    silent stretches the same length); before a stop all of it goes to the stop; a lead-in of
+    EDGE_LEVEL or more is not touched."""
     from animatronic.align.synth_edges import EDGE_LEVEL, fit_edges
     from animatronic.align.synth_pauses import Speech
     from animatronic.align.synth_template import Template
     from animatronic.segments import Segment
     rate, hop = 16000, 0.005
-    segs = [Segment("#", 0.0, 0.3), Segment("p", 0.3, 0.4), Segment("a", 0.4, 0.6), Segment("#", 0.6, 1.0)]
-    template = Template(np.zeros(rate, dtype=np.float32), rate, segs, [("pa", 1, 2)], "pc", "it")
+    segs = [Segment("#", 0.0, 0.3), Segment("f", 0.3, 0.4), Segment("a", 0.4, 0.6), Segment("#", 0.6, 1.0)]
+    template = Template(np.zeros(rate, dtype=np.float32), rate, segs, [("fa", 1, 2)], "pc", "it")
 
     def sound(start: float, end: float, n: int) -> Speech:      # frames loud between the two
         t = np.arange(n) * hop + 0.0125
         return Speech((t > start) & (t < end), hop)
 
-    ours = sound(0.34, 0.6, 200)                 # the template's silence: pause + 40 ms closure
+    ours = sound(0.34, 0.6, 200)                 # the template's silence: pause + 40 ms of /f/
     theirs = sound(0.06, 0.5, 100)               # the recording's: 60 ms, then sound to 0.5 s
     cut = fit_edges(template, ours, theirs, 0.5, "#")
     assert cut.segments[0].label == "#" and cut.segments[0].end == pytest.approx(0.02, abs=0.006)
     assert cut.segments[-1].label == "a"          # the recording's sound runs to its last frame
-    assert cut.words == [("pa", 1, 2)]
+    assert cut.words == [("fa", 1, 2)]
     assert len(cut.samples) / rate == pytest.approx(cut.segments[-1].end)
+    stop = Template(template.samples, rate, [segs[0], Segment("p", 0.3, 0.4), *segs[2:]],
+                    template.words, "pc", "it")
+    assert fit_edges(stop, ours, theirs, 0.5, "#").segments[0].label == "p"
     long_lead = sound(EDGE_LEVEL + 0.01, 0.9, 200)
     assert fit_edges(template, ours, long_lead, 1.0, "#").segments[0].end == 0.3
 
