@@ -9,16 +9,16 @@ one, then gave the first phones of the recording to the template's silence (meas
 docs/performance.md "Alignment, Italian", `--robustness`: 3 of 8 refused, the first word of
 another 125 ms late with 20 ms of lead-in kept).
 
-So before any path, each edge is read on the two recordings' own levels (a frame is sound when it
-is QUIET_DB over the recording's noise floor, as synth_pauses.Speech has it, and within RANGE_DB
-of the recording's loud frames). Where the recording's
-silent stretch at an edge is shorter than EDGE_LEVEL, the template's edge pause is cut so that
-its own silent stretch there (the pause plus any silence of the phone beside it: the closure of
-an initial voiceless stop) is as long as the recording's; where the recording starts with sound
-it has none at all, and its first phone starts at 0. Nothing is padded or made up: the output
-still covers the recording from 0 to its end, and no timing comes from a frame it does not have.
-A longer edge silence is left to synth_pauses as before, which fits it (the ordinary cases, a
-0.2-1 s lead-in, measured the same with this step).
+So before any path, each edge is read on the two recordings' own levels (a frame is sound when
+it is QUIET_DB over the recording's noise floor, as synth_pauses.Speech has it, and within
+RANGE_DB of the recording's loud frames). Where the recording's silent stretch at an edge is
+shorter than EDGE_LEVEL, the template's edge pause is cut so that its own silent stretch there
+(the pause plus any quiet part of the phone beside it) is as long as the recording's; where the
+recording starts with sound it has none at all, and its first phone starts at 0; before a stop
+(STOPS) all of it goes. Nothing is padded or made up: the output still covers the recording
+from 0 to its end, and no timing comes from a frame it does not have. A longer edge silence is
+left to synth_pauses as before, which fits it (the ordinary cases, 0.19-1 s of lead-in,
+measured the same with this step).
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ EDGE_LEVEL = 0.15
 #: of processing count as sound over it: a lp_diphone case at 100 dB SNR had 0.15 s at -63 dB
 #: after its tail pause and was cut at its last sample by the floor alone (the right text then
 #: refused); its silences lie -50 to -88 dB down, its first and last phones' loudest frames
-#: 0.5 to -24 dB (an initial voiceless stop, its closure silence by nature, -49).
+#: +2.5 to -24 dB (an initial voiceless stop, its closure silence by nature, -49).
 RANGE_DB = 40.0
 
 
