@@ -6,7 +6,9 @@ No acoustic model of Italian is packaged anywhere, but the project's own Festiva
 the text and knows exactly where each of its phones is. So (docs/align.md says why each step):
 
 1. Festival speaks the text (synth_template): the template, with its phones and words.
-2. Both are framed every 5 ms into normalised log-mel spectra with deltas (synth_features).
+2. The recording's clicks (spikes of a few ms louder than the vowels) are brought down to the
+   level around them (clicks); both are framed every 5 ms into normalised log-mel spectra
+   with deltas (synth_features).
 3. Where the recording has little or no silence at an edge (audio trimmed to its speech), the
    template's edge pause is cut to match, by the two recordings' levels (synth_edges).
    A coarse path (synth_path, 20 ms, unconstrained) says where the recording's speech and pauses
@@ -86,7 +88,8 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
     try:
         from animatronic.align import synth_features as F
         from animatronic.align import synth_path as P
-        from animatronic.align import synth_edges, synth_pauses, synth_refine
+        from animatronic.align import clicks, synth_edges, synth_pauses, synth_refine
+        samples = clicks.declick(samples, rate)
         target_hop = F.effective_hop(F.HOP, rate)
         target_power = F.mel_power(samples, rate, min(rate, TEMPLATE_RATE) / 2)
     except BaseException:
