@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from animatronic.errors import ConfigError
+from animatronic.head.aligner import WORKER_KINDS, Aligner
 from animatronic.languages import DEFAULT_LANGUAGE
 
 if TYPE_CHECKING:
@@ -41,6 +42,7 @@ class Prepared:
     steps_s: dict[str, float] = field(default_factory=dict)   # "tts", "plan": seconds each
     tmpdir: str | None = None             # removed by `discard`
     player: "AudioPlayer | None" = None   # opened ahead, so the sound device is ready in time
+    resolved_in: int | None = None        # the pid of the process that read (aligned) the input
 
     def open_player(self, enabled: bool) -> None:
         """Start the audio player now (aplay opens the device while the previous one speaks)."""
@@ -80,10 +82,15 @@ class Planner:
         self._by_lang = {key: (params, Calibration(robot, channels=params.channels))}
         self._festival = None     # a FestivalSession, started by the first Festival request
         self._closed = False
+        # Recordings are aligned in a child process, started by the first (head/aligner.py: the
+        # alignment holds the GIL, which the streaming thread needs every frame).
+        self.aligner = Aligner()
 
     def close(self) -> None:
-        """End the Festival process, if one was started (a request it is running fails)."""
+        """End the alignment worker and the Festival process, if started (a request either is
+        running fails: "the head is closed")."""
         self._closed = True
+        self.aligner.close()
         festival, self._festival = self._festival, None
         if festival is not None:
             festival.close()
@@ -211,8 +218,9 @@ class Planner:
              fmt: str = "auto", text: str | None = None, no_check: bool = False) -> Prepared:
         """Speech made elsewhere: a timing file (any format `plan` reads, or a word timing file:
         ElevenLabs, Whisper, CSV words) and its audio; or the audio alone with its `text`, aligned
-        (animatronic.align). Audio that is not a WAV the player plays is decoded into one."""
-        from animatronic.resolver import resolve
+        (animatronic.align) in the head's alignment worker, a child process (head/aligner.py).
+        Audio that is not a WAV the player plays is decoded into one."""
+        from animatronic.resolver import Resolved, check_request, detect, resolve
         if timings is None and wav is None:
             raise ConfigError("play: give timings, or wav (with its text)")
         if timings is not None and text is not None:
@@ -225,11 +233,20 @@ class Planner:
             request = self.request(timings, ("words", "timings"), lang, format=fmt, wav=wav, no_check=no_check)
         tmp = tempfile.mkdtemp(prefix="animatronic-head-")
         try:
-            got = resolve(request, params=params, note=lambda message: None,
-                          audio_path=os.path.join(tmp, "play.wav"))
+            audio_path = os.path.join(tmp, "play.wav")
+            request = check_request(request)      # options refused here, before the worker starts
+            if detect(request).name in WORKER_KINDS:
+                aligned = self.aligner.resolve(request, audio_path)
+                got = Resolved(aligned.kind, aligned.source, aligned.title, aligned.segments,
+                               params=params, audio=aligned.audio, fallback=request.fallback)
+                pid = aligned.pid
+            else:
+                got = resolve(request, params=params, note=lambda message: None, audio_path=audio_path)
+                pid = os.getpid()
             t1 = time.monotonic()
             goals = self.plan(got, lang)
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
             raise
-        return Prepared(goals, got.audio, {"read_s": t1 - t0, "plan_s": time.monotonic() - t1}, tmpdir=tmp)
+        return Prepared(goals, got.audio, {"read_s": t1 - t0, "plan_s": time.monotonic() - t1},
+                        tmpdir=tmp, resolved_in=pid)
