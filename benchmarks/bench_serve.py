@@ -2,6 +2,7 @@
 
     python benchmarks/bench_serve.py [--repeat 5] [--requests 1000] [--plot OUT.png]
     python benchmarks/bench_serve.py --long [--repeat 10]   # a 400-word reply against one sentence
+    python benchmarks/bench_serve.py --align [--repeat 3]   # a recording aligned while one speaks
 
 1. `say` latency: with the head open (`animatronic.Head`, in-process simulator, no audio), the time
    from `say()` to the first frame sent, split into synthesis (`tts_s`), plan + shaping (`plan_s`)
@@ -17,6 +18,12 @@
    (so the simulator's in-memory record is not counted), `--requests` one-syllable `play`s over
    stdin, four outstanding at a time: every request answered, every goal the simulator received
    within the limits and the speed limit, and the server's RSS from the 100th answer to the last.
+
+6. `--align`: a short recording speaks while a ~20 s one, queued behind it, is aligned: the speaking
+   one's frames skipped and late, and the longest stall of a 10 ms ticker thread in the head's
+   process, with the alignment in the head's worker process (head/aligner.py) and, the baseline
+   beside it, in the head's own process (what the head did before); the short one alone too.
+   Then the first play's cost of the worker: a fresh head's first recording against its second.
 
 Prints `uptime` first: the machine's load changes every number here.
 """
@@ -214,6 +221,99 @@ def bench_joins(head, text: str) -> None:
           f"{min(p.count for p in reply.parts) / rate:.1f} s or more)")
     print(f"  each part's stretch of the one-piece plan shaped alone: max {np.abs(alone - whole).max():.0f} "
           f"units from the one-piece shaping, {np.abs(alone - goals).max():.0f} from the joined goals")
+
+
+ALIGN_SHORT = "Hello there, my friend."
+ALIGN_LONG = ("The quick brown fox jumps over the lazy dog. Peter Piper picked a peck of pickled "
+              "peppers. A big black bug bit a big black bear, and the big black bear bled blood. My "
+              "mother makes marvellous lemon pie every Monday morning. Bobby brought a basket of "
+              "purple plums to the picnic by the pond.")
+
+
+class InProcess:
+    """The baseline: the head's alignments run in the calling thread, as before the worker."""
+
+    def resolve(self, request, audio_path):
+        from animatronic.head.aligner import _resolve
+        return _resolve(request, audio_path)
+
+    def close(self) -> None:
+        pass
+
+
+class Ticker:
+    """A thread that wakes every 10 ms and keeps the longest time between two wake-ups: how long
+    the head's process left its other threads without the interpreter."""
+
+    def __init__(self, period: float = 0.01) -> None:
+        import threading
+        self.period, self.longest, self._stop = period, 0.0, threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def _run(self) -> None:
+        last = time.monotonic()
+        while not self._stop.wait(self.period):
+            now = time.monotonic()
+            self.longest = max(self.longest, now - last - self.period)
+            last = now
+
+    def __enter__(self) -> "Ticker":
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._stop.set()
+        self._thread.join()
+
+
+def bench_align_queued(repeat: int) -> None:
+    from animatronic import Head
+    from animatronic.tts.festival import synthesize
+    with tempfile.TemporaryDirectory() as tmp:
+        short, long_ = os.path.join(tmp, "short.wav"), os.path.join(tmp, "long.wav")
+        synthesize(ALIGN_SHORT, lang="en", wav_path=short)
+        synthesize(ALIGN_LONG, lang="en", wav_path=long_)
+        for mode in ("alone", "in-process", "worker"):
+            skipped, late, stalls, frames, align_s = [], [], [], 0, []
+            with Head.open(port="sim", audio=False, lang="en", log=lambda s: None) as head:
+                if mode == "in-process":
+                    head.planner.aligner = InProcess()
+                head.play(wav=short, text=ALIGN_SHORT)          # warm: the worker, the caches
+                for _ in range(repeat):
+                    with Ticker() as ticker:
+                        first = head.play(wav=short, text=ALIGN_SHORT, wait=False)
+                        if mode != "alone":
+                            t0 = time.monotonic()
+                            queued = head.play(wav=long_, text=ALIGN_LONG, wait=False)
+                            align_s.append(time.monotonic() - t0)
+                        r = first.wait(timeout=60)
+                    if mode != "alone":
+                        queued.cancel()
+                        assert first.first_frame_at is not None
+                    head.wait_idle(timeout=60)
+                    assert r.state == "finished", r
+                    skipped.append(r.skipped)
+                    late.append(r.late)
+                    frames = r.frames + r.skipped
+                    stalls.append(ticker.longest)
+            extra = "" if not align_s else f"; the queued one read + aligned in {np.median(align_s):.2f} s (median)"
+            print(f"align while speaking [{mode}] ({repeat} runs): frames skipped of {frames}: "
+                  f"{skipped} ({100 * np.mean(skipped) / max(frames, 1):.0f} %), late {late}; ticker's "
+                  f"longest stall: median {1000 * np.median(stalls):.0f} ms, max {1000 * max(stalls):.0f} ms{extra}")
+        # The worker's first-play cost: a fresh head's first recording (the worker starts, imports)
+        # against its next ones; the in-process baseline beside it (imports paid in the head).
+        for mode in ("in-process", "worker"):
+            reads = []
+            with Head.open(port="sim", audio=False, lang="en", log=lambda s: None) as head:
+                if mode == "in-process":
+                    head.planner.aligner = InProcess()
+                for _ in range(3):
+                    u = head.play(wav=short, text=ALIGN_SHORT, wait=False, no_audio=True)
+                    reads.append(u.prepared.steps_s["read_s"])
+                    u.wait(timeout=60)
+            print(f"first play of a recording [{mode}]: read + align {1000 * reads[0]:.0f} ms, "
+                  f"then {1000 * np.median(reads[1:]):.0f} ms: the first costs "
+                  f"{1000 * (reads[0] - np.median(reads[1:])):+.0f} ms")
 
 
 def rss_kib(pid: int) -> int:
@@ -456,10 +556,15 @@ def main() -> None:
                     help="only: the first reply after ready, on RUNS fresh servers")
     ap.add_argument("--long", action="store_true",
                     help="only: a 400-word reply's latency against one sentence's, and its joins")
+    ap.add_argument("--align", action="store_true",
+                    help="only: a recording aligned while another speaks, worker vs in-process")
     ap.add_argument("--soak-tls", type=int, default=0, metavar="N",
                     help="only: N requests from 4 TLS clients with a token, every tenth a stop")
     args = ap.parse_args()
     print("load:", subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip())
+    if args.align:
+        bench_align_queued(args.repeat)
+        return
     if args.first or args.soak_tls:
         with tempfile.TemporaryDirectory() as tmp:
             syllable = os.path.join(tmp, "pa.csv")

@@ -12,6 +12,7 @@ Design (docs/head.md):
   reused, so Python's imports (numpy, scipy, pocketsphinx, dtw) are paid once per head, not per
   play. One worker, because alignments are CPU-bound and the machine's other core belongs to the
   streaming thread and the engine; two plays arriving together are aligned one after the other.
+  It runs at a lower priority (`NICENESS`): on a loaded machine the streaming thread wins the core.
 - The 'spawn' start method: a fresh interpreter. Forking a process that runs threads (the head's
   two, serve's event loop) copies locks some other thread held at that instant, and the child may
   hang on them. (A script that opens a Head must therefore keep its top level under
@@ -58,6 +59,9 @@ if TYPE_CHECKING:
 WORKER_KINDS = ("audio", "words")
 #: How often the worker looks whether its parent is still there (s).
 PARENT_POLL_S = 0.25
+#: How much nicer than the head the worker runs (os.nice): on a busy machine the core goes to the
+#: streaming thread first; the alignment is work ahead of time and may take a little longer.
+NICENESS = 10
 #: How long `close` waits for a killed worker to be gone before SIGKILL (s).
 KILL_WAIT_S = 2.0
 
@@ -77,9 +81,10 @@ class Aligned:
 # ---- in the worker ------------------------------------------------------------------------
 def _init_worker(parent: int) -> None:
     """The worker's start: the stop signals left to the parent, its parent watched, and what
-    every alignment needs imported now (while the head is idle, not in the first play's time)."""
+    every alignment needs imported now; a lower priority than the head's."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGHUP, signal.SIG_IGN)
+    os.nice(NICENESS)
     threading.Thread(target=_watch_parent, args=(parent,), name="watch-parent", daemon=True).start()
     import animatronic.align.core  # noqa: F401 - imported for its side effect: loaded modules
     import animatronic.resolver  # noqa: F401
