@@ -2,7 +2,7 @@
 
     python benchmarks/bench_serve.py [--repeat 5] [--requests 1000] [--plot OUT.png]
     python benchmarks/bench_serve.py --long [--repeat 10]   # a 400-word reply against one sentence
-    python benchmarks/bench_serve.py --align [--repeat 3]   # a recording aligned while one speaks
+    python benchmarks/bench_serve.py --align [--repeat 3] [--lang it]   # aligned while one speaks
 
 1. `say` latency: with the head open (`animatronic.Head`, in-process simulator, no audio), the time
    from `say()` to the first frame sent, split into synthesis (`tts_s`), plan + shaping (`plan_s`)
@@ -23,7 +23,8 @@
    one's frames skipped and late, and the longest stall of a 10 ms ticker thread in the head's
    process, with the alignment in the head's worker process (head/aligner.py) and, the baseline
    beside it, in the head's own process (what the head did before); the short one alone too.
-   Then the first play's cost of the worker: a fresh head's first recording against its second.
+   Then the first play's cost of the worker: a fresh head's first recording against its next
+   ones, in a fresh process each, worker and in-process.
 
 Prints `uptime` first: the machine's load changes every number here.
 """
@@ -223,11 +224,19 @@ def bench_joins(head, text: str) -> None:
           f"units from the one-piece shaping, {np.abs(alone - goals).max():.0f} from the joined goals")
 
 
-ALIGN_SHORT = "Hello there, my friend."
-ALIGN_LONG = ("The quick brown fox jumps over the lazy dog. Peter Piper picked a peck of pickled "
-              "peppers. A big black bug bit a big black bear, and the big black bear bled blood. My "
-              "mother makes marvellous lemon pie every Monday morning. Bobby brought a basket of "
-              "purple plums to the picnic by the pond.")
+#: Per language: a short recording's text (~2 s) and a long one's (~20 s), spoken by Festival.
+ALIGN_TEXTS = {
+    "en": ("Hello there, my friend.",
+           "The quick brown fox jumps over the lazy dog. Peter Piper picked a peck of pickled "
+           "peppers. A big black bug bit a big black bear, and the big black bear bled blood. My "
+           "mother makes marvellous lemon pie every Monday morning. Bobby brought a basket of "
+           "purple plums to the picnic by the pond."),
+    "it": ("Il papà mangia una mela.",
+           "Il papà mangia una mela buona, e la mamma mangia una pera matura. Oggi il mare è calmo "
+           "e la barca parte presto. Bruno porta il pane e il burro alla nonna, che abita in "
+           "montagna. Mi piace molto la musica, soprattutto quando piove. Domani andiamo al mercato "
+           "a comprare le patate, i pomodori e le mele."),
+}
 
 
 class InProcess:
@@ -266,25 +275,26 @@ class Ticker:
         self._thread.join()
 
 
-def bench_align_queued(repeat: int) -> None:
+def bench_align_queued(repeat: int, lang: str) -> None:
     from animatronic import Head
     from animatronic.tts.festival import synthesize
     with tempfile.TemporaryDirectory() as tmp:
         short, long_ = os.path.join(tmp, "short.wav"), os.path.join(tmp, "long.wav")
-        synthesize(ALIGN_SHORT, lang="en", wav_path=short)
-        synthesize(ALIGN_LONG, lang="en", wav_path=long_)
+        short_text, long_text = ALIGN_TEXTS[lang]
+        synthesize(short_text, lang=lang, wav_path=short)
+        synthesize(long_text, lang=lang, wav_path=long_)
         for mode in ("alone", "in-process", "worker"):
             skipped, late, stalls, frames, align_s = [], [], [], 0, []
-            with Head.open(port="sim", audio=False, lang="en", log=lambda s: None) as head:
+            with Head.open(port="sim", audio=False, lang=lang, log=lambda s: None) as head:
                 if mode == "in-process":
                     head.planner.aligner = InProcess()
-                head.play(wav=short, text=ALIGN_SHORT)          # warm: the worker, the caches
+                head.play(wav=short, text=short_text)          # warm: the worker, the caches
                 for _ in range(repeat):
                     with Ticker() as ticker:
-                        first = head.play(wav=short, text=ALIGN_SHORT, wait=False)
+                        first = head.play(wav=short, text=short_text, wait=False)
                         if mode != "alone":
                             t0 = time.monotonic()
-                            queued = head.play(wav=long_, text=ALIGN_LONG, wait=False)
+                            queued = head.play(wav=long_, text=long_text, wait=False)
                             align_s.append(time.monotonic() - t0)
                         r = first.wait(timeout=60)
                     if mode != "alone":
@@ -297,23 +307,35 @@ def bench_align_queued(repeat: int) -> None:
                     frames = r.frames + r.skipped
                     stalls.append(ticker.longest)
             extra = "" if not align_s else f"; the queued one read + aligned in {np.median(align_s):.2f} s (median)"
-            print(f"align while speaking [{mode}] ({repeat} runs): frames skipped of {frames}: "
+            print(f"align while speaking [{lang}, {mode}] ({repeat} runs): frames skipped of {frames}: "
                   f"{skipped} ({100 * np.mean(skipped) / max(frames, 1):.0f} %), late {late}; ticker's "
                   f"longest stall: median {1000 * np.median(stalls):.0f} ms, max {1000 * max(stalls):.0f} ms{extra}")
-        # The worker's first-play cost: a fresh head's first recording (the worker starts, imports)
-        # against its next ones; the in-process baseline beside it (imports paid in the head).
+        # The worker's first-play cost: a fresh head's first recording against its next ones, in a
+        # fresh process each (so the in-process baseline pays its imports as a fresh serve would).
         for mode in ("in-process", "worker"):
-            reads = []
-            with Head.open(port="sim", audio=False, lang="en", log=lambda s: None) as head:
-                if mode == "in-process":
-                    head.planner.aligner = InProcess()
-                for _ in range(3):
-                    u = head.play(wav=short, text=ALIGN_SHORT, wait=False, no_audio=True)
-                    reads.append(u.prepared.steps_s["read_s"])
-                    u.wait(timeout=60)
-            print(f"first play of a recording [{mode}]: read + align {1000 * reads[0]:.0f} ms, "
-                  f"then {1000 * np.median(reads[1:]):.0f} ms: the first costs "
-                  f"{1000 * (reads[0] - np.median(reads[1:])):+.0f} ms")
+            firsts, laters = [], []
+            for _ in range(repeat):
+                out = subprocess.run([sys.executable, __file__, "--first-play", mode, short, lang],
+                                     capture_output=True, text=True, check=True).stdout
+                reads = json.loads(out.strip().splitlines()[-1])
+                firsts.append(reads[0])
+                laters.extend(reads[1:])
+            print(f"first play of a recording [{lang}, {mode}] ({repeat} fresh processes): read + align "
+                  f"{1000 * np.median(firsts):.0f} ms (median), then {1000 * np.median(laters):.0f} ms")
+
+
+def first_play(mode: str, short: str, lang: str) -> None:
+    """One fresh head: the read + align time of its first three plays of `short`, as JSON."""
+    from animatronic import Head
+    reads = []
+    with Head.open(port="sim", audio=False, lang=lang, log=lambda s: None) as head:
+        if mode == "in-process":
+            head.planner.aligner = InProcess()
+        for _ in range(3):
+            u = head.play(wav=short, text=ALIGN_TEXTS[lang][0], wait=False, no_audio=True)
+            reads.append(u.prepared.steps_s["read_s"])
+            u.wait(timeout=60)
+    print(json.dumps(reads))
 
 
 def rss_kib(pid: int) -> int:
@@ -558,12 +580,17 @@ def main() -> None:
                     help="only: a 400-word reply's latency against one sentence's, and its joins")
     ap.add_argument("--align", action="store_true",
                     help="only: a recording aligned while another speaks, worker vs in-process")
+    ap.add_argument("--first-play", nargs=3, metavar=("MODE", "REC", "LANG"), help=argparse.SUPPRESS)
+    ap.add_argument("--lang", default="en", choices=sorted(ALIGN_TEXTS), help="--align's language")
     ap.add_argument("--soak-tls", type=int, default=0, metavar="N",
                     help="only: N requests from 4 TLS clients with a token, every tenth a stop")
     args = ap.parse_args()
+    if args.first_play:
+        first_play(*args.first_play)
+        return
     print("load:", subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip())
     if args.align:
-        bench_align_queued(args.repeat)
+        bench_align_queued(args.repeat, args.lang)
         return
     if args.first or args.soak_tls:
         with tempfile.TemporaryDirectory() as tmp:

@@ -80,14 +80,12 @@ class Aligned:
 
 # ---- in the worker ------------------------------------------------------------------------
 def _init_worker(parent: int) -> None:
-    """The worker's start: the stop signals left to the parent, its parent watched, and what
-    every alignment needs imported now; a lower priority than the head's."""
+    """The worker's start: the stop signals left to the parent, its parent watched, a lower
+    priority than the head's. (Its imports are the first alignment's: the worker starts with it.)"""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGHUP, signal.SIG_IGN)
     os.nice(NICENESS)
     threading.Thread(target=_watch_parent, args=(parent,), name="watch-parent", daemon=True).start()
-    import animatronic.align.core  # noqa: F401 - imported for its side effect: loaded modules
-    import animatronic.resolver  # noqa: F401
 
 
 def _watch_parent(parent: int) -> None:
