@@ -22,7 +22,8 @@
 6. `--align`: a short recording speaks while a ~20 s one, queued behind it, is aligned: the speaking
    one's frames skipped and late, and the longest stall of a 10 ms ticker thread in the head's
    process, with the alignment in the head's worker process (head/aligner.py) and, the baseline
-   beside it, in the head's own process (what the head did before); the short one alone too.
+   beside it, in the head's own process (what the head did before); the short one alone too; and
+   the worker at the head's own priority (its `NICENESS` 0).
    Then the first play's cost of the worker: a fresh head's first recording against its next
    ones, in a fresh process each, worker and in-process.
 
@@ -277,39 +278,53 @@ class Ticker:
 
 def bench_align_queued(repeat: int, lang: str) -> None:
     from animatronic import Head
+    from animatronic.errors import FaultError
+    from animatronic.head.aligner import Aligner
     from animatronic.tts.festival import synthesize
     with tempfile.TemporaryDirectory() as tmp:
         short, long_ = os.path.join(tmp, "short.wav"), os.path.join(tmp, "long.wav")
         short_text, long_text = ALIGN_TEXTS[lang]
         synthesize(short_text, lang=lang, wav_path=short)
         synthesize(long_text, lang=lang, wav_path=long_)
-        for mode in ("alone", "in-process", "worker"):
-            skipped, late, stalls, frames, align_s = [], [], [], 0, []
+        for mode in ("alone", "in-process", "worker", "worker, not niced"):
+            skipped, late, stalls, frames, align_s, faults = [], [], [], 0, [], 0
             with Head.open(port="sim", audio=False, lang=lang, log=lambda s: None) as head:
                 if mode == "in-process":
                     head.planner.aligner = InProcess()
+                elif mode == "worker, not niced":
+                    head.planner.aligner = Aligner(niceness=0)
                 head.play(wav=short, text=short_text)          # warm: the worker, the caches
                 for _ in range(repeat):
-                    with Ticker() as ticker:
-                        first = head.play(wav=short, text=short_text, wait=False)
+                    try:
+                        with Ticker() as ticker:
+                            first = head.play(wav=short, text=short_text, wait=False)
+                            if mode != "alone":
+                                t0 = time.monotonic()
+                                queued = head.play(wav=long_, text=long_text, wait=False)
+                                align_s.append(time.monotonic() - t0)
+                            r = first.wait(timeout=60)
                         if mode != "alone":
-                            t0 = time.monotonic()
-                            queued = head.play(wav=long_, text=long_text, wait=False)
-                            align_s.append(time.monotonic() - t0)
-                        r = first.wait(timeout=60)
-                    if mode != "alone":
-                        queued.cancel()
-                        assert first.first_frame_at is not None
-                    head.wait_idle(timeout=60)
+                            queued.cancel()
+                        head.wait_idle(timeout=60)
+                    except FaultError:
+                        r = first.result
+                    stalls.append(ticker.longest)
+                    if r.state == "fault" or head.faulted:
+                        # The stall starved the in-process simulator too: a servo missed its
+                        # replies (the bus watchdog), the head went to rest and faulted.
+                        faults += 1
+                        head.reset()
+                        continue
                     assert r.state == "finished", r
                     skipped.append(r.skipped)
                     late.append(r.late)
                     frames = r.frames + r.skipped
-                    stalls.append(ticker.longest)
+                workers = head.planner.aligner.pids() if mode.startswith("worker") else []
+                memory = f"; the worker's RSS {rss_kib(workers[0]) / 1024:.0f} MiB" if workers else ""
             extra = "" if not align_s else f"; the queued one read + aligned in {np.median(align_s):.2f} s (median)"
-            print(f"align while speaking [{lang}, {mode}] ({repeat} runs): frames skipped of {frames}: "
-                  f"{skipped} ({100 * np.mean(skipped) / max(frames, 1):.0f} %), late {late}; ticker's "
-                  f"longest stall: median {1000 * np.median(stalls):.0f} ms, max {1000 * max(stalls):.0f} ms{extra}")
+            print(f"align while speaking [{lang}, {mode}] ({repeat} runs): {faults} faulted; frames skipped "
+                  f"of {frames}: {skipped} ({100 * np.mean(skipped or [0]) / max(frames, 1):.0f} %), late {late}; ticker's "
+                  f"longest stall: median {1000 * np.median(stalls):.0f} ms, max {1000 * max(stalls):.0f} ms{extra}{memory}")
         # The worker's first-play cost: a fresh head's first recording against its next ones, in a
         # fresh process each (so the in-process baseline pays its imports as a fresh serve would).
         for mode in ("in-process", "worker"):

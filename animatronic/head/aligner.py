@@ -79,12 +79,13 @@ class Aligned:
 
 
 # ---- in the worker ------------------------------------------------------------------------
-def _init_worker(parent: int) -> None:
+def _init_worker(parent: int, niceness: int) -> None:
     """The worker's start: the stop signals left to the parent, its parent watched, a lower
     priority than the head's. (Its imports are the first alignment's: the worker starts with it.)"""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGHUP, signal.SIG_IGN)
-    os.nice(NICENESS)
+    if niceness:
+        os.nice(niceness)
     threading.Thread(target=_watch_parent, args=(parent,), name="watch-parent", daemon=True).start()
 
 
@@ -128,7 +129,8 @@ def _portable(error: BaseException) -> BaseException:
 class Aligner:
     """The head's worker process, started by the first `resolve` and kept until `close`."""
 
-    def __init__(self) -> None:
+    def __init__(self, niceness: int = NICENESS) -> None:
+        self.niceness = niceness
         self._lock = threading.Lock()
         self._pool: concurrent.futures.ProcessPoolExecutor | None = None
         self._closed = False
@@ -151,7 +153,7 @@ class Aligner:
                 # 'spawn': never fork a threaded process (see the module docstring).
                 self._pool = concurrent.futures.ProcessPoolExecutor(
                     max_workers=1, mp_context=multiprocessing.get_context("spawn"),
-                    initializer=_init_worker, initargs=(os.getpid(),))
+                    initializer=_init_worker, initargs=(os.getpid(), self.niceness))
             pool = self._pool
             future = pool.submit(_resolve, request, audio_path)
         try:
