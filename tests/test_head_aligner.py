@@ -223,11 +223,11 @@ def serve_until(proc, holder, rid, name) -> None:
 
 
 def spawned(pid: int) -> list[int]:
-    """The children of `pid` that multiprocessing started (the worker, its resource tracker)."""
+    """The children of `pid` that are alignment workers."""
     found = []
     for child in children(pid):
         with open(f"/proc/{child}/cmdline", "rb") as f:
-            if b"multiprocessing" in f.read():
+            if b"animatronic.head.alignchild" in f.read():
                 found.append(child)
     return found
 

@@ -1,52 +1,58 @@
 """The head's alignment worker: recordings and word timing files resolved in a child process.
 
 Why a process, not a thread: aligning a recording holds the GIL for long stretches (pocketsphinx's
-`process_raw` does not release it: 0.4-0.7 s at a time on a 20 s recording; the Italian path's
+`process_raw` does not release it: 0.4-0.8 s at a time on a 20 s recording; the Italian path's
 numpy/scipy and DTW steps hold it in shorter runs). In the head's own process that starved the
 streaming thread, which must send a frame every 1/rate s: an utterance speaking while a queued
 recording was aligned skipped most of its frames (docs/performance.md). In a child process the
 alignment shares the cores, never the interpreter, so the streaming thread keeps its clock.
 
 Design (docs/head.md):
-- One persistent worker (`ProcessPoolExecutor(max_workers=1)`), started by the first recording and
-  reused, so Python's imports (numpy, scipy, pocketsphinx, dtw) are paid once per head, not per
-  play. One worker, because alignments are CPU-bound and the machine's other core belongs to the
-  streaming thread and the engine; two plays arriving together are aligned one after the other.
-  It runs at a lower priority (`NICENESS`): on a loaded machine the streaming thread wins the core.
-- The 'spawn' start method: a fresh interpreter. Forking a process that runs threads (the head's
-  two, serve's event loop) copies locks some other thread held at that instant, and the child may
-  hang on them. (A script that opens a Head must therefore keep its top level under
-  `if __name__ == "__main__":`, as any program whose library uses spawn must: `Head.open` refuses
-  to run while a spawned child re-imports it.)
+- One persistent worker, started by the first recording and reused, so Python's imports (numpy,
+  scipy, pocketsphinx, dtw) are paid once per head, not per play. One, because alignments are
+  CPU-bound and the machine's other core belongs to the streaming thread and the engine; two plays
+  arriving together are aligned one after the other. It runs at a lower priority (`NICENESS`): on
+  a loaded machine the streaming thread wins a contended core.
+- A fresh interpreter (`python -m animatronic.head.alignchild`), never a fork: forking a process
+  that runs threads (the head's two, serve's event loop) copies locks another thread held at that
+  instant, and the child may hang on them. Not multiprocessing's 'spawn' or 'forkserver' either
+  (ProcessPoolExecutor): both re-run the parent's main script in the child, and a user's script
+  whose top level opens a Head (docs/head.md's example does) would open the robot's bus a second
+  time there. The channel is the child's stdin and stdout, one pickle each way per request
+  (pickle frames delimit themselves); the child's own prints go to stderr.
 - What crosses the boundary is plain data: the checked `Request` (a frozen dataclass of strings,
-  numbers and flags) and the folder's wav path in; out, `Aligned` (the kind, the phone `Segment`s,
-  the wav to play, the worker's pid). The parameter set is loaded in the worker from the same
-  request (the file or the shipped set the head loaded) and kept there; the parent attaches its own.
+  numbers and flags) and the wav path in; out, `Aligned` (the kind, the phone `Segment`s, the wav
+  to play, the worker's pid). The parameter set is loaded in the worker from the same request (the
+  file or the shipped set the head loaded) and kept there; the parent plans with its own.
 - Errors: an exception raised in the worker (the project's family, animatronic/errors.py, or an
   OSError) is pickled back and raised in the parent as the same type with the same message, so
-  Head and serve report it exactly as when it ran in-process. One that does not pickle comes back
-  as a RuntimeError naming it (serve's "internal error: ...").
+  Head and serve report it exactly as when it ran in-process (anything else keeps the worker's
+  traceback as its cause). One that does not pickle comes back as a RuntimeError naming it
+  (serve's "internal error: ...").
 - Ends: `close()` (Head.close, so every way the head ends: done, fault, Ctrl-C, SIGTERM) kills the
-  worker, mid-alignment or idle; a play waiting for it raises "the head is closed" and its result is
-  dropped. The worker ignores SIGINT and SIGHUP (Ctrl-C and a closed terminal reach the whole
-  process group: the parent alone decides, and closing the head ends the worker) and watches its
-  parent: a parent killed outright (SIGKILL, a crash) leaves no worker behind (`_watch_parent`).
+  worker, mid-alignment or idle, and waits until it is gone; a play waiting for it raises "the
+  head is closed" and its result is dropped. A request interrupted in the parent (Ctrl-C in the
+  thread that waits) kills the worker too: the channel is mid-message, the next play starts a new
+  one. The worker ignores SIGINT and SIGHUP (Ctrl-C and a closed terminal reach the whole process
+  group: the parent alone decides, and closing the head ends the worker), ends when its stdin
+  closes, and watches its parent: a parent killed outright (SIGKILL, a crash) leaves no worker
+  aligning on (`_watch_parent`).
 """
 
 from __future__ import annotations
 
-import concurrent.futures
-import multiprocessing
 import os
 import pickle
 import signal
+import subprocess
+import sys
 import threading
 import time
-from concurrent.futures.process import BrokenProcessPool
+import traceback
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from animatronic.errors import ConfigError, TimingError
+from animatronic.errors import AnimatronicError, ConfigError, TimingError
 
 if TYPE_CHECKING:
     from animatronic.engine.params import ParamSet
@@ -79,14 +85,28 @@ class Aligned:
 
 
 # ---- in the worker ------------------------------------------------------------------------
-def _init_worker(parent: int, niceness: int) -> None:
-    """The worker's start: the stop signals left to the parent, its parent watched, a lower
-    priority than the head's. (Its imports are the first alignment's: the worker starts with it.)"""
+def serve_requests(parent: int, niceness: int) -> None:
+    """The worker's loop (animatronic/head/alignchild.py): a (Request, wav path) pickle in on
+    stdin, ("ok", Aligned, None) or ("error", exception, traceback text) out on stdout."""
+    requests = sys.stdin.buffer
+    replies = os.fdopen(os.dup(sys.stdout.fileno()), "wb")
+    os.dup2(sys.stderr.fileno(), sys.stdout.fileno())   # a library's print cannot corrupt a reply
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGHUP, signal.SIG_IGN)
     if niceness:
         os.nice(niceness)
     threading.Thread(target=_watch_parent, args=(parent,), name="watch-parent", daemon=True).start()
+    while True:
+        try:
+            request, audio_path = pickle.load(requests)
+        except EOFError:
+            return                       # the head closed the channel (or is gone)
+        try:
+            reply = ("ok", _resolve(request, audio_path), None)
+        except BaseException as e:  # noqa: BLE001 - sent back to the parent, which raises it
+            reply = ("error", _portable(e), traceback.format_exc())
+        pickle.dump(reply, replies, protocol=pickle.HIGHEST_PROTOCOL)
+        replies.flush()
 
 
 def _watch_parent(parent: int) -> None:
@@ -104,14 +124,11 @@ _params: dict[tuple, "ParamSet"] = {}
 def _resolve(request: "Request", audio_path: str) -> Aligned:
     """Resolve `request` here (in the worker): the parameter set loaded once per file/language."""
     from animatronic.resolver import load_params, resolve
-    try:
-        key = (request.params, request.lang, request.model)
-        if key not in _params:
-            _params[key] = load_params(request)
-        got = resolve(request, params=_params[key], note=lambda line: None, audio_path=audio_path)
-        return Aligned(got.kind, got.source, got.title, list(got.segments), got.audio, os.getpid())
-    except BaseException as e:  # noqa: BLE001 - sent back to the parent, which raises it
-        raise _portable(e) from None
+    key = (request.params, request.lang, request.model)
+    if key not in _params:
+        _params[key] = load_params(request)
+    got = resolve(request, params=_params[key], note=lambda line: None, audio_path=audio_path)
+    return Aligned(got.kind, got.source, got.title, list(got.segments), got.audio, os.getpid())
 
 
 def _portable(error: BaseException) -> BaseException:
@@ -125,76 +142,107 @@ def _portable(error: BaseException) -> BaseException:
     return RuntimeError(f"{type(error).__name__}: {error}")
 
 
+class RemoteTraceback(Exception):
+    """The worker's traceback, as the cause of an unexpected error it sent back."""
+
+    def __str__(self) -> str:
+        return "\n" + str(self.args[0])
+
+
 # ---- in the head --------------------------------------------------------------------------
 class Aligner:
     """The head's worker process, started by the first `resolve` and kept until `close`."""
 
     def __init__(self, niceness: int = NICENESS) -> None:
         self.niceness = niceness
-        self._lock = threading.Lock()
-        self._pool: concurrent.futures.ProcessPoolExecutor | None = None
+        self._lock = threading.Lock()     # guards _proc and _closed (never held while waiting)
+        self._busy = threading.Lock()     # one request on the channel at a time
+        self._proc: subprocess.Popen | None = None
         self._closed = False
-
-    @property
-    def running(self) -> bool:
-        return self._pool is not None
 
     def pids(self) -> list[int]:
         """The worker's process id (none before the first recording or after `close`)."""
         with self._lock:
-            return [p.pid for p in self._processes(self._pool) if p.pid is not None]
+            proc = self._proc
+        return [proc.pid] if proc is not None and proc.poll() is None else []
 
     def resolve(self, request: "Request", audio_path: str) -> Aligned:
         """`resolver.resolve(request)` in the worker; raises what it raised there."""
-        with self._lock:
-            if self._closed:
-                raise ConfigError("the head is closed")
-            if self._pool is None:
-                # 'spawn': never fork a threaded process (see the module docstring).
-                self._pool = concurrent.futures.ProcessPoolExecutor(
-                    max_workers=1, mp_context=multiprocessing.get_context("spawn"),
-                    initializer=_init_worker, initargs=(os.getpid(), self.niceness))
-            pool = self._pool
-            future = pool.submit(_resolve, request, audio_path)
-        try:
-            return future.result()
-        except (BrokenProcessPool, concurrent.futures.CancelledError):
+        with self._busy:
             with self._lock:
-                if self._pool is pool:
-                    self._pool = None        # a worker that died: the next recording starts one
-                closed = self._closed
-            if closed:
-                raise ConfigError("the head is closed") from None
-            raise TimingError(f"{request.source}: the alignment process ended before it was "
-                              "aligned") from None
+                if self._closed:
+                    raise ConfigError("the head is closed")
+                if self._proc is None or self._proc.poll() is not None:
+                    self._proc = self._start()
+                proc = self._proc
+            try:
+                assert proc.stdin is not None and proc.stdout is not None
+                pickle.dump((request, audio_path), proc.stdin, protocol=pickle.HIGHEST_PROTOCOL)
+                proc.stdin.flush()
+                status, value, remote = pickle.load(proc.stdout)
+            except (OSError, EOFError, ValueError, pickle.UnpicklingError):
+                self._drop(proc)
+                if self._closed:
+                    raise ConfigError("the head is closed") from None
+                raise TimingError(f"{request.source}: the alignment process ended before it was "
+                                  "aligned") from None
+            except BaseException:
+                self._drop(proc)             # interrupted mid-message: the channel is unusable
+                raise
+        if status == "ok":
+            return value
+        if not isinstance(value, (AnimatronicError, OSError)):
+            value.__cause__ = RemoteTraceback(remote)
+        raise value
+
+    def _start(self) -> subprocess.Popen:
+        # The same animatronic as the head's, wherever it was imported from (this file is
+        # animatronic/head/aligner.py under that folder).
+        root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+            p for p in (root, os.environ.get("PYTHONPATH")) if p)}
+        return subprocess.Popen(
+            [sys.executable, "-m", "animatronic.head.alignchild", str(os.getpid()), str(self.niceness)],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env)
+
+    def _drop(self, proc: subprocess.Popen) -> None:
+        """The worker of a request that failed on the channel: ended, its pipes closed."""
+        with self._lock:
+            if self._proc is proc:
+                self._proc = None
+        _end(proc, pipes=True)
 
     def close(self) -> None:
         """Kill the worker (idle or aligning) and wait until it is gone. Idempotent."""
         with self._lock:
             self._closed = True
-            pool, self._pool = self._pool, None
-        if pool is None:
+            proc, self._proc = self._proc, None
+        if proc is None:
             return
-        processes = self._processes(pool)
-        for process in processes:
-            process.terminate()          # SIGTERM: the worker keeps its default action, it ends
-        pool.shutdown(wait=True, cancel_futures=True)   # a waiting `resolve` gets BrokenProcessPool
-        for process in processes:
-            process.join(KILL_WAIT_S)
-            if process.is_alive():
-                process.kill()
-                process.join(KILL_WAIT_S)
-
-    @staticmethod
-    def _processes(pool: concurrent.futures.ProcessPoolExecutor | None) -> list:
-        # The executor exposes no list of its workers before Python 3.14 (terminate_workers):
-        # `_processes` is where every version since 3.2 keeps them.
-        if pool is None:
-            return []
-        return list((getattr(pool, "_processes", None) or {}).values())
+        # The pipes are closed by whoever holds the channel: a `resolve` waiting on it reads
+        # end-of-file once the worker is gone, and closes them (closed under it, the read fails
+        # with whatever the buffer's state gives: ValueError, not a clean end-of-file).
+        idle = self._busy.acquire(blocking=False)
+        try:
+            _end(proc, pipes=idle)
+        finally:
+            if idle:
+                self._busy.release()
 
 
-def spawned_child_importing() -> bool:
-    """Whether this process is a multiprocessing child still importing its parent's main module
-    (a script's top level, re-run by 'spawn' when it is not under `if __name__ == "__main__":`)."""
-    return bool(getattr(multiprocessing.current_process(), "_inheriting", False))
+def _end(proc: subprocess.Popen, pipes: bool) -> None:
+    """SIGTERM (the worker keeps its default action: it ends at once), then SIGKILL if it must;
+    with `pipes`, its pipes closed."""
+    if proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(KILL_WAIT_S)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    for pipe in (proc.stdin, proc.stdout) if pipes else ():
+        try:
+            if pipe is not None:
+                pipe.close()
+        except OSError:
+            pass

@@ -87,15 +87,9 @@ class Head:
         """Load the robot file (default: the shipped Dynamixel head), open its bus (`port`, else
         the file's; "sim" starts the simulator), bring every servo gently to neutral. `shaping`
         False streams the calibrated plan unshaped (`--shaping off`)."""
-        from animatronic.head.aligner import spawned_child_importing
         from animatronic.languages import check_language
         from animatronic.resolver import Request, load_params, load_robot
         from animatronic.tts import check_tts
-        if spawned_child_importing():
-            # The alignment worker re-imports the main script ('spawn'); a script whose top level
-            # opens a head would open the robot's bus a second time from there.
-            raise ConfigError("Head.open: called while a child process imports the main script: "
-                              "put the script's code under `if __name__ == \"__main__\":`")
         check_tts(tts, "tts")
         param_set = load_params(Request("", lang=check_language(lang, "lang"), params=params,
                                         named="field"))
