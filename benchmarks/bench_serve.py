@@ -244,7 +244,7 @@ class InProcess:
     """The baseline: the head's alignments run in the calling thread, as before the worker."""
 
     def resolve(self, request, audio_path):
-        from animatronic.head.aligner import _resolve
+        from animatronic.alignworker import _resolve
         return _resolve(request, audio_path)
 
     def close(self) -> None:

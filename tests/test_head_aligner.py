@@ -227,7 +227,7 @@ def spawned(pid: int) -> list[int]:
     found = []
     for child in children(pid):
         with open(f"/proc/{child}/cmdline", "rb") as f:
-            if b"animatronic.head.alignchild" in f.read():
+            if b"animatronic.alignworker" in f.read():
                 found.append(child)
     return found
 

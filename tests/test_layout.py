@@ -51,8 +51,11 @@ ALLOWED = {
     "animatronic.preview": {"animatronic.engine", "animatronic.shaping", "calib", "animatronic.pipeline",
                             "selenium"},
     "animatronic.calibrate": {"calib", "animatronic.bus", "animatronic.simbus", "serial"},
+    # the head's alignment worker (child side): what the head asks the resolver in another process
+    "animatronic.alignworker": {"animatronic.engine", "animatronic.resolver"},
     "animatronic.head": {"animatronic.timings", "animatronic.tts", "animatronic.engine", "animatronic.shaping",
-                         "calib", "animatronic.pipeline", "animatronic.resolver", "animatronic.bus",
+                         "calib", "animatronic.pipeline", "animatronic.resolver", "animatronic.alignworker",
+                         "animatronic.bus",
                          "animatronic.simbus", "animatronic.stream"},
     "animatronic.serve": {"animatronic.head"},
 }

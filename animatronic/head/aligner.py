@@ -13,7 +13,7 @@ Design (docs/head.md):
   CPU-bound and the machine's other core belongs to the streaming thread and the engine; two plays
   arriving together are aligned one after the other. It runs at a lower priority (`NICENESS`): on
   a loaded machine the streaming thread wins a contended core.
-- A fresh interpreter (`python -m animatronic.head.alignchild`), never a fork: forking a process
+- A fresh interpreter (`python -m animatronic.alignworker`, the child side), never a fork: forking a process
   that runs threads (the head's two, serve's event loop) copies locks another thread held at that
   instant, and the child may hang on them. Not multiprocessing's 'spawn' or 'forkserver' either
   (ProcessPoolExecutor): both re-run the parent's main script in the child, and a user's script
@@ -36,110 +36,33 @@ Design (docs/head.md):
   one. The worker ignores SIGINT and SIGHUP (Ctrl-C and a closed terminal reach the whole process
   group: the parent alone decides, and closing the head ends the worker), ends when its stdin
   closes, and watches its parent: a parent killed outright (SIGKILL, a crash) leaves no worker
-  aligning on (`_watch_parent`).
+  aligning on (`alignworker._watch_parent`).
 """
 
 from __future__ import annotations
 
 import os
 import pickle
-import signal
 import subprocess
 import sys
 import threading
-import time
-import traceback
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from animatronic.alignworker import Aligned
 from animatronic.errors import AnimatronicError, ConfigError, TimingError
 
 if TYPE_CHECKING:
-    from animatronic.engine.params import ParamSet
     from animatronic.resolver import Request
-    from animatronic.segments import Segment
 
 #: The input kinds resolved in the worker: those animatronic.align reads (a recording with its
 #: text; a word timing file, with or without its recording). Timing, FAP and trajectory files are
 #: read in a few milliseconds and stay in the head's process.
 WORKER_KINDS = ("audio", "words")
-#: How often the worker looks whether its parent is still there (s).
-PARENT_POLL_S = 0.25
 #: How much nicer than the head the worker runs (os.nice): on a busy machine the core goes to the
 #: streaming thread first; the alignment is work ahead of time and may take a little longer.
 NICENESS = 10
 #: How long `close` waits for a killed worker to be gone before SIGKILL (s).
 KILL_WAIT_S = 2.0
-
-
-@dataclass(frozen=True)
-class Aligned:
-    """What the worker sends back: plain data (every field pickles)."""
-
-    kind: str
-    source: str
-    title: str
-    segments: "list[Segment]"
-    audio: str | None
-    pid: int                  # the process that aligned it
-
-
-# ---- in the worker ------------------------------------------------------------------------
-def serve_requests(parent: int, niceness: int) -> None:
-    """The worker's loop (animatronic/head/alignchild.py): a (Request, wav path) pickle in on
-    stdin, ("ok", Aligned, None) or ("error", exception, traceback text) out on stdout."""
-    requests = sys.stdin.buffer
-    replies = os.fdopen(os.dup(sys.stdout.fileno()), "wb")
-    os.dup2(sys.stderr.fileno(), sys.stdout.fileno())   # a library's print cannot corrupt a reply
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGHUP, signal.SIG_IGN)
-    if niceness:
-        os.nice(niceness)
-    threading.Thread(target=_watch_parent, args=(parent,), name="watch-parent", daemon=True).start()
-    while True:
-        try:
-            request, audio_path = pickle.load(requests)
-        except EOFError:
-            return                       # the head closed the channel (or is gone)
-        try:
-            reply = ("ok", _resolve(request, audio_path), None)
-        except BaseException as e:  # noqa: BLE001 - sent back to the parent, which raises it
-            reply = ("error", _portable(e), traceback.format_exc())
-        pickle.dump(reply, replies, protocol=pickle.HIGHEST_PROTOCOL)
-        replies.flush()
-
-
-def _watch_parent(parent: int) -> None:
-    """End this process when its parent is gone (then getppid() names another process): an
-    alignment must not go on, holding a core, for a head that no longer exists. (Not
-    PR_SET_PDEATHSIG: it fires when the parent's *thread* that started the worker ends.)"""
-    while os.getppid() == parent:
-        time.sleep(PARENT_POLL_S)
-    os._exit(1)
-
-
-_params: dict[tuple, "ParamSet"] = {}
-
-
-def _resolve(request: "Request", audio_path: str) -> Aligned:
-    """Resolve `request` here (in the worker): the parameter set loaded once per file/language."""
-    from animatronic.resolver import load_params, resolve
-    key = (request.params, request.lang, request.model)
-    if key not in _params:
-        _params[key] = load_params(request)
-    got = resolve(request, params=_params[key], note=lambda line: None, audio_path=audio_path)
-    return Aligned(got.kind, got.source, got.title, list(got.segments), got.audio, os.getpid())
-
-
-def _portable(error: BaseException) -> BaseException:
-    """`error` if it survives pickling as the same type and message, else a RuntimeError naming it."""
-    try:
-        back = pickle.loads(pickle.dumps(error))
-        if type(back) is type(error) and str(back) == str(error):
-            return error
-    except Exception:  # noqa: BLE001 - whatever pickling raises, the fallback below
-        pass
-    return RuntimeError(f"{type(error).__name__}: {error}")
 
 
 class RemoteTraceback(Exception):
@@ -202,7 +125,7 @@ class Aligner:
         env = {**os.environ, "PYTHONPATH": os.pathsep.join(
             p for p in (root, os.environ.get("PYTHONPATH")) if p)}
         return subprocess.Popen(
-            [sys.executable, "-m", "animatronic.head.alignchild", str(os.getpid()), str(self.niceness)],
+            [sys.executable, "-m", "animatronic.alignworker", str(os.getpid()), str(self.niceness)],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env)
 
     def _drop(self, proc: subprocess.Popen) -> None:
