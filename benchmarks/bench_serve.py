@@ -23,7 +23,7 @@
    one's frames skipped and late, and the longest stall of a 10 ms ticker thread in the head's
    process, with the alignment in the head's worker process (head/aligner.py) and, the baseline
    beside it, in the head's own process (what the head did before); the short one alone too; and
-   the worker at a lower priority than the head's (niceness 10; the head's default is its own).
+   the worker at the head's own priority (niceness 0; its default is NICENESS, 10).
    Then the first play's cost of the worker: a fresh head's first recording against its next
    ones, in a fresh process each, worker and in-process.
 
@@ -286,13 +286,13 @@ def bench_align_queued(repeat: int, lang: str) -> None:
         short_text, long_text = ALIGN_TEXTS[lang]
         synthesize(short_text, lang=lang, wav_path=short)
         synthesize(long_text, lang=lang, wav_path=long_)
-        for mode in ("alone", "in-process", "worker", "worker, niced 10"):
+        for mode in ("alone", "in-process", "worker", "worker, not niced"):
             skipped, late, stalls, frames, align_s, faults = [], [], [], 0, [], 0
             with Head.open(port="sim", audio=False, lang=lang, log=lambda s: None) as head:
                 if mode == "in-process":
                     head.planner.aligner = InProcess()
-                elif mode == "worker, niced 10":
-                    head.planner.aligner = Aligner(niceness=10)
+                elif mode == "worker, not niced":
+                    head.planner.aligner = Aligner(niceness=0)
                 head.play(wav=short, text=short_text)          # warm: the worker, the caches
                 for _ in range(repeat):
                     try:

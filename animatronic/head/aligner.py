@@ -11,8 +11,8 @@ Design (docs/head.md):
 - One persistent worker, started by the first recording and reused, so Python's imports (numpy,
   scipy, pocketsphinx, dtw) are paid once per head, not per play. One, because alignments are
   CPU-bound and the machine's other core belongs to the streaming thread and the engine; two plays
-  arriving together are aligned one after the other. It runs at the head's priority (`NICENESS`:
-  a lower one was measured and bought nothing).
+  arriving together are aligned one after the other. It runs at a lower priority (`NICENESS`):
+  on a loaded machine the streaming thread and the next `say`'s synthesis win a contended core.
 - A fresh interpreter (`python -m animatronic.alignworker`, the child side), never a fork: forking a process
   that runs threads (the head's two, serve's event loop) copies locks another thread held at that
   instant, and the child may hang on them. Not multiprocessing's 'spawn' or 'forkserver' either
@@ -58,11 +58,12 @@ if TYPE_CHECKING:
 #: text; a word timing file, with or without its recording). Timing, FAP and trajectory files are
 #: read in a few milliseconds and stay in the head's process.
 WORKER_KINDS = ("audio", "words")
-#: How much nicer than the head the worker runs (os.nice). 0: measured on a loaded 2-core machine
-#: (benchmarks/bench_serve.py --align), a worker at 10 kept no more of the speaking utterance's
-#: frames and no shorter stalls than one at 0 (the streaming thread sleeps between frames, and the
-#: scheduler favours a thread waking from sleep), and its alignments took a third longer.
-NICENESS = 0
+#: How much nicer than the head the worker runs (os.nice; Festival, which the Italian path starts,
+#: inherits it). Measured on a loaded 2-core machine (benchmarks/bench_serve.py --align): against a
+#: worker at the head's priority, English frames skipped alike, Italian fewer (12 against 35 over
+#: two runs of three), while each alignment took about a third longer. The frame clock is the
+#: head's invariant; an alignment is work done ahead, so it yields.
+NICENESS = 10
 #: How long `close` waits for a killed worker to be gone before SIGKILL (s).
 KILL_WAIT_S = 2.0
 
