@@ -1,6 +1,6 @@
 """Italian alignment by synthesis, measured on audio with known phone timings it did not make.
 
-    python benchmarks/bench_align_italian.py [--quick] [--cases tune|held-out|all|bilabial|bilabial-2] [--no-baseline] [--snr DB]
+    python benchmarks/bench_align_italian.py [--quick] [--cases tune|held-out|all|bilabial|bilabial-2] [--no-baseline] [--snr DB] [--voice lp|espeak] [--misses]
     python benchmarks/bench_align_italian.py --steps [--cases ...] | --robustness | --mismatch
 
 No labelled Italian recordings are public, so each case is built here: Festival's `lp_diphone`
@@ -11,7 +11,10 @@ recording) speaks a text and says where each phone is; the audio is then
     factor (0.8-1.25), so the rate changes every few phones,
   * and mixed with white noise at 20 dB SNR (speech RMS over the voiced frames),
 and the known phone times are carried through the same resampling and piecewise-linear warps.
-The aligner gets the audio and the text, never the truth.
+The aligner gets the audio and the text, never the truth. `--voice espeak` makes the same cases
+from espeak-ng's Italian instead (same texts, seeds, shifts, warps and noise), a voice unlike both
+Festival voices whose phone times are exact by construction; how its labels are read and paired
+with the aligner's phones: benchmarks/espeak_truth.py.
 
 Printed per case set: phone boundaries within 20 ms of the truth (and 40 ms), the median error,
 bilabials found (the reference /p b m/ midpoint inside a produced /p b m/) with the closest call
@@ -38,6 +41,9 @@ from pathlib import Path
 import numpy as np
 
 from animatronic.segments import Segment
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import espeak_truth  # noqa: E402  (the second test voice, beside this file)
 
 #: The texts the method's choices were measured on.
 TUNE_TEXTS = [
@@ -78,6 +84,9 @@ BILABIAL_TEXTS_2 = [
     "Ogni mattina Paolo porta il cane a spasso lungo il fiume, poi beve un cappuccino.",
 ]
 TEST_VOICE = "lp_diphone"
+#: `--voice espeak`: espeak-ng's Italian as the test voice, its phone times exact by construction
+ESPEAK = "espeak"
+VOICES = {"lp": TEST_VOICE, "espeak": ESPEAK}
 BILABIALS = frozenset({"p", "b", "m"})
 SILENCE = "#"
 
@@ -87,7 +96,8 @@ class Case:
     text: str
     samples: np.ndarray     # float32 mono
     rate: int
-    truth: list[Segment]    # the warped Festival segments
+    truth: list[Segment]    # the warped segments of the test voice
+    scored: list[bool] | None = None    # espeak-ng's voice: which truth ends are scored (espeak_truth)
 
 
 def _sox(args: list[str]) -> None:
@@ -109,7 +119,8 @@ def _write(path: Path, x: np.ndarray, rate: int) -> None:
 
 def make_case(text: str, seed: int, *, pitch_cents: float | None = None, snr_db: float = 20.0,
               tempo_range: tuple[float, float] = (0.8, 1.25), voice: str = TEST_VOICE) -> Case:
-    """One test recording: `voice` saying `text`, pitch-shifted, warped per stretch, noisy."""
+    """One test recording: `voice` saying `text`, pitch-shifted, warped per stretch, noisy.
+    `voice` is a Festival voice or "espeak" (espeak-ng's Italian, benchmarks/espeak_truth.py)."""
     from animatronic.tts.festival import synthesize
 
     rng = np.random.default_rng(seed)
@@ -117,7 +128,11 @@ def make_case(text: str, seed: int, *, pitch_cents: float | None = None, snr_db:
         pitch_cents = float(rng.choice([-1, 1]) * rng.uniform(200, 400))
     with tempfile.TemporaryDirectory(prefix="bench-align-it-") as tmp:
         src, shifted = Path(tmp, "src.wav"), Path(tmp, "shifted.wav")
-        segs = synthesize(text, lang="it", voice=voice, wav_path=src)
+        scored = None
+        if voice == ESPEAK:
+            segs, scored = espeak_truth.synthesize(text, src)
+        else:
+            segs = synthesize(text, lang="it", voice=voice, wav_path=src)
         # sox `speed K` resamples: every time is divided by K exactly, pitch moves by K.
         k = 2.0 ** (pitch_cents / 1200.0)
         _sox([str(src), "-e", "floating-point", "-b", "32", str(shifted), "speed", f"{k:.6f}",
@@ -139,7 +154,7 @@ def make_case(text: str, seed: int, *, pitch_cents: float | None = None, snr_db:
         y = np.concatenate(pieces).astype(np.float64)
     truth = [Segment(s.label, _warp(s.start / k, warp), _warp(s.end / k, warp)) for s in segs]
     y = _add_noise(y, rate, snr_db, rng)
-    return Case(text, y.astype(np.float32), rate, truth)
+    return Case(text, y.astype(np.float32), rate, truth, scored)
 
 
 def _cuts(duration: float, rng: np.random.Generator) -> list[float]:
@@ -173,12 +188,18 @@ def boundaries(segments: list[Segment]) -> np.ndarray:
     return np.array([s.end for s in segments[:-1]])
 
 
-def score(truth: list[Segment], found: list[Segment]) -> dict[str, float]:
+def score(truth: list[Segment], found: list[Segment], scored: list[bool] | None = None
+          ) -> dict[str, float]:
     """Boundary errors (each truth phone's end against its found phone's end) and bilabials
     found. The found phones are the truth's, but for any pause the aligner put in where the
-    truth has none: those are skipped (the phone before it ends where the pause starts)."""
-    matched = _match(truth, found)
-    err = np.abs(np.array([t.end - f.end for t, f in zip(truth[:-1], matched[:-1])]))
+    truth has none: those are skipped (the phone before it ends where the pause starts).
+    With `scored` (espeak-ng's voice, whose phones are not Festival's), the two sequences are
+    paired by espeak_truth.matched_ends and only its scored boundaries count."""
+    if scored is None:
+        matched = _match(truth, found)
+        err = np.abs(np.array([t.end - f.end for t, f in zip(truth[:-1], matched[:-1])]))
+    else:
+        err = np.abs(np.array([t - f for t, f in espeak_truth.matched_ends(truth, scored, found)]))
     bilabial = [s for s in truth if s.label in BILABIALS]
     produced = [f for f in found if f.label in BILABIALS]
     found_b, margins = 0, []
@@ -188,6 +209,24 @@ def score(truth: list[Segment], found: list[Segment]) -> dict[str, float]:
         # how far inside a produced bilabial the midpoint is (negative: outside every one)
         margins.append(max((min(mid - f.start, f.end - mid) for f in produced), default=-np.inf))
     return {"errors": err, "bilabials": len(bilabial), "found": found_b, "margins": np.array(margins)}
+
+
+def missed(case: Case, found: list[Segment]) -> list[str]:
+    """One line per true bilabial that `found` misses: its phones around, its span and the
+    nearest produced bilabial's (ms), for the per-miss analysis of docs/align.md."""
+    produced = [f for f in found if f.label in BILABIALS]
+    lines = []
+    for i, s in enumerate(case.truth):
+        mid = 0.5 * (s.start + s.end)
+        if s.label not in BILABIALS or any(f.start <= mid < f.end for f in produced):
+            continue
+        near = max(produced, key=lambda f: min(mid - f.start, f.end - mid))
+        around = " ".join(t.label for t in case.truth[max(i - 3, 0):i]) + f" [{s.label}] " + \
+            " ".join(t.label for t in case.truth[i + 1:i + 4])
+        lines.append(f"{case.text[:32]}...: {around}: true {1000 * s.start:.0f}-{1000 * s.end:.0f} "
+                     f"(midpoint {1000 * mid:.0f}), produced {near.label} "
+                     f"{1000 * near.start:.0f}-{1000 * near.end:.0f}")
+    return lines
 
 
 def _match(truth: list[Segment], found: list[Segment]) -> list[Segment]:
@@ -227,7 +266,8 @@ def plain_mfcc_dtw(samples: np.ndarray, rate: int, text: str, lang: str = "it"
     return [Segment(s.label, edges[i], edges[i + 1]) for i, s in enumerate(segs)], []
 
 
-def run(cases: list[Case], aligner) -> dict[str, float]:
+def run(cases: list[Case], aligner, misses: list[str] | None = None) -> dict[str, float]:
+    """The scores of `aligner` over `cases` (each missed bilabial described into `misses`)."""
     from animatronic.errors import TimingError
 
     errors, margins, bil, found, audio, spent, refused = [], [], 0, 0, 0.0, 0.0, []
@@ -240,7 +280,9 @@ def run(cases: list[Case], aligner) -> dict[str, float]:
             continue
         spent += time.perf_counter() - t0
         audio += len(c.samples) / c.rate
-        s = score(c.truth, segs)
+        s = score(c.truth, segs, c.scored)
+        if misses is not None:
+            misses += missed(c, segs)
         errors.append(s["errors"])
         margins.append(s["margins"])
         bil += s["bilabials"]
@@ -254,14 +296,15 @@ def run(cases: list[Case], aligner) -> dict[str, float]:
             "closest_ms": float(np.concatenate(margins).min() * 1000), "refused": refused}
 
 
-def build(texts: list[str], first_seed: int, per_text: int = 2, snr_db: float = 20.0) -> list[Case]:
+def build(texts: list[str], first_seed: int, per_text: int = 2, snr_db: float = 20.0,
+          voice: str = TEST_VOICE) -> list[Case]:
     """`per_text` cases of each text, pitch shifted up in one and down in the next."""
     cases = []
     for i, text in enumerate(texts):
         for k in range(per_text):
             seed = first_seed + 10 * i + k
             cents = (1 if k % 2 == 0 else -1) * float(np.random.default_rng(seed).uniform(200, 400))
-            cases.append(make_case(text, seed, pitch_cents=cents, snr_db=snr_db))
+            cases.append(make_case(text, seed, pitch_cents=cents, snr_db=snr_db, voice=voice))
     return cases
 
 
@@ -296,7 +339,7 @@ def steps(cases: list[Case]) -> None:
 
     import dtw
 
-    from animatronic.align import synth_features, synth_path, synth_pauses, synth_refine, synthesis
+    from animatronic.align import clicks, synth_features, synth_path, synth_pauses, synth_refine, synthesis
     from animatronic.align.synthesis import align_by_synthesis
 
     def cepstra(power):
@@ -308,6 +351,8 @@ def steps(cases: list[Case]) -> None:
 
     variants = [
         ("all steps", []),
+        ("no click step (the recording's clicks left in)",
+         [(clicks, "declick", lambda samples, rate: np.asarray(samples, dtype=np.float64))]),
         ("path on normalised cepstra (13, deltas, delta-deltas)",
          [(synth_features, "path_features", cepstra), (synth_path, "path_features", cepstra)]),
         ("path on log-mel bands not normalised",
@@ -359,6 +404,19 @@ def with_pause(case: Case, after: int, pause: float, lead: float = 0.0) -> Case:
     return Case(case.text, samples, rate, truth)
 
 
+def without_lead(case: Case, kept: float = 0.0) -> Case:
+    """`case` cut to start `kept` s before its speech does (its first phone after the opening
+    pause), as audio trimmed to the speech is."""
+    if case.truth[0].label != SILENCE:
+        return case
+    k = int(round(max(case.truth[1].start - kept, 0.0) * case.rate))
+    cut = k / case.rate
+    first = 0 if kept > 0 else 1       # the opening pause, if any of it is left
+    truth = [Segment(s.label, max(s.start - cut, 0.0), s.end - cut) for s in case.truth[first:]]
+    return Case(case.text, case.samples[k:], case.rate, truth,
+                None if case.scored is None else case.scored[first:])
+
+
 def resampled(case: Case, rate: int) -> Case:
     """`case` at another sample rate (sox `rate`), its times unchanged."""
     with tempfile.TemporaryDirectory(prefix="bench-align-it-") as tmp:
@@ -385,6 +443,8 @@ def robustness(cases: list[Case]) -> None:
     variants = [
         ("as built", lambda c, a: c),
         ("1 s of noise before the speech", lambda c, a: with_pause(c, a, 0.0, 1.0)),
+        ("speech from the first sample (no lead-in)", lambda c, a: without_lead(c)),
+        ("... 20 ms of lead-in", lambda c, a: without_lead(c, 0.020)),
         ("1 s pause after word 3", lambda c, a: with_pause(c, a, 1.0)),
         ("... and a comma there in the text", lambda c, a: with_comma(with_pause(c, a, 1.0))),
         ("22.05 kHz", lambda c, a: resampled(c, 22050)),
@@ -457,9 +517,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--cases", choices=["tune", "held-out", "all", "bilabial", "bilabial-2"],
                    default="all", help="all: the tuned-on and held-out texts; bilabial, bilabial-2: "
                    "the bilabial-rich held-out sets")
+    p.add_argument("--voice", choices=sorted(VOICES), default="lp",
+                   help="the test voice: Festival's lp_diphone (default) or espeak-ng's Italian, whose "
+                   "phone times are exact by construction (benchmarks/espeak_truth.py); for the "
+                   "case sets and --steps (--robustness and --mismatch: lp_diphone)")
     p.add_argument("--snr", type=float, default=20.0, help="the noise's SNR in dB (default 20)")
     p.add_argument("--quick", action="store_true", help="one text per set")
     p.add_argument("--no-baseline", action="store_true")
+    p.add_argument("--misses", action="store_true", help="describe each bilabial the aligner misses")
     p.add_argument("--steps", action="store_true",
                    help="what each step gives, on the tuned-on texts (or those --cases names)")
     p.add_argument("--robustness", action="store_true",
@@ -476,7 +541,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.steps:
         texts, seed = {"held-out": (HELD_OUT_TEXTS, 200), "bilabial": (BILABIAL_TEXTS, 400),
                        "bilabial-2": (BILABIAL_TEXTS_2, 600)}.get(args.cases, (TUNE_TEXTS, 100))
-        steps(build(texts, seed, snr_db=args.snr))
+        steps(build(texts, seed, snr_db=args.snr, voice=VOICES[args.voice]))
         return 0
     if args.robustness:
         robustness(build(TUNE_TEXTS, 100, per_text=1))
@@ -493,13 +558,16 @@ def main(argv: list[str] | None = None) -> int:
     if args.cases == "bilabial-2":
         sets.append(("bilabial-rich held-out texts, second set", BILABIAL_TEXTS_2, 600))
     for name, texts, seed in sets:
-        cases = build(texts[:1] if args.quick else texts, seed, snr_db=args.snr)
-        print(f"{name} ({len(cases)} cases, voice {TEST_VOICE}, pitch-shifted, warped, {args.snr:g} dB SNR):")
-        print(_line("align_by_synthesis", run(cases, align_by_synthesis)))
+        cases = build(texts[:1] if args.quick else texts, seed, snr_db=args.snr, voice=VOICES[args.voice])
+        print(f"{name} ({len(cases)} cases, voice {VOICES[args.voice]}, pitch-shifted, warped, {args.snr:g} dB SNR):")
+        misses: list[str] = []
+        print(_line("align_by_synthesis", run(cases, align_by_synthesis, misses)))
+        if args.misses:
+            print("".join(f"    missed: {line}\n" for line in misses), end="")
         if not args.no_baseline:
             print(_line("plain MFCC DTW", run(cases, plain_mfcc_dtw)))
         sys.stdout.flush()
-    if not args.quick:
+    if not args.quick and args.voice == "lp":     # the speed is the aligner's, measured once
         r = speed_10s()
         print(f"speed: {r['audio']:.1f} s of speech aligned in {r['seconds']:.2f} s "
               f"({r['ratio']:.1f}x real time, template synthesis included; "
