@@ -29,8 +29,8 @@ Design (docs/head.md):
   Head and serve report it exactly as when it ran in-process (anything else keeps the worker's
   traceback as its cause). One that does not pickle comes back as a RuntimeError naming it
   (serve's "internal error: ...").
-- Ends: `close()` (Head.close, so every way the head ends: done, fault, Ctrl-C, SIGTERM) kills the
-  worker, mid-alignment or idle, and waits until it is gone; a play waiting for it raises "the
+- Ends: `close()` (Head.close, so every way the head ends: done, Ctrl-C, SIGTERM; a servo fault
+  leaves the head open for reset, and the worker with it) kills the worker, mid-alignment or idle, and waits until it is gone; a play waiting for it raises "the
   head is closed" and its result is dropped. A request interrupted in the parent (Ctrl-C in the
   thread that waits) kills the worker too: the channel is mid-message, the next play starts a new
   one. The worker ignores SIGINT and SIGHUP (Ctrl-C and a closed terminal reach the whole process
