@@ -147,6 +147,9 @@ class Head:
                 if self._current is not None:
                     self._current.cancelled.set()
                 self._cv.notify_all()
+            # An alignment running for a play is given up now (its result would be dropped):
+            # the worker process ends with the head, before the mouth's way to rest.
+            self.planner.aligner.close()
             for t in self._threads:
                 t.join(timeout=10.0)
             self._threads = []
