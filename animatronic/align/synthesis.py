@@ -9,7 +9,9 @@ the text and knows exactly where each of its phones is. So (docs/align.md says w
 2. The recording's clicks (spikes of a few ms louder than the vowels) are brought down to the
    level around them (clicks); both are framed every 5 ms into normalised log-mel spectra
    with deltas (synth_features).
-3. A coarse path (synth_path, 20 ms, unconstrained) says where the recording's speech and pauses
+3. Where the recording has little or no silence at an edge (audio trimmed to its speech), the
+   template's edge pause is cut to match, by the two recordings' levels (synth_edges).
+   A coarse path (synth_path, 20 ms, unconstrained) says where the recording's speech and pauses
    are: the template's pauses are made as long as the recording's (synth_pauses; a pause's end
    before a voiceless stop where the recording's silence ends) and its frames spaced so its
    speech lasts as long as the recording's (one global rate).
@@ -86,7 +88,7 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
     try:
         from animatronic.align import synth_features as F
         from animatronic.align import synth_path as P
-        from animatronic.align import clicks, synth_pauses, synth_refine
+        from animatronic.align import clicks, synth_edges, synth_pauses, synth_refine
         samples = clicks.declick(samples, rate)
         target_hop = F.effective_hop(F.HOP, rate)
         target_power = F.mel_power(samples, rate, min(rate, TEMPLATE_RATE) / 2)
@@ -102,18 +104,26 @@ def align_by_synthesis(samples: np.ndarray, rate: int, text: str, lang: str, *,
     # The coarse pass pairs pauses with pauses: the template's digital silence made as noisy as
     # the recording's (the fine pass, measured, does better on the spectra as they are).
     noisy_template = F.with_noise_of(F.mel_power(template.samples, template.rate, top), target_power)
+    # where each side's silence is (the template's noise is the recording's, so one floor for
+    # both); a recording with little or no silence at an edge gets the template's edge pause
+    # cut to match, before any path (synth_edges says why)
+    floor = np.percentile(target_power, 5, axis=0)
+    target_speech = synth_pauses.Speech.of(target_power, target_hop, floor)
+    top_db = synth_edges.top_level(target_power)
+    edged = synth_edges.fit_edges(
+        template, synth_edges.sound(noisy_template, F.effective_hop(F.HOP, template.rate), floor, top_db),
+        synth_edges.sound(target_power, target_hop, floor, top_db), duration, silence)
+    if edged is not template:
+        template = edged
+        noisy_template = F.with_noise_of(F.mel_power(template.samples, template.rate, top), target_power)
     coarse = P.coarse_path(noisy_template, F.effective_hop(F.HOP, template.rate), target_power, target_hop)
     speech = [s for s in template.segments if s.label != silence] or template.segments
     r0, r1 = P.speech_span(coarse, speech[0].start, speech[-1].end)
     pauses = [0.5 * (s.start + s.end) for s in template.segments[1:-1] if s.label == silence]
-    # where each side's silence is: a pause's end before a voiceless stop is taken from it
-    # (synth_pauses says why); the template's noise is the recording's, so one floor for both
-    floor = np.percentile(target_power, 5, axis=0)
+    # a pause's end before a voiceless stop is taken from where the silence is (synth_pauses says why)
     speech_frames = (synth_pauses.Speech.of(noisy_template, F.effective_hop(F.HOP, template.rate), floor),
-                     synth_pauses.Speech.of(target_power, target_hop, floor))
-    template, moved = synth_pauses.fit_pauses(
-        template, coarse, duration, silence, speech_frames,
-        synth_pauses.speech_at_ends(10 * np.log10(target_power.sum(axis=1)), target_hop))
+                     target_speech)
+    template, moved = synth_pauses.fit_pauses(template, coarse, duration, silence, speech_frames)
     speech = [s for s in template.segments if s.label != silence] or template.segments
     template_speech = speech[-1].end - speech[0].start
     template_hop = F.effective_hop(F.HOP * P.global_rate(template_speech, r1 - r0), template.rate)
