@@ -9,19 +9,16 @@ the test voice's own click left 32 ms outside, is found (docs/align.md, "The ste
 
 from __future__ import annotations
 
-import importlib.util
 import shutil
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from animatronic.align import clicks
 from animatronic.align import synth_features as F
+from benchmark_modules import load_benchmark
 
 RATE = 16000
-SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_align_italian.py"
 needs_festival = pytest.mark.skipif(shutil.which("festival") is None or shutil.which("sox") is None,
                                     reason="festival or sox not installed (./dev installs them)")
 
@@ -117,11 +114,7 @@ def test_gains_are_zero_but_on_a_short_spike_over_both_sides_and_the_loud_level(
 # ---- on Festival's voice ----------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def bench():
-    spec = importlib.util.spec_from_file_location("bench_align_italian", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module          # its dataclass looks its module up
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark("bench_align_italian")
 
 
 def bilabial_margin(bench, case, phones, k: int) -> float:

@@ -7,15 +7,14 @@ does not say", the edge rows) has the rates these cases are instances of."""
 
 from __future__ import annotations
 
-import importlib.util
 import shutil
-import sys
 from pathlib import Path
 
 import pytest
 
 from animatronic.cli import main
 from animatronic.errors import TimingError
+from benchmark_modules import load_benchmark
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -133,11 +132,7 @@ def test_edge_evidence_of_a_right_text_and_a_squeezed_word(festival_wav):
 # ---- Italian (alignment by synthesis) -------------------------------------------------------------
 @pytest.fixture(scope="module")
 def italian_bench():
-    spec = importlib.util.spec_from_file_location("bench_align_italian", ROOT / "benchmarks" / "bench_align_italian.py")
-    bench = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = bench
-    spec.loader.exec_module(bench)
-    return bench
+    return load_benchmark("bench_align_italian")
 
 
 def italian_case(bench, text: str, seed: int, snr_db: float):

@@ -5,9 +5,7 @@ lp_diphone, the aligner's template pc_diphone, as in benchmarks/bench_align_ital
 
 from __future__ import annotations
 
-import importlib.util
 import shutil
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +13,7 @@ import pytest
 
 from animatronic.align import mapped_confidence as M
 from animatronic.errors import TimingError
+from benchmark_modules import load_benchmark
 
 ROOT = Path(__file__).resolve().parents[1]
 pytest.importorskip("pocketsphinx")
@@ -56,10 +55,7 @@ def held_out_case():
     synthesis path's own word check cannot tell one wrong word (docs/performance.md)."""
     if shutil.which("festival") is None or shutil.which("sox") is None:
         pytest.skip("festival or sox not installed")
-    spec = importlib.util.spec_from_file_location("bench_align_italian", ROOT / "benchmarks" / "bench_align_italian.py")
-    bench = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = bench
-    spec.loader.exec_module(bench)
+    bench = load_benchmark("bench_align_italian")
     cents = float(np.random.default_rng(202).uniform(200, 400))
     return bench.make_case(TEXT, 202, pitch_cents=cents, snr_db=20.0)
 

@@ -7,7 +7,6 @@ measured rates these cases are instances of."""
 
 from __future__ import annotations
 
-import importlib.util
 import shutil
 import subprocess
 import sys
@@ -24,6 +23,7 @@ import articulatory
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 import bench_align  # noqa: E402
+from benchmark_modules import load_benchmark
 
 pytest.importorskip("pocketsphinx")
 soundfile = pytest.importorskip("soundfile")
@@ -130,10 +130,7 @@ def test_a_real_speaker_one_word_replaced():
 @needs_festival
 @needs_sox
 def test_italian_one_word_replaced_is_refused_naming_it():
-    spec = importlib.util.spec_from_file_location("bench_align_italian", ROOT / "benchmarks" / "bench_align_italian.py")
-    bench = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = bench
-    spec.loader.exec_module(bench)
+    bench = load_benchmark("bench_align_italian")
     from animatronic.align.core import align_samples
     text = "Il papà mangia una mela rossa, mentre la bambina beve il latte."
     case = bench.make_case(text, 100, pitch_cents=300, snr_db=100)    # clean: where the check can tell

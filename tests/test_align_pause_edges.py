@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from animatronic.align.pause_edges import give_back
 import articulatory

@@ -9,36 +9,26 @@ replaces does not reach on the same recording (28-39 % within 20 ms, 3-7 of the 
 
 from __future__ import annotations
 
-import importlib.util
 import shutil
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from animatronic.errors import TimingError
+from benchmark_modules import load_benchmark
 
 pytestmark = [
     pytest.mark.skipif(shutil.which("festival") is None, reason="festival not installed"),
     pytest.mark.skipif(shutil.which("sox") is None, reason="sox not installed (./dev installs it)"),
 ]
 
-SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_align_italian.py"
 TEXT = "Mamma, posso comprare un biglietto per il museo di Bologna?"
-
-
-def load_benchmark():
-    spec = importlib.util.spec_from_file_location("bench_align_italian", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module          # its dataclass looks its module up
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.fixture(scope="module")
 def bench():
-    return load_benchmark()
+    return load_benchmark("bench_align_italian")
 
 
 @pytest.fixture(scope="module")

@@ -8,13 +8,12 @@ benchmarks/bench_align_italian.py, `--parts edges` of benchmarks/bench_align.py)
 
 from __future__ import annotations
 
-import importlib.util
 import shutil
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from benchmark_modules import load_benchmark
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -24,17 +23,9 @@ pytestmark = [
 ]
 
 
-def load(name: str):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "benchmarks" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module          # its dataclass looks its module up
-    spec.loader.exec_module(module)
-    return module
-
-
 @pytest.fixture(scope="module")
 def italian():
-    return load("bench_align_italian")
+    return load_benchmark("bench_align_italian")
 
 
 def speech_of(segments):
@@ -105,7 +96,7 @@ def test_english_speech_trimmed_to_its_phones_is_aligned(tmp_path) -> None:
     """Festival (kal_diphone) cut at its first phone's start and its last phone's end."""
     pytest.importorskip("pocketsphinx")
     from animatronic.align import align_audio
-    english = load("bench_align")
+    english = load_benchmark("bench_align")
     from animatronic.tts import festival
     text = "Maybe Bob may bump my blue map, but the puppy sleeps."
     truth = festival.synthesize(text, lang="en", wav_path=tmp_path / "f.wav")

@@ -4,44 +4,25 @@ with the aligner's (docs/align.md, "Bilabials the aligner misses")."""
 
 from __future__ import annotations
 
-import ctypes
-import importlib.util
 import shutil
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from animatronic.segments import Segment
-from animatronic.tts import espeak
+from benchmark_modules import have_espeak, load_benchmark
 
 
-def _have_espeak() -> bool:
-    try:
-        ctypes.CDLL(espeak.LIBRARY)
-        return True
-    except OSError:
-        return False
-
-
-pytestmark = pytest.mark.skipif(not _have_espeak(), reason="libespeak-ng.so.1 not installed")
+pytestmark = pytest.mark.skipif(not have_espeak(), reason="libespeak-ng.so.1 not installed")
 
 BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
 TEXT = "Mamma, posso comprare un biglietto per il museo di Bologna?"
 
 
-def _load(name: str):
-    spec = importlib.util.spec_from_file_location(name, BENCHMARKS / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module          # a dataclass looks its module up
-    spec.loader.exec_module(module)
-    return module
-
-
 @pytest.fixture(scope="module")
 def truth_module():
-    return _load("espeak_truth")
+    return load_benchmark("espeak_truth")
 
 
 @pytest.fixture(scope="module")
@@ -110,7 +91,7 @@ def test_the_phones_are_paired_by_edit_distance(truth_module) -> None:
 def test_the_aligner_on_espeaks_voice() -> None:
     """A second voice the aligner was not made with: the benchmark's recipe on espeak-ng."""
     from animatronic.align.synthesis import align_by_synthesis
-    bench = _load("bench_align_italian")
+    bench = load_benchmark("bench_align_italian")
     case = bench.make_case(TEXT, seed=7, pitch_cents=300, voice=bench.ESPEAK)
     phones, _words = align_by_synthesis(case.samples, case.rate, case.text, "it")
     result = bench.score(case.truth, phones, case.scored)

@@ -4,21 +4,11 @@ the machine's load at its start and end, so its table in docs/performance.md is 
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
-SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_stream.py"
-
-
-def load_benchmark():
-    spec = importlib.util.spec_from_file_location("bench_stream", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from benchmark_modules import load_benchmark
 
 
 def test_each_rate_has_its_baseline_and_the_load_is_stated() -> None:
-    bench = load_benchmark()
+    bench = load_benchmark("bench_stream")
     run = bench.measure_stream(0.2, rates=(50.0, 100.0))
     assert [r["rate"] for r in run["rows"]] == [50.0, 100.0]
     for row in run["rows"]:

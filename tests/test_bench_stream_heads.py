@@ -4,18 +4,14 @@ asserted: speed is the benchmark's to report.)"""
 
 from __future__ import annotations
 
-import importlib.util
 import re
 import sys
-from pathlib import Path
 
-SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_stream_heads.py"
+from benchmark_modules import load_benchmark
 
 
 def test_every_head_and_the_baseline_get_the_same_frames(capsys) -> None:
-    spec = importlib.util.spec_from_file_location("bench_stream_heads", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = load_benchmark("bench_stream_heads")
     try:
         assert module.main(["--heads", "dynamixel,feetech", "--seconds", "0.2", "--repeat", "1"]) == 0
     finally:

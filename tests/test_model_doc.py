@@ -4,7 +4,6 @@ values and silence pieces are read from the page itself and checked, so the page
 from __future__ import annotations
 
 import math
-import re
 from pathlib import Path
 
 import numpy as np

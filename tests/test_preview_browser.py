@@ -6,7 +6,6 @@ No skip: a missing browser fails here (CI must install chromium and chromium-dri
 from __future__ import annotations
 
 import re
-import wave
 
 import numpy as np
 import pytest

@@ -14,7 +14,6 @@ from __future__ import annotations
 import _thread
 import threading
 
-import numpy as np
 import pytest
 
 from faultrun import FAULT_AT, assert_safe_pose, run, shipped_head, threads_now

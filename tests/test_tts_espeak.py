@@ -2,24 +2,16 @@
 
 from __future__ import annotations
 
-import ctypes
 
 import pytest
 
 from animatronic.errors import ConfigError, TTSError
 from animatronic.tts import espeak
 from animatronic.tts.wav import wav_info
+from benchmark_modules import have_espeak
 
 
-def _have_espeak() -> bool:
-    try:
-        ctypes.CDLL(espeak.LIBRARY)
-        return True
-    except OSError:
-        return False
-
-
-pytestmark = pytest.mark.skipif(not _have_espeak(), reason="libespeak-ng.so.1 not installed")
+pytestmark = pytest.mark.skipif(not have_espeak(), reason="libespeak-ng.so.1 not installed")
 
 
 def shipped_params(lang):
