@@ -14,7 +14,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from animatronic.cli import main
 from animatronic.errors import ConfigError, TimingError
 import articulatory
 from articulatory import needs
@@ -22,6 +21,7 @@ from articulatory import needs
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 import bench_align  # noqa: E402  (the benchmark's scoring: the same measure as docs/performance.md)
+from cli_support import run_cli
 
 pytest.importorskip("pocketsphinx")
 soundfile = pytest.importorskip("soundfile")
@@ -40,12 +40,6 @@ def spoken(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("align")
     wav, segments, words = bench_align._festival_words(TEXT, tmp)
     return wav, segments, words
-
-
-def run_cli(*argv: str, capsys) -> tuple[int, str, str]:
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 # ---- audio in ---------------------------------------------------------------------------------
@@ -101,7 +95,7 @@ def test_a_broken_recording_is_said_to_be_one_not_a_timing_file(tmp_path, capsys
     "unknown timing format")."""
     path = tmp_path / name
     path.write_bytes(content)
-    code, out, err = run_cli(command[0], str(path), "--text", "ciao", *command[1:], capsys=capsys)
+    code, out, err = run_cli(capsys, command[0], str(path), "--text", "ciao", *command[1:])
     assert code == 2 and out == ""
     assert err.count("\n") == 1 and err.startswith(f"error: {path}: {why}"), err
     assert sorted(p.name for p in tmp_path.iterdir()) == [name]
@@ -110,7 +104,7 @@ def test_a_broken_recording_is_said_to_be_one_not_a_timing_file(tmp_path, capsys
 def test_silent_audio_is_refused(tmp_path, capsys):
     path = tmp_path / "silence.wav"
     soundfile.write(path, np.zeros(16000, np.float32), 16000)
-    code, out, err = run_cli("align", str(path), "--text", "hello there", "--lang", "en", capsys=capsys)
+    code, out, err = run_cli(capsys, "align", str(path), "--text", "hello there", "--lang", "en")
     assert code == 2 and out == ""
     assert err.count("\n") == 1 and err.startswith(f"error: {path}: the audio is silent")
 
@@ -190,7 +184,7 @@ def test_a_text_the_audio_does_not_say_is_an_error(spoken, capsys):
     for text in ("Good morning everybody, how are you today?",
                  "Maybe Bob may bump my elephant, but the puppy sleeps.",
                  "Maybe Bob may bump my blue map."):        # the rest of the audio unsaid
-        code, out, err = run_cli("align", str(wav), "--text", text, "--lang", "en", capsys=capsys)
+        code, out, err = run_cli(capsys, "align", str(wav), "--text", text, "--lang", "en")
         assert code == 2 and out == "", text
         assert err.startswith(f"error: {wav}: ") and "does not match the audio" in err and err.count("\n") == 1
 
@@ -205,12 +199,12 @@ def test_espeak_ng_audio_is_aligned_not_refused(tmp_path, capsys):
     text = "Bob may bring the map."
     wav = tmp_path / "espeak.wav"
     subprocess.run(["espeak-ng", "-w", str(wav), text], check=True)
-    code, out, err = run_cli("align", str(wav), "--text", text, "--lang", "en", capsys=capsys)
+    code, out, err = run_cli(capsys, "align", str(wav), "--text", text, "--lang", "en")
     assert code == 0, err
     labels = [line.split(",")[2] for line in out.splitlines()[1:]]
     assert [x for x in labels if x in BILABIALS] == ["b", "b", "m", "b", "m", "p"], labels
-    code, out, err = run_cli("align", str(wav), "--text", "Good morning everybody, how are you today?",
-                             "--lang", "en", capsys=capsys)
+    code, out, err = run_cli(capsys, "align", str(wav), "--text", "Good morning everybody, how are you today?",
+                             "--lang", "en")
     assert code == 2 and "does not match the audio" in err
 
 
@@ -268,10 +262,10 @@ def test_no_text_english_phones_recognised_other_languages_refused(spoken, capsy
     assert len(speech) >= 15
     with pytest.raises(ConfigError, match="--text"):
         recognize_audio(spoken[0], "it")
-    code, _, err = run_cli("align", str(spoken[0]), "--lang", "it", capsys=capsys)
+    code, _, err = run_cli(capsys, "align", str(spoken[0]), "--lang", "it")
     assert code == 2 and "--text" in err
     # English with no text is taken, with a note that says how rough it is and what to give
-    code, out, err = run_cli("align", str(spoken[0]), "--lang", "en", capsys=capsys)
+    code, out, err = run_cli(capsys, "align", str(spoken[0]), "--lang", "en")
     assert code == 0 and out.startswith("start,end,label\n")
     assert err.startswith(f"note: {spoken[0]}: no words given") and "(--text)" in err and err.count("\n") == 1
 
@@ -316,12 +310,11 @@ def test_word_file_with_a_word_the_audio_does_not_say_is_refused(spoken, tmp_pat
     path = tmp_path / "wrong.csv"
     bench_align.write_word_csv(path, wrong)
     out = tmp_path / "out.csv"
-    code, stdout, err = run_cli("align", str(path), "--audio", str(wav), "--lang", "en", "-o", str(out),
-                                capsys=capsys)
+    code, stdout, err = run_cli(capsys, "align", str(path), "--audio", str(wav), "--lang", "en", "-o", str(out))
     assert code == 2 and stdout == "" and not out.exists(), err
     assert err.startswith("error: ") and "does not match the audio" in err and len(err.splitlines()) == 1, err
-    code, _, err = run_cli("align", str(path), "--audio", str(wav), "--lang", "en", "--no-check",
-                           "-o", str(out), capsys=capsys)
+    code, _, err = run_cli(capsys, "align", str(path), "--audio", str(wav), "--lang", "en", "--no-check",
+                           "-o", str(out))
     assert code == 0 and out.is_file(), err
 
 
@@ -334,12 +327,12 @@ def test_word_file_whose_times_are_not_the_recordings_is_refused(spoken, tmp_pat
     late = tmp_path / "late.wav"
     soundfile.write(late, np.concatenate([np.zeros(rate, dtype=np.float32), x]), rate)
     path = bench_align.word_files(words, tmp_path)["CSV"]
-    code, stdout, err = run_cli("align", str(path), "--audio", str(late), "--lang", "en", capsys=capsys)
+    code, stdout, err = run_cli(capsys, "align", str(path), "--audio", str(late), "--lang", "en")
     assert code == 2 and stdout == "", err
     assert err.startswith(f"error: {path}: its times are not those of {late}: 'Maybe' at "
                           f"{words[0][0]:.2f}-{words[0][1]:.2f} s in the file, 1.2"), err
     # the same file with its own recording: taken
-    code, _, err = run_cli("align", str(path), "--audio", str(wav), "--lang", "en", capsys=capsys)
+    code, _, err = run_cli(capsys, "align", str(path), "--audio", str(wav), "--lang", "en")
     assert code == 0, err
 
 
@@ -496,7 +489,7 @@ def test_word_formats_parse(tmp_path):
 def test_bad_word_files_are_one_error(tmp_path, capsys, content, why):
     path = tmp_path / "bad.json"
     path.write_text(content)
-    code, out, err = run_cli("align", str(path), "--lang", "en", capsys=capsys)
+    code, out, err = run_cli(capsys, "align", str(path), "--lang", "en")
     assert code == 2 and out == "" and err.count("\n") == 1
     assert err.startswith(f"error: {path}") and why in err
 
@@ -506,19 +499,19 @@ def test_bad_word_files_are_one_error(tmp_path, capsys, content, why):
 def test_outputs_by_extension_plan_with_no_phoneset(spoken, tmp_path, capsys):
     from animatronic.timings import read_timings
     wav = spoken[0]
-    code, out, _ = run_cli("align", str(wav), "--text", TEXT, "--lang", "en", capsys=capsys)
+    code, out, _ = run_cli(capsys, "align", str(wav), "--text", TEXT, "--lang", "en")
     assert code == 0 and out.startswith("start,end,label\n0.0,")
     csv_rows = out.strip().splitlines()[1:]
     for ext in ("TextGrid", "lab", "csv"):
         path = tmp_path / f"out.{ext}"
-        assert run_cli("align", str(wav), "--text", TEXT, "--lang", "en", "-o", str(path), capsys=capsys)[0] == 0
+        assert run_cli(capsys, "align", str(wav), "--text", TEXT, "--lang", "en", "-o", str(path))[0] == 0
         segs = read_timings(path)
         assert len(segs) == len(csv_rows), ext
-        code, out, err = run_cli("plan", str(path), "--lang", "en", capsys=capsys)
+        code, out, err = run_cli(capsys, "plan", str(path), "--lang", "en")
         assert code == 0 and out.startswith("time_s,") and "note:" not in err, ext
     text = (tmp_path / "out.TextGrid").read_text()
     assert 'name = "phones"' in text and 'name = "words"' in text and 'text = "Maybe"' in text
-    code, _, err = run_cli("align", str(wav), "--text", TEXT, "-o", str(tmp_path / "x.json"), capsys=capsys)
+    code, _, err = run_cli(capsys, "align", str(wav), "--text", TEXT, "-o", str(tmp_path / "x.json"))
     assert code == 2 and ".TextGrid, .lab or .csv" in err and not (tmp_path / "x.json").exists()
 
 
@@ -526,8 +519,8 @@ def test_outputs_by_extension_plan_with_no_phoneset(spoken, tmp_path, capsys):
 def test_long_audio_reports_progress(spoken, tmp_path, capsys):
     x, rate = soundfile.read(spoken[0], dtype="float32")
     soundfile.write(tmp_path / "long.wav", np.tile(x, 5), rate)
-    code, out, err = run_cli("align", str(tmp_path / "long.wav"), "--text", " ".join([TEXT] * 5),
-                             "--lang", "en", capsys=capsys)
+    code, out, err = run_cli(capsys, "align", str(tmp_path / "long.wav"), "--text", " ".join([TEXT] * 5),
+                             "--lang", "en")
     assert code == 0
     lines = [ln for ln in err.splitlines() if ln.startswith("align: ")]
     # a line as each of the aligner's two passes starts and ends (each pass in one call: fed in
@@ -560,12 +553,12 @@ def test_plan_takes_a_recording_with_its_text_and_a_word_file(spoken, tmp_path, 
     wav, _, words = spoken
     mp3 = tmp_path / "reply.mp3"
     soundfile.write(mp3, soundfile.read(wav, dtype="float32")[0], 16000, subtype="MPEG_LAYER_III")
-    code, out, err = run_cli("plan", str(mp3), "--text", TEXT, "--lang", "en", capsys=capsys)
+    code, out, err = run_cli(capsys, "plan", str(mp3), "--text", TEXT, "--lang", "en")
     assert code == 0 and out.startswith("time_s,"), err
     path = bench_align.word_files(words, tmp_path)["ElevenLabs REST"]
-    code, out2, err = run_cli("plan", str(path), "--lang", "en", capsys=capsys)
+    code, out2, err = run_cli(capsys, "plan", str(path), "--lang", "en")
     assert code == 0 and out2.startswith("time_s,"), err
-    code, _, err = run_cli("plan", str(ROOT / "docs" / "papa.segs"), "--text", "x", capsys=capsys)
+    code, _, err = run_cli(capsys, "plan", str(ROOT / "docs" / "papa.segs"), "--text", "x")
     assert code == 2 and err.startswith("error: --text: only with AUDIO")
 
 
@@ -582,10 +575,10 @@ def test_preview_takes_a_recording_with_its_text_and_a_word_file_with_its_audio(
     wav, _, words = spoken
     whisper = bench_align.word_files(words, tmp_path)["Whisper JSON"]
     for argv in ([str(wav), "--text", TEXT], [str(whisper), "--audio", str(wav)]):
-        code, out, err = run_cli("align", *argv, "--lang", "en", capsys=capsys)
+        code, out, err = run_cli(capsys, "align", *argv, "--lang", "en")
         assert code == 0, err
         page = tmp_path / "page.html"
-        code, _, err = run_cli("preview", *argv, "--lang", "en", "-o", str(page), capsys=capsys)
+        code, _, err = run_cli(capsys, "preview", *argv, "--lang", "en", "-o", str(page))
         assert code == 0, err
         html = page.read_text(encoding="utf-8")
         data, _ = json.JSONDecoder().raw_decode(html, html.index('{"title":'))
@@ -603,7 +596,7 @@ def test_align_reads_a_recording_or_a_word_file_from_stdin(spoken, tmp_path, cap
     wav, _, words = spoken
     whisper = bench_align.word_files(words, tmp_path)["Whisper JSON"]
     for source, extra in ((wav, ["--text", TEXT]), (whisper, [])):
-        code, want, err = run_cli("align", str(source), *extra, "--lang", "en", capsys=capsys)
+        code, want, err = run_cli(capsys, "align", str(source), *extra, "--lang", "en")
         assert code == 0, err
         got = subprocess.run([sys.executable, "-m", "animatronic", "align", "-", *extra, "--lang", "en"],
                              input=Path(source).read_bytes(), capture_output=True, cwd=ROOT, timeout=300)
@@ -619,15 +612,14 @@ def test_italian_recording_through_the_command(tmp_path, capsys):
     text = "Il papà mangia una mela buona, e la mamma beve."
     truth = synthesize(text, lang="it", voice="lp_diphone", wav_path=tmp_path / "it.wav")
     out = tmp_path / "it.lab"
-    code, _, err = run_cli("align", str(tmp_path / "it.wav"), "--text", text, "--lang", "it", "-o", str(out),
-                           capsys=capsys)
+    code, _, err = run_cli(capsys, "align", str(tmp_path / "it.wav"), "--text", text, "--lang", "it", "-o", str(out))
     assert code == 0, err
     from animatronic.timings import read_timings
     got = read_timings(out)
     bil = [s for s in truth if s.label in ("p", "b", "m")]
     found = sum(1 for s in bil if bench_align._label_at(got, (s.start + s.end) / 2) in ("p", "b", "m"))
     assert found == len(bil) > 5
-    code, out, err = run_cli("plan", str(out), capsys=capsys)
+    code, out, err = run_cli(capsys, "plan", str(out))
     assert code == 0 and "note:" not in err
 
 

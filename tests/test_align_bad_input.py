@@ -11,16 +11,10 @@ import shutil
 import numpy as np
 import pytest
 
-from animatronic.cli import main
 from animatronic.errors import TimingError
+from cli_support import run_cli
 
 needs_festival = pytest.mark.skipif(shutil.which("festival") is None, reason="festival not installed")
-
-
-def run_cli(capsys, *argv: str) -> tuple[int, str, str]:
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def words_of(tmp_path, content, name="w.json"):

@@ -12,9 +12,9 @@ from pathlib import Path
 
 import pytest
 
-from animatronic.cli import main
 from animatronic.errors import TimingError
 from benchmark_modules import load_benchmark
+from cli_support import run_cli
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -24,12 +24,6 @@ needs_festival = pytest.mark.skipif(shutil.which("festival") is None, reason="fe
 needs_sox = pytest.mark.skipif(shutil.which("sox") is None, reason="sox not installed (./dev installs it)")
 
 BIRCH = "The birch canoe slid on the smooth planks."
-
-
-def run_cli(capsys, *argv: str) -> tuple[int, str, str]:
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.fixture(scope="module")

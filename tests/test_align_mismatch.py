@@ -15,7 +15,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from animatronic.cli import main
 from animatronic.errors import TimingError
 
 import articulatory
@@ -24,6 +23,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 import bench_align  # noqa: E402
 from benchmark_modules import load_benchmark
+from cli_support import run_cli
 
 pytest.importorskip("pocketsphinx")
 soundfile = pytest.importorskip("soundfile")
@@ -33,12 +33,6 @@ needs_sox = pytest.mark.skipif(shutil.which("sox") is None, reason="sox not inst
 
 BIRCH = "The birch canoe slid on the smooth planks."
 ROUGH = "The birch canoe slid on the rough planks."
-
-
-def run_cli(capsys, *argv: str) -> tuple[int, str, str]:
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.fixture(scope="module")
